@@ -1,0 +1,55 @@
+# The course's two entry points are `make site` and `make test` (see README.md).
+# Everything else here is a step those two need; each step installs what it uses.
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(abspath $(VENV))/bin
+PORT   ?= 8000
+ASSIGNMENTS := $(notdir $(wildcard exercises/source/*))
+
+# nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
+export PATH := $(BIN):$(PATH)
+
+.PHONY: site test setup chromium release book book-clean lint pytest bench clean
+
+$(VENV)/.installed: pyproject.toml constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[course,test]'
+	touch $@
+
+setup: $(VENV)/.installed
+
+# The browser tests use Debian's Chromium; Playwright's own browser download does not work offline.
+chromium:
+	@test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null)
+
+# Student versions of every assignment: the book links each chapter to its download.
+release: setup
+	cd exercises && for a in $(ASSIGNMENTS); do \
+	  nbgrader generate_assignment "$$a" --force --log-level=WARN || exit 1; done
+
+book: release
+	$(BIN)/python book/build.py
+
+book-clean: release
+	$(BIN)/python book/build.py --clean
+
+site: book
+	@echo "Serving the course at http://127.0.0.1:$(PORT)/ (Ctrl-C to stop)"
+	$(BIN)/python -m http.server $(PORT) --bind 127.0.0.1 --directory _build/html
+
+lint: setup
+	$(BIN)/ruff check .
+
+pytest: setup chromium
+	$(BIN)/python -m pytest
+
+test: lint book-clean pytest
+
+bench: setup
+	$(BIN)/python tests/bench/bench_project.py
+	$(BIN)/python tests/bench/bench_grade.py
+
+clean:
+	rm -rf _build exercises/release exercises/submitted exercises/autograded exercises/feedback exercises/gradebook.db
