@@ -1,0 +1,121 @@
+# Jupyter Book 1.x configuration; the book is built from the repository root:
+#   python book/build.py          (incremental, -W -n --keep-going)
+#   python book/build.py --clean  (from scratch)
+title: "Homogeneous Coordinates and the Projective Camera"
+author: "The course team"
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns:
+  - .venv
+  - .git
+  - .ci
+  - _build
+  - lib
+  - tests
+  - autograder
+  - exercises
+  - "*.egg-info"
+  - README.md
+  - ARCHITECTURE.md
+  - "**.ipynb_checkpoints"
+  - Thumbs.db
+  - .DS_Store
+
+execute:
+  execute_notebooks: cache
+  cache: _build/.jupyter_cache
+  timeout: 600
+  allow_errors: false
+  raise_on_error: true
+  stderr_output: show
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - colon_fence
+    - dollarmath
+    - substitution
+  myst_url_schemes: [mailto, http, https]
+  myst_dmath_double_inline: true
+
+html:
+  favicon: ""
+  use_edit_page_button: false
+  use_repository_button: false
+  use_issues_button: false
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  baseurl: ""
+  analytics:
+    google_analytics_id: ""
+  comments:
+    hypothesis: false
+    utterances: false
+
+launch_buttons:
+  notebook_interface: classic
+  binderhub_url: ""
+  jupyterhub_url: ""
+  thebe: false
+  colab_url: ""
+  deepnote_url: ""
+
+repository:
+  url: ""
+  path_to_book: ""
+  branch: main
+
+sphinx:
+  extra_extensions:
+    - sphinx-mathjax-offline
+    - sphinx_exercise
+    - sphinx_proof
+    - sphinx_togglebutton
+  local_extensions:
+    course_links: book/_ext
+  config:
+    # The full extension list, replacing Jupyter Book's default: sphinx_thebe (which
+    # would load thebe from unpkg.com on demand, and declares its config twice) and
+    # sphinx.ext.intersphinx (remote inventories) are left out.
+    extensions:
+      - sphinx_togglebutton
+      - sphinx_copybutton
+      - myst_nb
+      - jupyter_book
+      - sphinx_comments  # kept: Jupyter Book sets comments_config; both comment services are off
+      - sphinx_external_toc
+      - sphinx_design
+      - sphinx_book_theme
+      - sphinx-mathjax-offline
+      - sphinx_exercise
+      - sphinx_proof
+      - course_links
+    # MathJax 3 is served from _static/mathjax (copied there by sphinx-mathjax-offline);
+    # set explicitly so that the path does not depend on extension order.
+    mathjax_path: mathjax/tex-chtml.js
+    html_theme_options:
+      # Replaces the options Jupyter Book would generate: no launch, repository or
+      # download-source buttons, nothing that reaches out of the site.
+      use_download_button: false
+      use_fullscreen_button: true
+      use_repository_button: false
+      use_edit_page_button: false
+      use_issues_button: false
+      use_source_button: false
+      launch_buttons: {}
+      home_page_in_toc: true
+      show_navbar_depth: 1
+      navigation_with_keys: false
+      icon_links: []
+      search_bar_text: "Search this book..."
+
+    html_context:
+      default_mode: light  # pydata-sphinx-theme logs a console error when it is empty
+    html_show_sourcelink: false
+    html_copy_source: false
+    numfig: true
+    nitpicky: true
+    suppress_warnings: []
+    myst_heading_anchors: 3
+    nb_execution_show_tb: true

@@ -1,0 +1,135 @@
+"""The ``autograder`` command: release, collect, grade, feedback, export."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from .course import Course, CourseError
+
+
+def _default_course() -> str:
+    here = Path.cwd()
+    if (here / "source").is_dir():
+        return str(here)
+    return "exercises"
+
+
+def _jobs(value: str) -> int:
+    jobs = int(value)
+    if jobs < 1:
+        raise argparse.ArgumentTypeError("--jobs must be at least 1")
+    return jobs
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser, one sub-command per step of a grading run."""
+    parser = argparse.ArgumentParser(
+        prog="autograder",
+        description="Hardened, parallel, resumable grading of an nbgrader course: student "
+                    "code runs sandboxed, scoring happens outside the kernel.",
+    )
+    parser.add_argument("--course", default=None, metavar="DIR",
+                        help="the nbgrader course directory (default: exercises/, or the "
+                             "current directory if it holds source/)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("release", help="generate the student version and a zip to hand out",
+                       description="Run nbgrader generate_assignment and zip the release "
+                                   "into handout/ASSIGNMENT.zip.")
+    p.add_argument("assignment")
+    p.add_argument("--output", type=Path, help="where to write the zip")
+
+    p = sub.add_parser("collect", help="import submissions into submitted/",
+                       description="Import submissions from a folder laid out "
+                                   "STUDENT_ID/ASSIGNMENT/*.ipynb or a zip of it, validating "
+                                   "ids and notebooks; each rejected file is reported.")
+    p.add_argument("assignment")
+    p.add_argument("path", type=Path)
+
+    p = sub.add_parser("grade", help="grade every submission in sandboxes, in parallel",
+                       description="Grade every submission not graded yet into nbgrader's "
+                                   "gradebook, each in a fresh sandboxed kernel, and print a "
+                                   "table of scores. A killed run can simply be started again.")
+    p.add_argument("assignment")
+    p.add_argument("--jobs", "-j", type=_jobs, default=None,
+                   help="submissions graded at once (default: one per core)")
+    p.add_argument("--force", action="store_true", help="regrade submissions already graded")
+    p.add_argument("--student", action="append", help="grade only this student (repeatable)")
+    p.add_argument("--cell-timeout", type=float, default=30.0, help="seconds per cell")
+    p.add_argument("--notebook-timeout", type=float, default=180.0,
+                   help="seconds per notebook")
+    p.add_argument("--json", type=Path, help="also write the table as JSON to this file")
+
+    p = sub.add_parser("feedback", help="per-student HTML feedback",
+                       description="Generate feedback/STUDENT/ASSIGNMENT/*.html with nbgrader; "
+                                   "hidden tests are not shown, each check's message is.")
+    p.add_argument("assignment")
+
+    p = sub.add_parser("export", help="grades CSV and class report",
+                       description="Write the grades CSV (nbgrader's columns plus one per "
+                                   "part) and an HTML class report with pass rates and a "
+                                   "score histogram.")
+    p.add_argument("assignment")
+    p.add_argument("--output", type=Path, help="CSV path (default: COURSE/grades-ASSIGNMENT.csv)")
+    p.add_argument("--report-dir", type=Path,
+                   help="report folder (default: COURSE/reports/ASSIGNMENT)")
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; return the exit status."""
+    args = build_parser().parse_args(argv)
+    progress = not args.no_progress and sys.stderr.isatty()
+    try:
+        course = Course(args.course or _default_course())
+        if args.command == "release":
+            from .release import release
+
+            print(f"released {args.assignment}: {release(course, args.assignment, args.output)}")
+        elif args.command == "collect":
+            from .collect import collect
+
+            report = collect(course, args.assignment, args.path, progress=progress)
+            print(report.table())
+            print(f"\n{len(report.accepted)} submission(s) imported, "
+                  f"{len(report.rejected)} file(s) rejected")
+        elif args.command == "grade":
+            return _grade(course, args, progress)
+        elif args.command == "feedback":
+            from .export import feedback
+
+            pages = feedback(course, args.assignment, progress=progress)
+            print(f"{len(pages)} feedback page(s) in {course.root / 'feedback'}")
+        elif args.command == "export":
+            from .export import class_report, export_csv
+
+            print(f"grades: {export_csv(course, args.assignment, args.output)}")
+            print(f"report: {class_report(course, args.assignment, args.report_dir)}")
+    except CourseError as exc:
+        print(f"autograder: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _grade(course, args, progress) -> int:
+    from .grade import Grader, format_table, rows_json, shim_files
+    from .sandbox import SandboxSettings
+
+    jobs = args.jobs or len(os.sched_getaffinity(0))
+    settings = SandboxSettings(shim=shim_files(), preimport=["numpy", "sympy"],
+                               cell_timeout=args.cell_timeout,
+                               notebook_timeout=args.notebook_timeout)
+    grader = Grader(course, args.assignment, settings)
+    rows = grader.run(jobs=jobs, force=args.force, students=args.student, progress=progress)
+    print(format_table(rows))
+    graded = sum(r["result"] == "graded" for r in rows)
+    failed = sum(r["result"] == "failed" for r in rows)
+    skipped = sum(r["result"] == "skipped" for r in rows)
+    print(f"\n{graded} graded, {skipped} already graded, {failed} failed (rerun to retry)")
+    if args.json:
+        args.json.write_text(rows_json(rows), encoding="utf-8")
+    return 1 if failed else 0

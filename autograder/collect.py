@@ -1,0 +1,269 @@
+"""``autograder collect``: import submissions into nbgrader's ``submitted/``, validating all.
+
+Input is a folder laid out ``STUDENT_ID/ASSIGNMENT/*.ipynb`` or a zip of that layout. Every
+problem is reported with its reason and the next file goes on; nothing already collected is
+lost (a replaced submission is moved to ``.autograder/replaced/``).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import os
+import shutil
+import stat
+import uuid
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+from .course import Course, CourseError, grade_id_of, valid_student_id
+from .notebooks import MAX_NOTEBOOK_BYTES, BadNotebook, read_student_notebook
+
+MAX_ENTRIES = 20_000
+MAX_TOTAL_BYTES = 1024**3
+MAX_RATIO = 200
+
+
+@dataclass
+class Report:
+    """What collect did: one row per accepted submission and per rejected file."""
+
+    rows: list = field(default_factory=list)
+
+    def add(self, who, outcome, reason):
+        """Add a row."""
+        self.rows.append({"who": who, "outcome": outcome, "reason": reason})
+
+    @property
+    def accepted(self):
+        """Students whose submission was imported."""
+        return [r["who"] for r in self.rows if r["outcome"] == "accepted"]
+
+    @property
+    def rejected(self):
+        """Rows of rejected files or submissions."""
+        return [r for r in self.rows if r["outcome"] == "rejected"]
+
+    def table(self) -> str:
+        """A readable table of the rows."""
+        width = max([3] + [len(r["who"]) for r in self.rows])
+        lines = [f"{'who':<{width}}  outcome   reason", "-" * (width + 30)]
+        lines += [f"{r['who']:<{width}}  {r['outcome']:<8}  {r['reason']}" for r in self.rows]
+        return "\n".join(lines)
+
+
+def _safe_parts(name: str):
+    """Split an archive member name; None if it could escape the archive's root."""
+    if "\\" in name or name.startswith("/") or "\0" in name:
+        return None
+    parts = PurePosixPath(name).parts
+    if not parts or any(p in ("..", "") for p in parts) or ":" in parts[0]:
+        return None
+    return [p for p in parts if p != "."]
+
+
+def _iter_zip(path: Path, report: Report):
+    """Yield ``(parts, read)`` for each regular file of a zip, refusing bombs and escapes."""
+    try:
+        archive = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise CourseError(f"{path} is not a readable zip file: {exc}") from None
+    with archive:
+        infos = archive.infolist()
+        if len(infos) > MAX_ENTRIES:
+            raise CourseError(f"{path} holds {len(infos)} entries, over the {MAX_ENTRIES} limit")
+        budget = [MAX_TOTAL_BYTES]
+        for info in infos:
+            if info.is_dir():
+                continue
+            parts = _safe_parts(info.filename)
+            if parts is None:
+                report.add(info.filename, "rejected", "path outside the archive's root")
+                continue
+            if stat.S_ISLNK(info.external_attr >> 16):
+                report.add(info.filename, "rejected", "symbolic link in the archive")
+                continue
+            if info.file_size > MAX_NOTEBOOK_BYTES or (
+                info.compress_size and info.file_size / info.compress_size > MAX_RATIO
+                and info.file_size > 1024**2
+            ):
+                report.add(info.filename, "rejected",
+                           f"entry too large or too compressed ({info.file_size} bytes)")
+                continue
+
+            def read(info=info):
+                # The header may lie about sizes: read at most one byte past the limit.
+                with archive.open(info) as handle:
+                    data = handle.read(MAX_NOTEBOOK_BYTES + 1)
+                budget[0] -= len(data)
+                if budget[0] < 0:
+                    raise CourseError("the archive expands beyond the total size limit")
+                return data
+
+            yield parts, read
+
+
+def _iter_folder(path: Path, report: Report):
+    """Yield ``(parts, read)`` for each regular file below ``path`` (links not followed)."""
+    for dirpath, dirnames, filenames in os.walk(path, followlinks=False):
+        dirnames.sort()
+        for name in sorted(filenames):
+            full = Path(dirpath) / name
+            rel = full.relative_to(path).parts
+            if full.is_symlink() or not full.is_file():
+                report.add("/".join(rel), "rejected", "not a regular file (symbolic link?)")
+                continue
+
+            def read(full=full):
+                with open(full, "rb") as handle:
+                    return handle.read(MAX_NOTEBOOK_BYTES + 1)
+
+            yield list(rel), read
+
+
+def collect(course: Course, assignment: str, source, progress: bool = True) -> Report:
+    """Import the submissions of ``assignment`` from a folder or a zip.
+
+    Parameters
+    ----------
+    course : Course
+    assignment : str
+    source : path-like
+        Folder or zip laid out ``STUDENT_ID/ASSIGNMENT/*.ipynb``.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    report : Report
+    """
+    course.check_assignment(assignment)
+    source = Path(source)
+    if not source.exists():
+        raise CourseError(f"{source} does not exist")
+    expected = {}
+    for nb_path in sorted(course.step("source", None, assignment).glob("*.ipynb")):
+        import nbformat
+
+        nb = nbformat.read(nb_path, as_version=4)
+        expected[nb_path.stem] = {grade_id_of(c) for c in nb.cells} - {None}
+    report = Report()
+    entries = (_iter_zip(source, report) if source.is_file()
+               else _iter_folder(source, report))
+    staging_root = course.state / "tmp" / f"collect-{uuid.uuid4().hex}"
+    students = {}
+    try:
+        for parts, read in _progress(entries, progress):
+            where = "/".join(parts)
+            if len(parts) < 3:
+                report.add(where, "rejected", "not in STUDENT_ID/ASSIGNMENT/ layout")
+                continue
+            student, assign, rest = parts[0], parts[1], parts[2:]
+            reason = valid_student_id(student)
+            if reason:
+                report.add(where, "rejected", f"bad student id {student!r}: {reason}")
+                continue
+            if assign != assignment:
+                report.add(where, "ignored", f"not for {assignment}")
+                continue
+            if len(rest) != 1 or not rest[0].endswith(".ipynb"):
+                if rest[-1] != "timestamp.txt":
+                    report.add(where, "ignored", "not a notebook of the assignment's folder")
+                    continue
+            entry = students.setdefault(student, {"notebooks": {}, "timestamp": None})
+            data = read()
+            if rest[-1] == "timestamp.txt":
+                entry["timestamp"] = data[:100]
+                continue
+            try:
+                nb = read_student_notebook(data)
+            except BadNotebook as exc:
+                report.add(where, "rejected", str(exc))
+                continue
+            entry["notebooks"][rest[0][: -len(".ipynb")]] = (where, data, nb)
+        for student in sorted(students):
+            _finish(course, assignment, student, students[student], expected, report,
+                    staging_root)
+        if report.accepted:
+            from .gradebook import GradebookWriter
+
+            writer = GradebookWriter(course)
+            try:
+                for student in report.accepted:
+                    writer.ensure_student(student)  # a student nbgrader does not know yet
+            finally:
+                writer.close()
+    finally:
+        shutil.rmtree(staging_root, ignore_errors=True)
+    _log(course, assignment, report)
+    return report
+
+
+def _finish(course, assignment, student, entry, expected, report, staging_root):
+    """Match names, then move one student's accepted notebooks into submitted/."""
+    found = entry["notebooks"]
+    accepted = {}
+    unknown = []
+    for name, item in found.items():
+        if name in expected:
+            accepted[name] = item
+        else:
+            unknown.append((name, item))
+    missing = [n for n in expected if n not in accepted]
+    for name, (where, data, nb) in unknown:
+        ids = {grade_id_of(c) for c in nb.cells} - {None}
+        if len(missing) == 1 and len(unknown) == 1 and ids & expected[missing[0]]:
+            report.add(where, "renamed", f"taken as {missing[0]}.ipynb (its cells match)")
+            accepted[missing[0]] = (where, data, nb)
+            missing = []
+        else:
+            report.add(where, "rejected", "extra notebook, not part of "
+                       f"{assignment} (expected: {', '.join(n + '.ipynb' for n in expected)})")
+    if not accepted:
+        report.add(student, "rejected", "no usable notebook; nothing imported")
+        return
+    staging = staging_root / student
+    staging.mkdir(parents=True)
+    for name, (_, data, _) in accepted.items():
+        (staging / f"{name}.ipynb").write_bytes(data)
+    stamp = _timestamp(entry["timestamp"])
+    (staging / "timestamp.txt").write_text(stamp + "\n", encoding="utf-8")
+    target = course.step("submitted", student, assignment)
+    if target.exists():
+        keep = (course.state / "replaced" / dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%f")
+                / student)
+        keep.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(target, keep)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    os.replace(staging, target)
+    note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
+    report.add(student, "accepted", note)
+
+
+def _timestamp(raw):
+    from nbgrader.utils import parse_utc
+
+    if raw:
+        try:
+            text = raw.decode("utf-8").strip()
+            parse_utc(text)
+            return text
+        except (UnicodeDecodeError, ValueError, TypeError, OverflowError):
+            pass
+    return dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M:%S.%f UTC")
+
+
+def _log(course, assignment, report):
+    course.state.mkdir(parents=True, exist_ok=True)
+    with open(course.state / f"collect-{assignment}.jsonl", "a", encoding="utf-8") as handle:
+        for row in report.rows:
+            handle.write(json.dumps({"at": dt.datetime.now(dt.UTC).isoformat(), **row}) + "\n")
+
+
+def _progress(iterable, enabled):
+    if not enabled:
+        return iterable
+    from tqdm import tqdm
+
+    return tqdm(iterable, unit="file", desc="collecting", leave=False)

@@ -1,0 +1,186 @@
+"""Writing grades into nbgrader's gradebook, one submission per transaction, with a journal.
+
+Grades go where nbgrader's own ``SaveAutoGrades`` puts them (``Grade.auto_score`` and
+``needs_manual_grade`` per grade cell, ``Comment.auto_comment`` per answer cell), so
+formgrader, ``nbgrader export`` and ``nbgrader generate_feedback`` read them as usual.
+The journal is a table ``autograder_journal`` in the same SQLite file, written in the same
+transaction as the grades: a submission is either graded and journaled, or neither.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import sqlite3
+from pathlib import Path
+
+from nbgrader import api
+from sqlalchemy import text
+
+JOURNAL_DDL = """
+CREATE TABLE IF NOT EXISTS autograder_journal (
+    assignment TEXT NOT NULL,
+    student TEXT NOT NULL,
+    digest TEXT NOT NULL,
+    run_id TEXT NOT NULL,
+    score REAL NOT NULL,
+    max_score REAL NOT NULL,
+    status TEXT NOT NULL,
+    seeds TEXT NOT NULL,
+    graded_at TEXT NOT NULL,
+    PRIMARY KEY (assignment, student)
+)
+"""
+
+
+def backup(db_path: Path, backup_dir: Path, keep: int = 10) -> Path | None:
+    """Copy the gradebook with SQLite's online backup API; keep the newest ``keep`` copies."""
+    if not db_path.exists():
+        return None
+    backup_dir.mkdir(parents=True, exist_ok=True)
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%fZ")
+    target = backup_dir / f"gradebook-{stamp}.db"
+    source = sqlite3.connect(db_path)
+    try:
+        dest = sqlite3.connect(target)
+        try:
+            source.backup(dest)
+        finally:
+            dest.close()
+    finally:
+        source.close()
+    for old in sorted(backup_dir.glob("gradebook-*.db"))[:-keep]:
+        old.unlink()
+    return target
+
+
+def integrity_ok(db_path: Path) -> bool:
+    """Whether ``PRAGMA integrity_check`` passes."""
+    con = sqlite3.connect(db_path)
+    try:
+        return con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    finally:
+        con.close()
+
+
+def course_id_of(course) -> str:
+    """The course id nbgrader_config.py sets, or nbgrader's default."""
+    import re
+
+    config = course.root / "nbgrader_config.py"
+    if config.exists():
+        match = re.search(r"course_id\s*=\s*['\"]([^'\"]+)['\"]", config.read_text("utf-8"))
+        if match:
+            return match.group(1)
+    return "default_course"
+
+
+class GradebookWriter:
+    """The parent process's only handle on the gradebook during a run.
+
+    Parameters
+    ----------
+    course : autograder.course.Course
+    """
+
+    def __init__(self, course):
+        self.course = course
+        self.gb = api.Gradebook(course.db_url, course_id=course_id_of(course))
+        with self.gb.engine.begin() as con:
+            con.execute(text(JOURNAL_DDL))
+
+    def close(self):
+        """Release the database."""
+        self.gb.close()
+
+    def has_assignment(self, assignment: str) -> bool:
+        """Whether generate_assignment has put ``assignment`` into the gradebook."""
+        try:
+            self.gb.find_assignment(assignment)
+        except api.MissingEntry:
+            return False
+        return True
+
+    def journal(self, assignment: str) -> dict:
+        """Student -> (digest, run_id) of the submissions already graded."""
+        rows = self.gb.db.execute(
+            text("SELECT student, digest, run_id FROM autograder_journal WHERE assignment = :a"),
+            {"a": assignment},
+        ).fetchall()
+        self.gb.db.commit()
+        return {student: (digest, run_id) for student, digest, run_id in rows}
+
+    def ensure_student(self, student: str):
+        """Create the student if the gradebook does not know them yet (commits)."""
+        self.gb.update_or_create_student(student)
+
+    def record(self, assignment, student, timestamp, grades, comments, journal):
+        """Store one graded submission and its journal row in one transaction.
+
+        Parameters
+        ----------
+        assignment, student : str
+        timestamp : datetime.datetime or None
+            The submission time (nbgrader's ``timestamp.txt``).
+        grades : dict
+            Notebook name -> {grade_id: auto_score or None (manual)}.
+        comments : dict
+            Notebook name -> {grade_id: auto_comment or None}.
+        journal : dict
+            ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds``.
+        """
+        db = self.gb.db
+        try:
+            student_row = db.query(api.Student).filter(api.Student.id == student).one_or_none()
+            if student_row is None:
+                student_row = api.Student(id=student)
+                db.add(student_row)
+            assignment_row = self.gb.find_assignment(assignment)
+            submission = db.query(api.SubmittedAssignment).filter(
+                api.SubmittedAssignment.assignment_id == assignment_row.id,
+                api.SubmittedAssignment.student_id == student,
+            ).one_or_none()
+            if submission is None:
+                # Mirrors Gradebook.add_submission, without its intermediate commit.
+                submission = api.SubmittedAssignment(assignment=assignment_row,
+                                                     student=student_row)
+                for notebook in assignment_row.notebooks:
+                    nb = api.SubmittedNotebook(notebook=notebook, assignment=submission)
+                    for cell in notebook.grade_cells:
+                        api.Grade(cell_id=cell.id, notebook=nb)
+                    for cell in notebook.solution_cells:
+                        api.Comment(cell_id=cell.id, notebook=nb)
+                    for cell in notebook.task_cells:
+                        api.Comment(cell_id=cell.id, notebook=nb)
+                        api.Grade(cell_id=cell.id, notebook=nb)
+                db.add(submission)
+                db.flush()
+            submission.timestamp = timestamp
+            for nb in submission.notebooks:
+                scores = grades.get(nb.name, {})
+                for grade in nb.grades:
+                    if grade.name not in scores:
+                        continue
+                    grade.auto_score = scores[grade.name]
+                    # As SaveAutoGrades: a manual grade or no auto grade needs a human.
+                    grade.needs_manual_grade = (grade.manual_score is not None
+                                                or grade.auto_score is None)
+                texts = comments.get(nb.name, {})
+                for comment in nb.comments:
+                    if comment.name in texts:
+                        comment.auto_comment = texts[comment.name]
+            db.execute(text(
+                "INSERT OR REPLACE INTO autograder_journal (assignment, student, digest, run_id,"
+                " score, max_score, status, seeds, graded_at) VALUES (:assignment, :student,"
+                " :digest, :run_id, :score, :max_score, :status, :seeds, :graded_at)"
+            ), {
+                "assignment": assignment, "student": student,
+                "digest": journal["digest"], "run_id": journal["run_id"],
+                "score": journal["score"], "max_score": journal["max_score"],
+                "status": journal["status"], "seeds": json.dumps(journal["seeds"]),
+                "graded_at": dt.datetime.now(dt.UTC).isoformat(),
+            })
+            db.commit()
+        except Exception:
+            db.rollback()
+            raise

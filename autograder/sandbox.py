@@ -1,0 +1,302 @@
+"""Trusted side of the sandbox: start jailed kernels, hand them one job each, kill them.
+
+Every submission runs in its own jail (see :mod:`autograder._executor`): a process tree in
+fresh mount, network and pid namespaces whose root file system is a tmpfs showing only the
+Python installation and the virtualenv, read-only. Its kernel runs under an unprivileged
+uid of its own with resource limits. A :class:`SandboxPool` keeps jails booted ahead of
+need, so a submission does not wait for a kernel to start; each jail is used once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import selectors
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+JAIL_MOUNTPOINT = "/tmp/autograder-jail"  # an empty directory each jail mounts its root on
+
+
+class SandboxError(RuntimeError):
+    """The sandbox could not be started or did not answer."""
+
+
+@dataclass
+class Limits:
+    """Resource limits of one kernel (applied with setrlimit in the kernel process)."""
+
+    cpu_seconds: int = 120
+    memory_bytes: int = 2 * 1024**3
+    processes: int = 64
+    file_bytes: int = 16 * 1024**2
+    open_files: int = 256
+
+
+@dataclass
+class SandboxSettings:
+    """What every jail of a grading run shares.
+
+    Parameters
+    ----------
+    shim : dict
+        File name -> text of the kernel's ``coursecheck`` package (emit mode only).
+    cell_timeout, notebook_timeout : float
+        Seconds of wall time per cell and per notebook.
+    output_limit : int
+        Bytes of cell output kept per notebook.
+    preimport : list of str
+        Modules the kernel imports before it is handed a notebook.
+    """
+
+    shim: dict
+    cell_timeout: float = 30.0
+    notebook_timeout: float = 180.0
+    output_limit: int = 1024**2
+    results_limit: int = 4 * 1024**2
+    max_restarts: int = 2
+    preimport: list = field(default_factory=lambda: ["numpy"])
+    limits: Limits = field(default_factory=Limits)
+    startup_timeout: float = 60.0
+    uid_base: int = 61000
+
+
+def sandbox_available():
+    """Return None if jails can be built here, else the reason they cannot."""
+    if os.geteuid() != 0:
+        return "the sandbox needs root (mount and network namespaces, chroot, setuid)"
+    if shutil.which("unshare") is None:
+        return "the sandbox needs util-linux's unshare"
+    return None
+
+
+def _binds():
+    """Directories the jail shows read-only: the system and this Python installation."""
+    paths = ["/usr", "/etc"]
+    for prefix in {sys.base_prefix, sys.prefix, sys.exec_prefix}:
+        paths.append(os.path.realpath(prefix))
+        paths.append(os.path.abspath(prefix))
+    paths.append(os.path.dirname(os.path.realpath(sys.executable)))
+    unique = []
+    for path in paths:
+        if not any(path == p or path.startswith(p.rstrip("/") + "/") for p in unique):
+            unique = [p for p in unique if not p.startswith(path.rstrip("/") + "/")]
+            unique.append(path)
+    return unique
+
+
+class _UidAllocator:
+    """Hands out distinct uids so no two live jails share an RLIMIT_NPROC budget."""
+
+    def __init__(self, base, count):
+        self.free = queue.Queue()
+        for uid in range(base, base + count):
+            self.free.put(uid)
+
+    def take(self):
+        return self.free.get()
+
+    def give(self, uid):
+        self.free.put(uid)
+
+
+class Sandbox:
+    """One jail: boots when created, runs one job, then is gone."""
+
+    def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path):
+        self.settings = settings
+        self.uid = uid
+        self.log_path = log_dir / f"jail-{uid}-{time.monotonic_ns()}.log"
+        os.makedirs(JAIL_MOUNTPOINT, exist_ok=True)
+        here = Path(__file__).parent
+        config = {
+            "mountpoint": JAIL_MOUNTPOINT,
+            "binds": _binds(),
+            "uid": uid,
+            "python": sys.executable,
+            "venv": sys.prefix,
+            "shim": settings.shim,
+            "launcher": (here / "_launcher.py").read_text(encoding="utf-8"),
+            "limits": asdict(settings.limits),
+            "cell_timeout": settings.cell_timeout,
+            "output_limit": settings.output_limit,
+            "results_limit": settings.results_limit,
+            "preimport": settings.preimport,
+            "startup_timeout": settings.startup_timeout,
+        }
+        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
+        env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LANG": "C.UTF-8",
+               "PYTHONDONTWRITEBYTECODE": "1"}
+        self.proc = subprocess.Popen(
+            ["unshare", "--net", "--mount", "--pid", "--fork", "--kill-child", "--",
+             sys.executable, "-m", "autograder._executor"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self._log,
+            start_new_session=True,
+            env=env,
+            cwd="/",
+        )
+        self._buffer = b""
+        self._send(config)
+        self.ready = False
+
+    def _send(self, document):
+        self.proc.stdin.write(json.dumps(document).encode() + b"\n")
+        self.proc.stdin.flush()
+
+    def _read_line(self, timeout, limit=256 * 1024**2):
+        """Read one protocol line, or raise SandboxError after ``timeout`` seconds."""
+        deadline = time.monotonic() + timeout
+        fd = self.proc.stdout.fileno()
+        with selectors.DefaultSelector() as selector:
+            selector.register(fd, selectors.EVENT_READ)
+            while b"\n" not in self._buffer:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise SandboxError("the sandbox did not answer in time")
+                if not selector.select(left):
+                    continue
+                chunk = os.read(fd, 1 << 20)
+                if not chunk:
+                    raise SandboxError(f"the sandbox exited early{self._log_tail()}")
+                self._buffer += chunk
+                if len(self._buffer) > limit:
+                    raise SandboxError("the sandbox sent too much data")
+        line, self._buffer = self._buffer.split(b"\n", 1)
+        document = json.loads(line)
+        if "fatal" in document:
+            raise SandboxError(f"sandbox failure: {document['fatal']}")
+        return document
+
+    def _log_tail(self):
+        try:
+            self._log.flush()
+            text = self.log_path.read_bytes()[-2000:].decode("utf-8", "replace").strip()
+        except OSError:
+            return ""
+        return f": {text.splitlines()[-1]}" if text else ""
+
+    def wait_ready(self):
+        """Block until the kernel is up."""
+        if not self.ready:
+            document = self._read_line(self.settings.startup_timeout + 15)
+            if not document.get("ready"):
+                raise SandboxError(f"unexpected answer from the sandbox: {document!r:.200}")
+            self.ready = True
+
+    def run(self, notebook, cases, test_cells, files=None):
+        """Execute ``notebook`` and return the executor's response.
+
+        Parameters
+        ----------
+        notebook : dict
+            The notebook to execute (already rebuilt from the trusted structure).
+        cases : dict
+            Part id -> list of cases, written to the kernel's cases file.
+        test_cells : list of int
+            Indices of test cells (not replayed after a kernel restart).
+        files : dict, optional
+            Relative path -> base64 data of files to put next to the notebook.
+        """
+        self.wait_ready()
+        settings = self.settings
+        self._send({
+            "notebook": notebook,
+            "cases": cases,
+            "test_cells": test_cells,
+            "files": files or {},
+            "cell_timeout": settings.cell_timeout,
+            "notebook_timeout": settings.notebook_timeout,
+            "max_restarts": settings.max_restarts,
+        })
+        # The executor enforces the notebook limit; this is the backstop if it cannot.
+        slack = settings.notebook_timeout + 30 * (settings.max_restarts + 1) + 30
+        return self._read_line(slack)
+
+    def close(self):
+        """Kill the whole jail (its init dies, so does every process in it)."""
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        for stream in (self.proc.stdin, self.proc.stdout):
+            try:
+                stream.close()
+            except OSError:
+                pass
+        self.proc.wait()
+        self._log.close()
+        try:
+            self.log_path.unlink()
+        except OSError:
+            pass
+
+
+class SandboxPool:
+    """Jails booted ahead of need; :meth:`run` takes one, uses it once and kills it.
+
+    Parameters
+    ----------
+    settings : SandboxSettings
+    warm : int
+        How many jails to keep booting or ready while jobs run.
+    total : int
+        How many jobs will be run in all (no jail is booted beyond that).
+    """
+
+    def __init__(self, settings: SandboxSettings, warm: int, total: int):
+        self.settings = settings
+        self.log_dir = Path(tempfile.mkdtemp(prefix="autograder-logs-"))
+        self.uids = _UidAllocator(settings.uid_base, 2 * warm + 4)
+        self.lock = threading.Lock()
+        self.ready = queue.Queue()
+        self.remaining = total
+        for _ in range(min(warm, total)):
+            self._boot()
+
+    def _boot(self):
+        with self.lock:
+            if self.remaining <= 0:
+                return
+            self.remaining -= 1
+        uid = self.uids.take()
+        try:
+            self.ready.put(Sandbox(self.settings, uid, self.log_dir))
+        except Exception as exc:  # spawning failed: let the job that takes it report it
+            self.uids.give(uid)
+            self.ready.put(exc)
+
+    def run(self, notebook, cases, test_cells, files=None):
+        """Run one job in a pre-booted jail (booting its replacement first)."""
+        sandbox = self.ready.get()
+        self._boot()
+        if isinstance(sandbox, Exception):
+            raise SandboxError(f"could not start a sandbox: {sandbox}")
+        try:
+            return sandbox.run(notebook, cases, test_cells, files)
+        finally:
+            sandbox.close()
+            self.uids.give(sandbox.uid)
+
+    def close(self):
+        """Kill the jails that were booted but not used."""
+        with self.lock:
+            self.remaining = 0
+        while True:
+            try:
+                sandbox = self.ready.get_nowait()
+            except queue.Empty:
+                break
+            if isinstance(sandbox, Sandbox):
+                sandbox.close()
+        shutil.rmtree(self.log_dir, ignore_errors=True)

@@ -1,0 +1,185 @@
+"""Build nbgrader's source notebooks from the reviewable MyST text in ``authoring/``.
+
+``authoring/<assignment>.md`` (jupytext MyST, nbgrader cell metadata in the cell metadata)
+becomes ``source/<assignment>/<assignment>.ipynb``. The output is deterministic (cell ids are
+derived from the position and grade id), so ``--check`` can tell whether the committed
+notebooks are up to date::
+
+    python exercises/build_source.py            # write every source notebook
+    python exercises/build_source.py --check    # exit 1 if a notebook is stale or invalid
+    python exercises/build_source.py ps3_rotations_extrinsics   # just one assignment
+
+Besides converting, it checks what a hidden test cell must satisfy: it contains exactly one
+``check("<part id>", <answer>, points=<points>)`` call, the part id equals the cell's
+``grade_id``, is registered in ``coursecheck.parts.PARTS`` for this assignment, and ``points``
+equals the cell's nbgrader points; every registered part of the assignment has its cell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import re
+import sys
+from pathlib import Path
+
+import jupytext
+import nbformat
+
+HERE = Path(__file__).resolve().parent
+AUTHORING = HERE / "authoring"
+SOURCE = HERE / "source"
+
+HIDDEN = "### BEGIN HIDDEN TESTS"
+REQUIRED_KEYS = {"grade", "grade_id", "locked", "schema_version", "solution"}
+
+
+class AuthoringError(ValueError):
+    """An authoring file that would give a broken or inconsistent assignment."""
+
+
+def _cell_id(index: int, cell) -> str:
+    grade_id = cell.metadata.get("nbgrader", {}).get("grade_id", "")
+    base = re.sub(r"[^A-Za-z0-9_-]", "-", grade_id)[:50]
+    return f"c{index:02d}-{base}" if base else f"c{index:02d}"
+
+
+def check_calls(source: str) -> list[tuple[str, float]]:
+    """Return ``(part_id, points)`` of every ``check(...)`` call in a cell's hidden tests.
+
+    Parameters
+    ----------
+    source : str
+        The cell source.
+
+    Returns
+    -------
+    calls : list of tuple
+        One entry per call, in order.
+    """
+    if HIDDEN not in source:
+        return []
+    hidden = source.split(HIDDEN, 1)[1].split("### END HIDDEN TESTS", 1)[0]
+    calls = []
+    for node in ast.walk(ast.parse(hidden)):
+        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "check":
+            part_id = node.args[0].value if node.args else None
+            points = next((k.value.value for k in node.keywords if k.arg == "points"), None)
+            calls.append((part_id, points))
+    return calls
+
+
+def validate(nb, assignment: str) -> None:
+    """Raise :class:`AuthoringError` if the notebook's nbgrader metadata is inconsistent.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The converted notebook.
+    assignment : str
+        Its assignment id.
+    """
+    sys.path.insert(0, str(HERE))
+    from coursecheck.parts import parts_of
+
+    registered = parts_of(assignment)
+    seen, tested = set(), set()
+    for cell in nb.cells:
+        meta = cell.metadata.get("nbgrader")
+        if meta is None:
+            continue
+        missing = REQUIRED_KEYS - set(meta)
+        if missing:
+            raise AuthoringError(f"{assignment}: cell {meta} lacks {sorted(missing)}")
+        if meta["schema_version"] != 3:
+            raise AuthoringError(f"{assignment}: {meta['grade_id']} is not schema_version 3")
+        if meta["grade_id"] in seen:
+            raise AuthoringError(f"{assignment}: duplicate grade_id {meta['grade_id']}")
+        seen.add(meta["grade_id"])
+        if meta["grade"] and "points" not in meta:
+            raise AuthoringError(f"{assignment}: {meta['grade_id']} has no points")
+        calls = check_calls(cell.source) if cell.cell_type == "code" else []
+        if meta["grade"] and not meta["solution"] and cell.cell_type == "code":
+            if len(calls) != 1:
+                raise AuthoringError(f"{assignment}: test cell {meta['grade_id']} must make "
+                                     f"exactly one check() call, found {len(calls)}")
+            part_id, points = calls[0]
+            if part_id != meta["grade_id"]:
+                raise AuthoringError(f"{assignment}: check({part_id!r}) in the cell whose "
+                                     f"grade_id is {meta['grade_id']!r}")
+            if part_id not in registered:
+                raise AuthoringError(f"{assignment}: part {part_id} is not in PARTS")
+            if points is None or float(points) != float(meta["points"]):
+                raise AuthoringError(f"{assignment}: {part_id} says points={points} but the "
+                                     f"cell has {meta['points']}")
+            if not cell.source.rstrip().endswith("### END HIDDEN TESTS"):
+                raise AuthoringError(f"{assignment}: {part_id}: the hidden tests must end the "
+                                     "cell, so that check() is the cell's last expression")
+            tested.add(part_id)
+        elif calls:
+            raise AuthoringError(f"{assignment}: check() outside a test cell: {calls}")
+    if set(registered) - tested:
+        raise AuthoringError(f"{assignment}: parts without a test cell: "
+                             f"{sorted(set(registered) - tested)}")
+
+
+def build(assignment: str) -> str:
+    """Convert one authoring file and return the notebook's JSON text.
+
+    Parameters
+    ----------
+    assignment : str
+        The assignment id (``authoring/<assignment>.md`` must exist).
+
+    Returns
+    -------
+    text : str
+        The ``.ipynb`` content, as ``nbformat.writes`` formats it.
+    """
+    nb = jupytext.read(AUTHORING / f"{assignment}.md")
+    nb.metadata.pop("jupytext", None)
+    nb.metadata["kernelspec"] = {"display_name": "Python 3", "language": "python",
+                                 "name": "python3"}
+    nb.metadata["language_info"] = {"name": "python"}
+    nb.nbformat, nb.nbformat_minor = 4, 5
+    for i, cell in enumerate(nb.cells):
+        cell["id"] = _cell_id(i, cell)
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+    validate(nb, assignment)
+    nbformat.validate(nb)
+    return nbformat.writes(nb) + "\n"
+
+
+def assignments() -> list[str]:
+    """Return the assignment ids that have an authoring file, sorted."""
+    return sorted(p.stem for p in AUTHORING.glob("*.md"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Build (or with ``--check`` verify) the source notebooks; return the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("assignments", nargs="*", help="default: every authoring/*.md")
+    parser.add_argument("--check", action="store_true",
+                        help="do not write; fail if a notebook is missing or out of date")
+    args = parser.parse_args(argv)
+    stale = []
+    for assignment in args.assignments or assignments():
+        text = build(assignment)
+        target = SOURCE / assignment / f"{assignment}.ipynb"
+        if args.check:
+            if not target.exists() or target.read_text(encoding="utf-8") != text:
+                stale.append(str(target.relative_to(HERE)))
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if not target.exists() or target.read_text(encoding="utf-8") != text:
+            target.write_text(text, encoding="utf-8")
+            print(f"wrote {target.relative_to(HERE)}")
+    if stale:
+        print("out of date (run python exercises/build_source.py):", *stale, sep="\n  ")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

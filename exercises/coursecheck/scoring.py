@@ -1,0 +1,224 @@
+"""Score a part in the trusted process: draw the cases, compute the reference, compare, and
+write feedback that says what was called, what came back, what was expected and, when the
+answer matches a catalogued mistake, which mistake it is.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .kernel import evaluate
+from .parts import PARTS, Part, mistake_description
+from .seeding import rng_for
+
+__all__ = ["PartResult", "cases_for", "expected_for", "score", "format_feedback"]
+
+#: How many failing cases are described in detail.
+MAX_DETAILED = 2
+
+
+@dataclass(frozen=True)
+class PartResult:
+    """The outcome of one part.
+
+    Attributes
+    ----------
+    fraction : float
+        ``passed / total`` (0.0 when there are no cases).
+    passed : int
+        Number of cases passed.
+    total : int
+        Number of cases.
+    messages : list of str
+        Feedback lines, meant to be printed in order.
+    mistakes : list of str
+        Names of the catalogued mistakes the answer matched (empty if none).
+    """
+
+    fraction: float
+    passed: int
+    total: int
+    messages: list = field(default_factory=list)
+    mistakes: list = field(default_factory=list)
+
+
+def _part(part_id: str) -> Part:
+    try:
+        return PARTS[part_id]
+    except KeyError:
+        raise KeyError(f"unknown part id {part_id!r}; known: {', '.join(PARTS)}") from None
+
+
+def cases_for(part_id: str, seed: int) -> list:
+    """Return the hidden cases of a part for a seed, as plain JSON.
+
+    Parameters
+    ----------
+    part_id : str
+        A key of ``coursecheck.parts.PARTS``.
+    seed : int
+        Usually ``coursecheck.seeding.seed_for(student, assignment, part_id)``.
+
+    Returns
+    -------
+    cases : list of dict
+        ``{"args": [...]}`` or ``{"subs": {...}}`` cases, JSON round-tripped so that what the
+        kernel receives from a file is exactly what this function returns.
+    """
+    cases = _part(part_id).make_cases(rng_for(seed))
+    return json.loads(json.dumps(cases, allow_nan=False))
+
+
+def expected_for(part_id: str, cases: list) -> list:
+    """Compute the reference results on the cases (in the trusted process).
+
+    Parameters
+    ----------
+    part_id : str
+        A key of ``coursecheck.parts.PARTS``.
+    cases : list of dict
+        Cases from :func:`cases_for`.
+
+    Returns
+    -------
+    results : list of dict
+        ``{"value": ...}`` entries as :func:`coursecheck.kernel.evaluate` returns them.
+
+    Raises
+    ------
+    RuntimeError
+        If the reference itself fails on a case (a bug in the part, never the student's fault).
+    """
+    expected = evaluate(_part(part_id).reference, cases)
+    for i, res in enumerate(expected):
+        if "error" in res:
+            raise RuntimeError(f"reference of {part_id} failed on case {i}: {res['error']}")
+    return expected
+
+
+def _fmt(value, limit: int = 160) -> str:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        text = f"{float(arr):.6g}"
+    else:
+        text = np.array2string(arr, precision=4, suppress_small=True, threshold=24,
+                               edgeitems=2, max_line_width=10_000, separator=", ")
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _describe_call(part: Part, case: dict) -> str:
+    if "subs" in case:
+        subs = ", ".join(f"{k}={v:.4g}" for k, v in list(case["subs"].items())[:8])
+        more = ", ..." if len(case["subs"]) > 8 else ""
+        return f"{part.call} at {subs}{more}"
+    names = part.arg_names or tuple(f"arg{i}" for i in range(len(case["args"])))
+    args = ", ".join(f"{n}={_fmt(a, 90)}" for n, a in zip(names, case["args"], strict=False))
+    if part.call.startswith("lambda"):
+        return f"({part.call})({args})"
+    return f"{part.call}({args})"
+
+
+def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
+    names = []
+    for name, wrong in part.mistakes.items():
+        (res,) = evaluate(wrong, [case])
+        if "value" not in res or part.compare(res["value"], expected):
+            continue  # the mistake makes no difference on this case
+        if part.compare(got, res["value"]):
+            names.append(name)
+    return names
+
+
+def score(part_id: str, seed: int, results: list) -> PartResult:
+    """Score the kernel's results for one part against the reference library.
+
+    Parameters
+    ----------
+    part_id : str
+        A key of ``coursecheck.parts.PARTS``.
+    seed : int
+        The seed the cases were drawn with (see :func:`cases_for`).
+    results : list of dict
+        What :func:`coursecheck.kernel.evaluate` returned on ``cases_for(part_id, seed)``,
+        possibly read back from the emit file. Missing, extra or malformed entries count as
+        failed cases.
+
+    Returns
+    -------
+    result : PartResult
+        Fraction and counts of cases passed, and feedback messages naming any catalogued
+        mistake the answer matches.
+
+    Examples
+    --------
+    >>> from coursecheck.kernel import evaluate
+    >>> seed = 1234
+    >>> cases = cases_for("ps1_to_homogeneous", seed)
+    >>> good = evaluate(lambda X: 3 * np.hstack([X, np.ones((len(X), 1))]), cases)
+    >>> score("ps1_to_homogeneous", seed, good).fraction
+    1.0
+    """
+    part = _part(part_id)
+    cases = cases_for(part_id, seed)
+    expected = expected_for(part_id, cases)
+    if not isinstance(results, list):
+        results = []
+    passed = 0
+    details, found = [], []
+    for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
+        res = results[i] if i < len(results) else {"error": "no result for this case"}
+        ok = False
+        if isinstance(res, dict) and "value" in res:
+            try:
+                ok = part.compare(res["value"], exp["value"])
+            except (TypeError, ValueError):
+                ok = False
+        if ok:
+            passed += 1
+            continue
+        if len(details) >= MAX_DETAILED:
+            continue
+        call = _describe_call(part, case)
+        if isinstance(res, dict) and "value" in res:
+            text = (f"{call} returned {_fmt(res['value'])}; expected {_fmt(exp['value'])} "
+                    f"(compared {part.compare.describe}).")
+            for name in _matching_mistakes(part, case, res["value"], exp["value"]):
+                if name not in found:
+                    found.append(name)
+        else:
+            error = res.get("error", "no result") if isinstance(res, dict) else "bad result"
+            text = f"{call} failed: {error}. Expected {_fmt(exp['value'])}."
+        details.append(text)
+    total = len(cases)
+    messages = [f"{part_id}: {passed} of {total} hidden test cases passed."]
+    messages += details
+    for name in found:
+        text = mistake_description(name).rstrip(".")
+        messages.append(f"This matches a classic mistake ({name}): {text}.")
+    return PartResult(fraction=passed / total if total else 0.0, passed=passed, total=total,
+                      messages=messages, mistakes=found)
+
+
+def format_feedback(result: PartResult, points: float | None = None) -> str:
+    """Join a result's messages into the text printed under a test cell.
+
+    Parameters
+    ----------
+    result : PartResult
+        From :func:`score`.
+    points : float, optional
+        The cell's points; when given, the points earned are appended.
+
+    Returns
+    -------
+    text : str
+        Feedback lines separated by newlines.
+    """
+    lines = list(result.messages)
+    if points is not None:
+        lines.append(f"Points: {round(points * result.fraction, 4):g} of {points:g}.")
+    return "\n".join(lines)

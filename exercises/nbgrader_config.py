@@ -1,0 +1,22 @@
+"""nbgrader configuration of the course's exercises (run nbgrader from this folder)."""
+
+import os
+
+c = get_config()  # noqa: F821 - provided by traitlets when it loads this file
+
+_here = os.path.dirname(os.path.abspath(__file__))
+
+c.CourseDirectory.course_id = "projective-camera"
+c.CourseDirectory.root = _here
+c.CourseDirectory.db_url = "sqlite:///" + os.path.join(_here, "gradebook.db")
+c.CourseDirectory.ignore = [".ipynb_checkpoints", "*.pyc", "__pycache__", "feedback"]
+
+# Students need not be registered beforehand: autograde --create adds them.
+c.Autograde.create_student = True
+c.GenerateAssignment.create_assignment = True
+
+# Generous timeouts: a test cell draws hidden cases and scores them with the reference library.
+c.ExecutePreprocessor.timeout = 120
+c.ExecutePreprocessor.startup_timeout = 120
+c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
+c.ClearSolutions.text_stub = "YOUR ANSWER HERE"

@@ -1,0 +1,75 @@
+"""Every symbolic identity of the two notes holds; every erratum's printed form fails."""
+
+import sympy as sp
+import pytest
+
+from projective_camera import derivations as d
+
+IDENTITIES = d.all_identities()
+ERRATA = d.errata()
+
+
+def test_names_are_unique():
+    names = [ident.name for ident in IDENTITIES]
+    assert len(names) == len(set(names))
+
+
+def test_enough_identities():
+    # about fifty displayed equations in the two notes, several identities each
+    assert len(IDENTITIES) >= 50
+
+
+@pytest.mark.parametrize("ident", IDENTITIES, ids=lambda i: i.name)
+def test_identity_holds(ident):
+    assert ident.holds(), ident.latex()
+
+
+@pytest.mark.parametrize("ident", IDENTITIES, ids=lambda i: i.name)
+def test_identity_renders(ident):
+    text = ident.latex()
+    assert ("=" in text) or (r"\sim" in text)
+    assert ident.note.startswith(("Note 1", "Note 2"))
+
+
+@pytest.mark.parametrize("err", ERRATA, ids=lambda err: err.name)
+def test_erratum_correction_holds(err):
+    assert err.right.holds(), err.right.latex()
+
+
+@pytest.mark.parametrize(
+    "err", [err for err in ERRATA if err.wrong is not None], ids=lambda err: err.name
+)
+def test_erratum_as_printed_fails(err):
+    assert not err.wrong.holds(), err.wrong.latex()
+
+
+def test_both_notes_covered():
+    notes = {ident.note.split(",")[0] for ident in IDENTITIES}
+    assert notes == {"Note 1", "Note 2"}
+
+
+def test_projective_equality_rejects_zero_and_shape():
+    assert not d.projectively_equal(d.vector(0, 0, 0), d.vector(0, 0, 0))
+    assert not d.projectively_equal(d.vector(1, 2, 3), d.vector(1, 2, 3, 1))
+    assert d.projectively_equal(d.vector(1, 2, 3), d.vector(-2, -4, -6))
+
+
+def test_e_rejects_point_at_infinity():
+    with pytest.raises(ValueError, match="infinity"):
+        d.e(d.vector("a", "b", 0))
+
+
+def test_holds_rejects_unknown_relation():
+    with pytest.raises(ValueError, match="relation"):
+        d.Identity("bad", sp.Integer(1), sp.Integer(1), "Note 1", relation="<").holds()
+
+
+def test_show_returns_math():
+    math = d.show(*d.translation_3d())
+    assert r"\begin{bmatrix}" in math.data
+
+
+def test_show_raises_on_false_identity():
+    bad = d.Identity("bad", sp.Integer(1), sp.Integer(2), "Note 1")
+    with pytest.raises(AssertionError, match="bad"):
+        d.show(bad)
