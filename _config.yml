@@ -10,6 +10,11 @@ exclude_patterns:
   - .venv
   - .git
   - .ci
+  - .pytest_cache
+  - .ruff_cache
+  - .hypothesis
+  - "**/.pytest_cache"
+  - "**/.ipynb_checkpoints"
   - _build
   - lib
   - tests
@@ -119,3 +124,5 @@ sphinx:
     suppress_warnings: []
     myst_heading_anchors: 3
     nb_execution_show_tb: true
+    # Markdown produced by code cells (the errata appendix) is parsed as MyST, with math
+    nb_render_markdown_format: myst

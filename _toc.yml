@@ -1,4 +1,26 @@
+# Table of contents; only these files are built (only_build_toc_files: true).
 format: jb-book
 root: book/intro
-chapters:
-  - file: book/homogeneous_coordinates
+parts:
+  - caption: Homogeneous coordinates
+    numbered: true
+    chapters:
+      - file: book/homogeneous_coordinates
+      - file: book/transformations
+      - file: book/points_at_infinity
+  - caption: The camera
+    numbered: true
+    chapters:
+      - file: book/rotations
+      - file: book/extrinsics
+      - file: book/projection_matrix
+      - file: book/intrinsics
+      - file: book/finite_camera
+  - caption: Two cameras and the canonical camera
+    numbered: true
+    chapters:
+      - file: book/two_cameras
+      - file: book/canonical_camera
+  - caption: Appendix
+    chapters:
+      - file: book/errata

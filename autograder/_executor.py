@@ -381,7 +381,7 @@ class Runner:
                 status = "died"
             except Exception as exc:  # the client itself failed: treat as a dead kernel
                 status = "died"
-                events.append(f"cell {index}: executor error {type(exc).__name__}")
+                events.append(f"cell {index}: executor error {type(exc).__name__}: {exc}"[:300])
             for line in tail.read():
                 results.append([index, line])
             if client.timed_out:

@@ -167,13 +167,12 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
             if assign != assignment:
                 report.add(where, "ignored", f"not for {assignment}")
                 continue
-            if len(rest) != 1 or not rest[0].endswith(".ipynb"):
-                if rest[-1] != "timestamp.txt":
-                    report.add(where, "ignored", "not a notebook of the assignment's folder")
-                    continue
             entry = students.setdefault(student, {"notebooks": {}, "timestamp": None})
+            if len(rest) != 1 or not (rest[0].endswith(".ipynb") or rest[0] == "timestamp.txt"):
+                report.add(where, "ignored", "not a notebook of the assignment's folder")
+                continue
             data = read()
-            if rest[-1] == "timestamp.txt":
+            if rest[0] == "timestamp.txt":
                 entry["timestamp"] = data[:100]
                 continue
             try:

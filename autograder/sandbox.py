@@ -14,6 +14,7 @@ import os
 import queue
 import selectors
 import shutil
+import shlex
 import signal
 import subprocess
 import sys
@@ -67,6 +68,70 @@ class SandboxSettings:
     limits: Limits = field(default_factory=Limits)
     startup_timeout: float = 60.0
     uid_base: int = 61000
+
+
+CGROUP_ROOT = Path("/sys/fs/cgroup")
+
+
+class _Cgroup:
+    """Best-effort cgroup (v1 or v2) of one jail: one CPU, a pids and a memory cap.
+
+    setrlimit already bounds each process; the cgroup bounds the jail as a whole, so a fork
+    bomb cannot take the CPU other submissions are graded with. Where cgroups cannot be
+    written the jail runs without one.
+    """
+
+    def __init__(self, name, limits: "Limits"):
+        self.paths = []
+        self.name = name
+        values = {
+            "cpu": {"cpu.cfs_period_us": "100000", "cpu.cfs_quota_us": "100000"},
+            "pids": {"pids.max": str(limits.processes * 2)},
+            "memory": {"memory.limit_in_bytes": str(int(limits.memory_bytes * 1.5))},
+        }
+        if (CGROUP_ROOT / "cgroup.controllers").exists():  # cgroup v2: one hierarchy
+            values = {"": {"cpu.max": "100000 100000", "pids.max": str(limits.processes * 2),
+                           "memory.max": str(int(limits.memory_bytes * 1.5))}}
+        for controller, settings in values.items():
+            path = CGROUP_ROOT / controller / name if controller else CGROUP_ROOT / name
+            try:
+                path.mkdir()
+            except OSError:
+                continue
+            self.paths.append(path)
+            for key, value in settings.items():
+                try:
+                    (path / key).write_text(value)
+                except OSError:
+                    pass
+
+    def enter_command(self):
+        """Shell words that move the shell itself into the cgroups before it execs."""
+        return "".join(f"echo $$ > {p}/cgroup.procs 2>/dev/null; " for p in self.paths)
+
+    def remove(self):
+        """Remove the (by now empty) cgroups."""
+        for path in self.paths:
+            for _ in range(50):
+                try:
+                    path.rmdir()
+                    break
+                except FileNotFoundError:
+                    break
+                except OSError:
+                    time.sleep(0.05)
+
+
+def remove_stale_cgroups():
+    """Remove cgroups left by runs that were killed (their jails are gone, they are empty)."""
+    for parent in [CGROUP_ROOT / c for c in ("cpu", "pids", "memory")] + [CGROUP_ROOT]:
+        for path in parent.glob("autograder-*") if parent.is_dir() else []:
+            pid = path.name.split("-")[1]
+            if pid.isdigit() and not Path(f"/proc/{pid}").exists():
+                try:
+                    path.rmdir()
+                except OSError:
+                    pass
 
 
 def sandbox_available():
@@ -135,9 +200,13 @@ class Sandbox:
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
         env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LANG": "C.UTF-8",
                "PYTHONDONTWRITEBYTECODE": "1"}
+        self.cgroup = _Cgroup(f"autograder-{os.getpid()}-{uid}-{time.monotonic_ns()}",
+                              settings.limits)
+        command = shlex.join(["unshare", "--net", "--mount", "--pid", "--fork",
+                              "--kill-child", "--", sys.executable, "-m",
+                              "autograder._executor"])
         self.proc = subprocess.Popen(
-            ["unshare", "--net", "--mount", "--pid", "--fork", "--kill-child", "--",
-             sys.executable, "-m", "autograder._executor"],
+            ["/bin/sh", "-c", self.cgroup.enter_command() + "exec " + command],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=self._log,
@@ -235,6 +304,7 @@ class Sandbox:
             except OSError:
                 pass
         self.proc.wait()
+        self.cgroup.remove()
         self._log.close()
         try:
             self.log_path.unlink()
@@ -261,6 +331,7 @@ class SandboxPool:
         self.lock = threading.Lock()
         self.ready = queue.Queue()
         self.remaining = total
+        remove_stale_cgroups()
         for _ in range(min(warm, total)):
             self._boot()
 

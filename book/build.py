@@ -76,9 +76,6 @@ def main(argv: list[str] | None = None) -> int:
     result = subprocess.run(cmd, cwd=ROOT)
     print(f"build.py: jupyter-book finished in {time.perf_counter() - start:.1f} s "
           f"with exit code {result.returncode}", flush=True)
-    if result.returncode != 0:
-        # a failed build must not be mistaken for an up-to-date one next time
-        HASH_FILE.unlink(missing_ok=True)
     return result.returncode
 
 

@@ -6,9 +6,11 @@ from projective_camera import (
     calibration_from_focal_pixels,
     camera_center,
     camera_center_homogeneous,
+    canonical_image_coordinates,
     canonical_projection,
     decompose_projection,
     focal_matrix,
+    pixels_from_canonical,
     point_depth,
     project,
     project_homogeneous,
@@ -348,3 +350,43 @@ def test_centre_and_decomposition_input_errors():
         decompose_projection(np.full((3, 4), np.inf))
     with pytest.raises(ValueError, match="P must have a real numeric dtype"):
         decompose_projection(np.ones((3, 4), dtype=complex))
+
+
+# --- canonical image coordinates -----------------------------------------------------------
+
+
+@SETTINGS
+@given(cameras(), st.data())
+def test_canonical_coordinates_are_the_canonical_projection_of_camera_points(cam, data):
+    K, R, C = cam
+    X = data.draw(points_in_front(R, C))
+    pixels = project(projection_matrix(K, R, C), X)
+    x = canonical_image_coordinates(K, pixels)
+    # Second note: x ~ Pi X' with X' the camera-frame point, i.e. (X_1 / X_3, X_2 / X_3).
+    np.testing.assert_allclose(x, project(canonical_projection(), _camera_frame(R, C, X)),
+                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(pixels_from_canonical(K, x), pixels, rtol=1e-9)
+
+
+def test_canonical_coordinates_by_hand():
+    K = np.array([[100.0, 5.0, 50.0], [0.0, 200.0, 40.0], [0.0, 0.0, 1.0]])
+    # x_2 = (60 - 40) / 200 = 0.1, x_1 = (70 - 50 - 5 * 0.1) / 100 = 0.195.
+    np.testing.assert_allclose(canonical_image_coordinates(K, [70.0, 60.0]), [0.195, 0.1])
+    # Homogeneous input comes back homogeneous and not rescaled: K^-1 (140, 120, 2).
+    np.testing.assert_allclose(
+        canonical_image_coordinates(K, [140.0, 120.0, 2.0]), [0.39, 0.2, 2.0], rtol=1e-15
+    )
+    np.testing.assert_allclose(pixels_from_canonical(K, [[0.195, 0.1, 1.0]]), [[70, 60, 1]])
+
+
+def test_canonical_coordinates_errors():
+    K = np.diag([100.0, 100.0, 1.0])
+    expected = r"pixels must have shape \(N, 2\) or \(N, 3\), got \(4, 4\)"
+    with pytest.raises(ValueError, match=expected):
+        canonical_image_coordinates(K, np.ones((4, 4)))
+    with pytest.raises(ValueError, match="all-zero vector"):
+        canonical_image_coordinates(K, [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="K must be upper triangular"):
+        pixels_from_canonical(np.ones((3, 3)), [0.0, 0.0])
+    with pytest.raises(ValueError, match=r"x must be finite, got NaN or inf in rows \[1\]"):
+        pixels_from_canonical(K, [[0.0, 0.0], [np.nan, 0.0]])

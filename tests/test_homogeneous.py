@@ -119,6 +119,12 @@ def test_overflow_when_w_is_tiny_is_reported():
         normalize_homogeneous([[1e300, 1.0, 1e-300]])
 
 
+def test_huge_finite_values_are_not_mistaken_for_inf():
+    # Their sum overflows, which must not count as a non-finite input.
+    x = np.array([[1e308, 1e308], [-1e308, 1e308]])
+    np.testing.assert_array_equal(from_homogeneous(to_homogeneous(x)), x)
+
+
 def test_subnormal_entries_still_compare_by_direction():
     tiny = 5e-324 * np.array([1.0, 2.0, 1.0])
     assert projectively_equal(tiny, [1.0, 2.0, 1.0]) is True
@@ -174,7 +180,12 @@ def test_projectively_equal_nan():
 
 @settings(deadline=None, max_examples=50)
 @given(
-    arrays(np.float64, (5, 4), elements=st.floats(-10, 10, allow_subnormal=False)),
+    # Magnitudes of 1e-3 or more (or exact zeros): a tiny w would legitimately overflow.
+    arrays(
+        np.float64,
+        (5, 4),
+        elements=st.one_of(st.just(0.0), st.floats(1e-3, 10.0), st.floats(-10.0, -1e-3)),
+    ),
     nonzero_scales,
 )
 def test_normalize_homogeneous_is_projectively_equal_and_canonical(x, alpha):

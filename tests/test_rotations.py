@@ -75,7 +75,8 @@ def test_rotation_from_non_orthonormal_axes():
 def test_check_rotation_names_the_defect():
     with pytest.raises(ValueError, match=r"R is a reflection \(det R = -1\), not a rotation"):
         check_rotation(np.diag([1.0, -1.0, 1.0]))
-    with pytest.raises(ValueError, match=r"R is not orthonormal \(max \|R\^T R - I\| = 3\.0e\+00\)"):
+    not_orthonormal = r"R is not orthonormal \(max \|R\^T R - I\| = 3\.0e\+00\)"
+    with pytest.raises(ValueError, match=not_orthonormal):
         check_rotation(2 * np.eye(3))
     stack = np.stack([np.eye(3), np.diag([-1.0, 1.0, 1.0]), rotation_z(1.0)])
     with pytest.raises(ValueError, match=r"reflection \(det R = -1\) in matrices \[1\]"):

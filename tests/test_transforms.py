@@ -98,12 +98,21 @@ def test_projective_matrix_divides_euclidean_output():
         apply_transform(M, [[1.0, 4.0], [-1.0, 0.0]])
 
 
+def test_singular_matrix_mapping_to_the_zero_vector_is_refused():
+    M = np.diag([1.0, 1.0, 0.0])  # projects onto the line at infinity, kills (0, 0, 1)
+    np.testing.assert_array_equal(apply_transform(M, [[1.0, 2.0, 5.0]]), [[1.0, 2.0, 0.0]])
+    with pytest.raises(ValueError, match=r"maps points to the all-zero vector in rows \[1\]"):
+        apply_transform(M, [[1.0, 2.0, 5.0], [0.0, 0.0, 3.0]])
+
+
 def test_wrong_shapes():
     with pytest.raises(ValueError, match=r"t must have shape \(2,\) or \(3,\), got \(4,\)"):
         translation_matrix([1, 2, 3, 4])
-    with pytest.raises(ValueError, match=r"points must have shape \(N, 3\) or \(N, 4\), got \(5, 2\)"):
+    expected = r"points must have shape \(N, 3\) or \(N, 4\), got \(5, 2\)"
+    with pytest.raises(ValueError, match=expected):
         apply_transform(np.eye(4), np.ones((5, 2)))
-    with pytest.raises(ValueError, match=r"M must have shape \(n, n\) or \(\.\.\., n, n\), got \(3, 4\)"):
+    expected = r"M must have shape \(n, n\) or \(\.\.\., n, n\), got \(3, 4\)"
+    with pytest.raises(ValueError, match=expected):
         apply_transform(np.ones((3, 4)), np.ones(3))
     with pytest.raises(ValueError, match="same size"):
         compose(np.eye(3), np.eye(4))

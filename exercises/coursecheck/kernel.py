@@ -143,6 +143,8 @@ def _sympy_scalar(expr, where: str) -> float:
     if left:
         raise Rejected(f"{where}: the expression still contains the symbol(s) {', '.join(left)}")
     num = expr.evalf(30)
+    if num.is_finite is False or num is sympy.nan:
+        raise Rejected(f"{where}: the expression is not finite ({num})")
     try:
         value = float(num)
     except TypeError:

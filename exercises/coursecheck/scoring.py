@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .kernel import evaluate
+from .kernel import Rejected, evaluate, to_floats
 from .parts import PARTS, Part, mistake_description
 from .seeding import rng_for
 
@@ -133,6 +133,19 @@ def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
     return names
 
 
+def _clean(res) -> dict:
+    """A result entry from an untrusted kernel, reduced to finite floats or an error text."""
+    if not isinstance(res, dict):
+        return {"error": "malformed result"}
+    if "value" in res:
+        try:
+            return {"value": to_floats(res["value"])}
+        except (Rejected, TypeError, ValueError, RecursionError):
+            return {"error": "malformed result (not finite numbers)"}
+    error = res.get("error")
+    return {"error": str(error)[:300] if error is not None else "no result"}
+
+
 def score(part_id: str, seed: int, results: list) -> PartResult:
     """Score the kernel's results for one part against the reference library.
 
@@ -170,9 +183,9 @@ def score(part_id: str, seed: int, results: list) -> PartResult:
     passed = 0
     details, found = [], []
     for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
-        res = results[i] if i < len(results) else {"error": "no result for this case"}
+        res = _clean(results[i] if i < len(results) else {"error": "no result for this case"})
         ok = False
-        if isinstance(res, dict) and "value" in res:
+        if "value" in res:
             try:
                 ok = part.compare(res["value"], exp["value"])
             except (TypeError, ValueError):
@@ -183,14 +196,14 @@ def score(part_id: str, seed: int, results: list) -> PartResult:
         if len(details) >= MAX_DETAILED:
             continue
         call = _describe_call(part, case)
-        if isinstance(res, dict) and "value" in res:
+        if "value" in res:
             text = (f"{call} returned {_fmt(res['value'])}; expected {_fmt(exp['value'])} "
                     f"(compared {part.compare.describe}).")
             for name in _matching_mistakes(part, case, res["value"], exp["value"]):
                 if name not in found:
                     found.append(name)
         else:
-            error = res.get("error", "no result") if isinstance(res, dict) else "bad result"
+            error = res["error"]
             text = f"{call} failed: {error}. Expected {_fmt(exp['value'])}."
         details.append(text)
     total = len(cases)

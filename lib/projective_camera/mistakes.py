@@ -59,7 +59,7 @@ def no_perspective_divide(P, X, on_principal_plane="raise"):
     return camera.project_homogeneous(P, X)[..., :2]
 
 
-def plus_RC(R, C):  # noqa: N802 -- named after the formula it gets wrong
+def plus_RC(R, C):
     """Wrong ``world_to_camera``: ``[R +RC; 0 1]``."""
     r, c = np.asarray(R, dtype=float), np.asarray(C, dtype=float)
     out = np.eye(4)
@@ -76,7 +76,7 @@ def translate_then_rotate_wrong_order(R, C):
     return out
 
 
-def R_instead_of_R_transpose(G):  # noqa: N802 -- the catalogue key names R
+def R_instead_of_R_transpose(G):
     """Wrong ``invert_rigid_transform``: ``[R -R d; 0 1]`` instead of ``[R^T -R^T d; 0 1]``."""
     g = np.asarray(G, dtype=float)
     out = np.eye(4)
@@ -116,13 +116,13 @@ def forgot_pixel_scaling(f, m_x, m_y, p_x, p_y, s=0.0):
     return np.array([[f, s, p_x], [0.0, f, p_y], [0.0, 0.0, 1.0]], dtype=float)
 
 
-def minus_C_not_rotated(K, R, C):  # noqa: N802 -- C is the notes' symbol
+def minus_C_not_rotated(K, R, C):
     """Wrong ``projection_matrix``: ``K [R | -C]`` instead of ``K [R | -RC]``."""
     k, r, c = (np.asarray(a, dtype=float) for a in (K, R, C))
     return k @ np.hstack([r, -c[:, None]])
 
 
-def K_instead_of_K_inverse(K, pixels):  # noqa: N802 -- K is the notes' symbol
+def K_instead_of_K_inverse(K, pixels):
     """Wrong ``canonical_image_coordinates``: multiplies by K instead of K^{-1}."""
     return canonical.pixels_from_canonical(K, pixels)
 

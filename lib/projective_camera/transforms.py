@@ -351,7 +351,15 @@ def apply_transform(M, points):
     x = as_points(points, "points", dims=(n, n + 1))
     if x.shape[-1] == n + 1:
         _check_not_zero(x, "points")
-        return x @ m.T
+        out = x @ m.T
+        zero = ~np.any(out != 0, axis=-1)
+        if np.any(zero):
+            # Only a singular M can do this; the zero vector is no homogeneous point.
+            raise ValueError(
+                f"M maps points to the all-zero vector{where_rows(zero)}, which is not a valid "
+                "vector of homogeneous coordinates"
+            )
+        return out
     out = x @ m[:n, :n].T + m[:n, n]
     bottom = m[n]
     if np.array_equal(bottom, np.eye(n + 1)[n]):

@@ -1,0 +1,433 @@
+"""Unit tests of coursecheck: strict evaluation, seeding, scoring up to scale, mistake naming,
+stock and emit modes of check."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import coursecheck
+import numpy as np
+import pytest
+import sympy as sp
+from coursecheck import kernel, parts, scoring, seeding
+from coursecheck.parts import PARTS
+from projective_camera.mistakes import MISTAKES
+
+ROOT = Path(__file__).resolve().parents[1]
+COURSECHECK = ROOT / "exercises" / "coursecheck"
+
+# --------------------------------------------------------------------------------------------
+# kernel.evaluate: strict conversion
+# --------------------------------------------------------------------------------------------
+
+
+class LyingArray:
+    """Claims to be an array of the right numbers, but is not one."""
+
+    def __init__(self, value):
+        self.value = value
+        self.calls = 0
+
+    def __array__(self, dtype=None, copy=None):
+        self.calls += 1
+        return np.asarray(self.value, dtype=dtype)
+
+    def __len__(self):
+        return len(self.value)
+
+
+class FloatSubclass(float):
+    def __float__(self):
+        return 42.0
+
+
+def _one(answer, case=None):
+    (res,) = kernel.evaluate(answer, [case or {"args": [[1.0, 2.0]]}])
+    return res
+
+
+@pytest.mark.parametrize("value, expected", [
+    (np.array([1, 2]), [1.0, 2.0]),
+    ([1, 2.5], [1.0, 2.5]),
+    ((np.float32(1.5), 2), [1.5, 2.0]),
+    (np.array([True, False]), [1.0, 0.0]),
+    (3, 3.0),
+    (np.int64(7), 7.0),
+    (np.matrix([[1.0, 2.0]]), [[1.0, 2.0]]),
+])
+def test_evaluate_accepts_numbers(value, expected):
+    assert _one(lambda x: value) == {"value": expected}
+
+
+@pytest.mark.parametrize("value, words", [
+    (LyingArray([1.0, 2.0]), "type"),
+    (np.array([1.0, "a"], dtype=object), "dtype object"),
+    (np.array([sp.Symbol("x"), 1], dtype=object), "dtype object"),
+    (np.array([1 + 2j]), "complex"),
+    ("1, 2", "string"),
+    (b"12", "string"),
+    (None, "None"),
+    (np.array([1.0, np.nan]), "nan"),
+    (np.array([np.inf]), "nan or inf"),
+    ([[1.0, 2.0], [3.0]], "ragged"),
+    (sp.Matrix([1, 2]), "sympy"),
+    (np.array(["1.0"]), "dtype <U3"),
+    ({"a": 1}, "dict"),
+    (np.ma.masked_array([1.0, 2.0], mask=[0, 1]), "masked"),
+    (np.zeros(kernel.MAX_ENTRIES + 1), "more than"),
+])
+def test_evaluate_rejects_non_numbers(value, words):
+    res = _one(lambda x: value)
+    assert "error" in res and "value" not in res
+    assert words in res["error"]
+
+
+def test_lying_array_is_never_asked():
+    lie = LyingArray([1.0, 2.0])
+    _one(lambda x: lie)
+    assert lie.calls == 0
+
+
+def test_float_subclass_is_not_trusted():
+    assert "error" in _one(lambda x: FloatSubclass(1.0))
+
+
+def test_exceptions_in_the_students_function_become_errors():
+    def boom(x):
+        raise ValueError("I give up")
+
+    def exits(x):
+        raise SystemExit(3)
+
+    def recurse(x):
+        return recurse(x)
+
+    assert _one(boom) == {"error": "ValueError: I give up"}
+    assert _one(exits)["error"].startswith("SystemExit")
+    assert "RecursionError" in _one(recurse)["error"]
+    assert "expected a function" in _one(np.eye(3))["error"]
+
+
+def test_arguments_are_float_arrays_and_fresh_per_case():
+    seen = []
+
+    def spy(x):
+        seen.append(x)
+        x[0] = 99.0  # mutating the input must not leak into the next case
+        return x
+
+    cases = [{"args": [[1, 2]]}, {"args": [[1, 2]]}]
+    out = kernel.evaluate(spy, cases)
+    assert all(isinstance(a, np.ndarray) and a.dtype == float for a in seen)
+    assert cases == [{"args": [[1, 2]]}, {"args": [[1, 2]]}]
+    assert out[1]["value"] == [99.0, 2.0]
+
+
+def test_no_stderr_and_no_warnings_escape(capfd):
+    def noisy(x):
+        import warnings
+        print("to stderr", file=sys.stderr)
+        warnings.warn("careful", stacklevel=1)
+        return np.array([1.0]) / 0.0
+
+    res = _one(noisy)
+    out, err = capfd.readouterr()
+    assert err == ""
+    assert "nan or inf" in res["error"]
+
+
+def test_sympy_expressions_are_substituted_by_name():
+    x_pos = sp.Symbol("x", positive=True)  # other assumptions than the grader's symbol
+    y = sp.Symbol("y")
+    assert _one(x_pos**2 + y, {"subs": {"x": 3.0, "y": 1.0}}) == {"value": 10.0}
+    assert _one(sp.Matrix([x_pos, 2 * y]), {"subs": {"x": 1.0, "y": 2.0}}) == {
+        "value": [1.0, 4.0]}
+    assert _one(sp.Matrix([[x_pos, 1], [0, y]]), {"subs": {"x": 1.0, "y": 2.0}}) == {
+        "value": [[1.0, 1.0], [0.0, 2.0]]}
+    assert _one(sp.Integer(3), {"subs": {}}) == {"value": 3.0}
+
+
+def test_sympy_errors():
+    x, z = sp.symbols("x z")
+    assert "still contains the symbol(s) z" in _one(x + z, {"subs": {"x": 1.0}})["error"]
+    assert "complex" in _one(sp.sqrt(x), {"subs": {"x": -1.0}})["error"]
+    assert "not finite" in _one(1 / x, {"subs": {"x": 0.0}})["error"]
+    assert "got a function" in _one(lambda: 1, {"subs": {}})["error"]
+    assert "malformed" in _one(x, {"nothing": 1})["error"]
+
+
+def test_results_are_plain_json():
+    res = kernel.evaluate(lambda x: np.float32(2) * x, [{"args": [[[1, 2], [3, 4]]]}])
+    assert json.loads(json.dumps(res, allow_nan=False)) == res
+
+
+# --------------------------------------------------------------------------------------------
+# seeding
+# --------------------------------------------------------------------------------------------
+
+
+def test_seed_is_sha256_based_and_stable():
+    import hashlib
+
+    digest = hashlib.sha256(b"alice\x1fps1_homogeneous\x1fps1_to_homogeneous").digest()
+    assert seeding.seed_for("alice", "ps1_homogeneous", "ps1_to_homogeneous") == int.from_bytes(
+        digest[:8], "big")
+    # the same in another process (no hash randomization)
+    code = ("from coursecheck.seeding import seed_for; "
+            "print(seed_for('alice', 'ps1_homogeneous', 'ps1_to_homogeneous'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env={**os.environ, "PYTHONHASHSEED": "random"})
+    assert int(out.stdout) == seeding.seed_for("alice", "ps1_homogeneous", "ps1_to_homogeneous")
+
+
+def test_different_students_get_different_cases():
+    for pid, part in PARTS.items():
+        a = scoring.cases_for(pid, seeding.seed_for("alice", part.assignment, pid))
+        b = scoring.cases_for(pid, seeding.seed_for("bob", part.assignment, pid))
+        again = scoring.cases_for(pid, seeding.seed_for("alice", part.assignment, pid))
+        assert a == again, pid
+        assert a != b, pid
+
+
+# --------------------------------------------------------------------------------------------
+# scoring
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("pid", sorted(PARTS))
+def test_reference_scores_full_marks(pid):
+    seed = seeding.seed_for("instructor", PARTS[pid].assignment, pid)
+    cases = scoring.cases_for(pid, seed)
+    assert 3 <= len(cases) <= 10
+    result = scoring.score(pid, seed, scoring.expected_for(pid, cases))
+    assert (result.fraction, result.passed, result.total) == (1.0, len(cases), len(cases))
+    assert result.mistakes == []
+
+
+@pytest.mark.parametrize("pid", sorted(p for p in PARTS if PARTS[p].mistakes))
+def test_every_mistake_fails_every_case_and_is_named(pid):
+    part = PARTS[pid]
+    seed = seeding.seed_for("someone", part.assignment, pid)
+    cases = scoring.cases_for(pid, seed)
+    for name, wrong in part.mistakes.items():
+        assert name in MISTAKES, name
+        result = scoring.score(pid, seed, kernel.evaluate(wrong, cases))
+        assert result.passed == 0, (pid, name)
+        assert result.mistakes == [name]
+        text = scoring.format_feedback(result, 2)
+        assert MISTAKES[name].description.rstrip(".") in text
+        assert "returned" in text and "expected" in text
+
+
+def test_catalogue_coverage():
+    used = {name for part in PARTS.values() for name in part.mistakes}
+    required = {"no_perspective_divide", "plus_RC", "R_instead_of_R_transpose", "row_vs_column",
+                "swapped_principal_point", "skew_wrong_entry"}
+    assert required <= used
+    assert len(used) >= 6
+    assert all(parts.mistake_description(name) == MISTAKES[name].description for name in used)
+
+
+def test_projective_comparison_accepts_any_nonzero_scale():
+    pid = "ps3_world_to_camera"
+    seed = 7
+    cases = scoring.cases_for(pid, seed)
+    expected = scoring.expected_for(pid, cases)
+    scaled = [{"value": (-2.5 * np.array(e["value"])).tolist()} for e in expected]
+    assert scoring.score(pid, seed, scaled).fraction == 1.0
+    zero = [{"value": np.zeros((4, 4)).tolist()} for _ in expected]
+    assert scoring.score(pid, seed, zero).fraction == 0.0
+    # row points: each row has its own scale factor
+    pid = "ps1_to_homogeneous"
+    cases = scoring.cases_for(pid, seed)
+    rows = []
+    for e in scoring.expected_for(pid, cases):
+        v = np.array(e["value"])
+        rows.append({"value": (v * np.arange(1, len(v) + 1)[:, None]).tolist()})
+    assert scoring.score(pid, seed, rows).fraction == 1.0
+
+
+def test_euclidean_parts_are_not_up_to_scale():
+    pid = "ps4_camera_center"
+    cases = scoring.cases_for(pid, 3)
+    doubled = [{"value": (2 * np.array(e["value"])).tolist()}
+               for e in scoring.expected_for(pid, cases)]
+    assert scoring.score(pid, 3, doubled).fraction == 0.0
+
+
+def test_partial_and_malformed_results():
+    pid = "ps4_project"
+    cases = scoring.cases_for(pid, 11)
+    good = scoring.expected_for(pid, cases)
+    mixed = [good[0], {"error": "ValueError: nope"}, {"value": "junk"}, {"unexpected": 1}]
+    result = scoring.score(pid, 11, mixed[: len(cases)])
+    assert result.passed == 1 and result.total == len(cases)
+    assert result.fraction == pytest.approx(1 / len(cases))
+    text = scoring.format_feedback(result, 2)
+    assert "project(P=" in text and "failed: ValueError: nope" in text
+    assert scoring.score(pid, 11, []).passed == 0
+    assert scoring.score(pid, 11, "not a list").passed == 0
+    with pytest.raises(KeyError, match="unknown part"):
+        scoring.score("ps9_nothing", 1, [])
+
+
+def test_feedback_says_what_was_called_and_expected():
+    pid = "ps5_calibration_matrix"
+    seed = 5
+    cases = scoring.cases_for(pid, seed)
+    res = kernel.evaluate(MISTAKES["swapped_principal_point"].function, cases)
+    text = scoring.format_feedback(scoring.score(pid, seed, res), 2)
+    assert text.startswith(f"{pid}: 0 of {len(cases)} hidden test cases passed.")
+    assert "calibration_matrix(f=" in text and "p_x=" in text
+    assert "returned [[" in text and "expected [[" in text and "up to scale" in text
+    assert "swapped_principal_point" in text
+    assert "Points: 0 of 2." in text
+
+
+# --------------------------------------------------------------------------------------------
+# check(): stock mode
+# --------------------------------------------------------------------------------------------
+
+
+def _to_h(X):
+    return np.hstack([X, np.ones((len(X), 1))])
+
+
+def test_check_stock_mode_full_partial_none(monkeypatch, capsys):
+    monkeypatch.delenv("COURSECHECK_MODE", raising=False)
+    monkeypatch.setenv("COURSECHECK_STUDENT", "carol")
+    monkeypatch.setenv("COURSECHECK_ASSIGNMENT", "ps1_homogeneous")
+    assert coursecheck.check("ps1_to_homogeneous", _to_h, points=1) is None
+    out = capsys.readouterr()
+    assert "4 of 4" in out.out and out.err == ""
+
+    calls = []
+
+    def sometimes(X):  # right on the first case only
+        calls.append(1)
+        return _to_h(X) if len(calls) == 1 else X
+
+    partial = coursecheck.check("ps1_to_homogeneous", sometimes, points=2)
+    assert type(partial) is float and partial == pytest.approx(2 * 1 / 4)
+    assert "1 of 4" in capsys.readouterr().out
+
+    with pytest.raises(AssertionError, match="0 of 4"):
+        coursecheck.check("ps1_to_homogeneous", lambda X: X, points=1)
+    assert capsys.readouterr().err == ""
+
+
+def test_identify_from_environment_and_directory(monkeypatch, tmp_path):
+    monkeypatch.delenv("COURSECHECK_STUDENT", raising=False)
+    monkeypatch.delenv("COURSECHECK_ASSIGNMENT", raising=False)
+    graded = tmp_path / "autograded" / "dave" / "ps2_transformations"
+    assert coursecheck.identify("ps2_apply_transform", graded) == ("dave", "ps2_transformations")
+    source = tmp_path / "source" / "ps2_transformations"
+    assert coursecheck.identify("ps2_apply_transform", source) == (
+        "instructor", "ps2_transformations")
+    elsewhere = tmp_path / "Downloads"
+    assert coursecheck.identify("ps2_apply_transform", elsewhere) == (
+        "instructor", "ps2_transformations")
+    monkeypatch.setenv("COURSECHECK_STUDENT", "erin")
+    monkeypatch.setenv("COURSECHECK_ASSIGNMENT", "ps9")
+    assert coursecheck.identify("ps2_apply_transform", graded) == ("erin", "ps9")
+
+
+# --------------------------------------------------------------------------------------------
+# check(): emit mode, with the full package and with the sandbox's two files only
+# --------------------------------------------------------------------------------------------
+
+
+def _write_cases(path, student="frank"):
+    table = {pid: scoring.cases_for(pid, seeding.seed_for(student, "ps1_homogeneous", pid))
+             for pid in ("ps1_to_homogeneous", "ps1_from_homogeneous")}
+    path.write_text(json.dumps(table), encoding="utf-8")
+    return table
+
+
+def test_emit_mode_full_package(monkeypatch, tmp_path, capsys):
+    cases_file, results_file = tmp_path / "cases.json", tmp_path / "results.jsonl"
+    _write_cases(cases_file)
+    monkeypatch.setenv("COURSECHECK_MODE", "emit")
+    monkeypatch.setenv("COURSECHECK_CASES", str(cases_file))
+    monkeypatch.setenv("COURSECHECK_RESULTS", str(results_file))
+    assert coursecheck.check("ps1_to_homogeneous", _to_h, points=1) is None
+    assert coursecheck.check("ps1_from_homogeneous", lambda X: X, points=2) is None  # no raise
+    assert coursecheck.check("ps1_unknown", _to_h, points=2) is None
+    lines = [json.loads(x) for x in results_file.read_text().splitlines()]
+    assert [x["part"] for x in lines] == ["ps1_to_homogeneous", "ps1_from_homogeneous",
+                                          "ps1_unknown"]
+    assert all(set(x) == {"part", "results"} for x in lines)
+    assert lines[2]["results"] == []
+    out = capsys.readouterr().out
+    assert "expected" not in out and "passed" not in out
+    seed = seeding.seed_for("frank", "ps1_homogeneous", "ps1_to_homogeneous")
+    assert scoring.score("ps1_to_homogeneous", seed, lines[0]["results"]).fraction == 1.0
+
+
+def test_emit_mode_needs_its_files(monkeypatch):
+    monkeypatch.setenv("COURSECHECK_MODE", "emit")
+    monkeypatch.delenv("COURSECHECK_CASES", raising=False)
+    with pytest.raises(RuntimeError, match="COURSECHECK_CASES"):
+        coursecheck.check("ps1_to_homogeneous", _to_h, points=1)
+
+
+def test_emit_shim_alone(tmp_path):
+    """The sandbox layout: coursecheck/ = emit_shim.py as __init__.py + kernel.py, nothing else;
+    projective_camera must not be importable and is not needed."""
+    sandbox = tmp_path / "sandbox"
+    (sandbox / "coursecheck").mkdir(parents=True)
+    shutil.copy(COURSECHECK / "emit_shim.py", sandbox / "coursecheck" / "__init__.py")
+    shutil.copy(COURSECHECK / "kernel.py", sandbox / "coursecheck" / "kernel.py")
+    cases_file, results_file = tmp_path / "cases.json", tmp_path / "results.jsonl"
+    table = _write_cases(cases_file, student="gina")
+    script = """
+import sys, builtins
+real_import = builtins.__import__
+def guarded(name, *args, **kwargs):
+    if name.startswith("projective_camera"):
+        raise ImportError("the sandbox has no reference library")
+    return real_import(name, *args, **kwargs)
+builtins.__import__ = guarded
+import numpy as np
+import coursecheck
+assert coursecheck.__file__.startswith(sys.argv[1]), coursecheck.__file__
+from coursecheck import check
+check("ps1_to_homogeneous", lambda X: np.hstack([X, np.ones((len(X), 1))]), points=1)
+check("ps1_from_homogeneous", lambda X: X[:, :-1], points=2)
+print(sorted(m for m in sys.modules if m.startswith("coursecheck")))
+"""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("COURSECHECK")}
+    env.update(COURSECHECK_MODE="emit", COURSECHECK_CASES=str(cases_file),
+               COURSECHECK_RESULTS=str(results_file), PYTHONPATH=str(sandbox))
+    proc = subprocess.run([sys.executable, "-c", script, str(sandbox)],
+                          capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert "['coursecheck', 'coursecheck.kernel']" in proc.stdout
+    lines = [json.loads(x) for x in results_file.read_text().splitlines()]
+    assert [x["part"] for x in lines] == ["ps1_to_homogeneous", "ps1_from_homogeneous"]
+    assert [len(x["results"]) for x in lines] == [len(table[x["part"]]) for x in lines]
+    seed = seeding.seed_for("gina", "ps1_homogeneous", "ps1_from_homogeneous")
+    result = scoring.score("ps1_from_homogeneous", seed, lines[1]["results"])
+    assert result.passed == 0 and result.mistakes == ["drop_w_without_dividing"]
+
+
+def test_kernel_imports_only_numpy_sympy_and_stdlib():
+    import ast
+
+    tree = ast.parse((COURSECHECK / "kernel.py").read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            names.add((node.module or "").split(".")[0] if node.level == 0 else ".")
+    assert names - set(sys.stdlib_module_names) <= {"numpy", "sympy", "__future__"}
+    shim = ast.parse((COURSECHECK / "emit_shim.py").read_text())
+    modules = {(n.module, n.level) for n in ast.walk(shim) if isinstance(n, ast.ImportFrom)}
+    assert modules == {("kernel", 1)}

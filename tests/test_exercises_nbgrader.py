@@ -1,0 +1,245 @@
+"""The course under stock nbgrader: generate, validate, autograde a synthetic class, export.
+
+One session-scoped run (shared by pytest-xdist workers through a lock file) copies the course into
+a temporary directory and runs there:
+
+* ``nbgrader generate_assignment`` for every assignment;
+* ``nbgrader validate`` on the source versions (everything passes) and ``validate --invert`` on
+  the release versions (nothing passes);
+* ``nbgrader autograde`` of a synthetic class per assignment (``tests/exercises_class.py``):
+  the correct solution, the blank release, one submission per catalogued mistake;
+* the autograde of one mistaken submission again (determinism), ``nbgrader export`` and
+  ``nbgrader generate_feedback`` for one assignment.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+from exercises_class import make_class, part_points
+
+from coursecheck.parts import ASSIGNMENTS, PARTS
+from projective_camera.mistakes import MISTAKES
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+REGRADE = ("ps3_rotations_extrinsics", "mistake-plus_RC")
+FEEDBACK_ASSIGNMENT = "ps5_camera"
+
+
+def _nbgrader(course: Path, *args: str, log: list) -> str:
+    env = dict(os.environ)
+    env["PATH"] = f"{BIN}{os.pathsep}{env.get('PATH', '')}"
+    for key in ("COURSECHECK_MODE", "COURSECHECK_STUDENT", "COURSECHECK_ASSIGNMENT",
+                "COURSECHECK_CASES", "COURSECHECK_RESULTS"):
+        env.pop(key, None)
+    proc = subprocess.run([str(BIN / "nbgrader"), *args], cwd=course, env=env,
+                          capture_output=True, text=True, timeout=900)
+    out = proc.stdout + proc.stderr
+    log.append(f"$ nbgrader {' '.join(args)}\n{out}")
+    if proc.returncode != 0:
+        raise RuntimeError(f"nbgrader {' '.join(args)} failed ({proc.returncode}):\n{out[-4000:]}")
+    return out
+
+
+def _scores(course: Path) -> dict:
+    from nbgrader.api import Gradebook
+
+    out = {}
+    with Gradebook(f"sqlite:///{course / 'gradebook.db'}") as gb:
+        for assignment in ASSIGNMENTS:
+            for sub in gb.assignment_submissions(assignment):
+                for nb in sub.notebooks:
+                    for grade in nb.grades:
+                        if grade.cell_type == "code":
+                            key = f"{assignment}/{sub.student.id}/{grade.name}"
+                            out[key] = grade.score
+    return out
+
+
+def _test_outputs(course: Path, assignment: str, student: str) -> dict:
+    path = course / "autograded" / student / assignment / f"{assignment}.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    out = {}
+    for cell in nb.cells:
+        meta = cell.metadata.get("nbgrader", {})
+        if cell.cell_type == "code" and meta.get("grade") and not meta.get("solution"):
+            texts = []
+            for o in cell.outputs:
+                if o.output_type == "stream":
+                    texts.append(f"[{o.name}] {o.text}")
+                elif o.output_type == "error":
+                    texts.append("[error] " + o.ename + ": " + o.evalue)
+                elif o.output_type == "execute_result":
+                    texts.append("[result] " + o.data.get("text/plain", ""))
+            out[meta["grade_id"]] = "\n".join(texts)
+    return out
+
+
+def _run(course: Path) -> dict:
+    log: list = []
+    course.mkdir(parents=True)
+    shutil.copy(ROOT / "exercises" / "nbgrader_config.py", course)
+    shutil.copytree(ROOT / "exercises" / "source", course / "source")
+    for assignment in ASSIGNMENTS:
+        _nbgrader(course, "generate_assignment", assignment, "--force", log=log)
+    validate_source = _nbgrader(course, "validate",
+                                *[f"source/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log)
+    validate_release = _nbgrader(course, "validate", "--invert",
+                                 *[f"release/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log)
+    expected = {}
+    for assignment in ASSIGNMENTS:
+        expected[assignment] = {s: e.__dict__ for s, e in make_class(course, assignment).items()}
+        _nbgrader(course, "autograde", assignment, "--create", "--force", log=log)
+    first = _scores(course)
+    assignment, student = REGRADE
+    outputs_before = _test_outputs(course, assignment, student)
+    _nbgrader(course, "autograde", assignment, "--student", student, "--force", log=log)
+    outputs_after = _test_outputs(course, assignment, student)
+    _nbgrader(course, "export", "--to", str(course / "grades.csv"), log=log)
+    _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--force", log=log)
+    state = {
+        "expected": expected,
+        "scores": first,
+        "regraded": _scores(course),
+        "outputs_before": outputs_before,
+        "outputs_after": outputs_after,
+        "validate_source": validate_source,
+        "validate_release": validate_release,
+    }
+    (course / "state.json").write_text(json.dumps(state), encoding="utf-8")
+    (course / "nbgrader.log").write_text("\n".join(log), encoding="utf-8")
+    return state
+
+
+@pytest.fixture(scope="session")
+def graded_course(tmp_path_factory):
+    """Run the whole nbgrader pipeline once per session; return (course dir, state)."""
+    shared = tmp_path_factory.getbasetemp().parent
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        shared = tmp_path_factory.getbasetemp()
+    course = shared / "exercises_course"
+    with open(shared / "exercises_course.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if (course / "state.json").exists():
+                state = json.loads((course / "state.json").read_text(encoding="utf-8"))
+            else:
+                if course.exists():
+                    shutil.rmtree(course)
+                state = _run(course)
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    return course, state
+
+
+def test_source_versions_pass_validate(graded_course):
+    _, state = graded_course
+    out = state["validate_source"]
+    assert out.count("Success! Your notebook passes all the tests.") == len(ASSIGNMENTS), out
+    assert "FAILED" not in out and "ERROR" not in out
+
+
+def test_release_versions_pass_nothing(graded_course):
+    _, state = graded_course
+    out = state["validate_release"]
+    assert out.count("Success! The notebook does not pass any tests.") == len(ASSIGNMENTS), out
+
+
+def test_release_hides_solutions_and_hidden_tests(graded_course):
+    course, _ = graded_course
+    for assignment in ASSIGNMENTS:
+        text = (course / "release" / assignment / f"{assignment}.ipynb").read_text()
+        for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "coursecheck", "check("):
+            assert secret not in text, (assignment, secret)
+        nb = nbformat.reads(text, as_version=4)
+        assert set(part_points(nb)) == {p for p in PARTS if PARTS[p].assignment == assignment}
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_class_scores_are_as_expected(graded_course, assignment):
+    _, state = graded_course
+    scores = state["scores"]
+    for student, exp in state["expected"][assignment].items():
+        for part, points in exp["parts"].items():
+            got = scores[f"{assignment}/{student}/{part}"]
+            assert got == pytest.approx(points), (assignment, student, part, got, points)
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_mistakes_break_only_their_parts_and_are_named(graded_course, assignment):
+    course, state = graded_course
+    mistakes = {s: e for s, e in state["expected"][assignment].items() if e["mistake"]}
+    for student, exp in mistakes.items():
+        full = state["expected"][assignment]["correct"]["parts"]
+        lost = sum(full[p] for p in exp["broken"])
+        assert exp["broken"], (student, "the mistake breaks nothing")
+        assert sum(exp["parts"].values()) == pytest.approx(sum(full.values()) - lost)
+        outputs = _test_outputs(course, assignment, student)
+        named = [p for p in exp["broken"]
+                 if MISTAKES[exp["mistake"]].description.rstrip(".") in outputs[p]
+                 and exp["mistake"] in outputs[p]]
+        assert named, (student, {p: outputs[p][-600:] for p in exp["broken"]})
+        # feedback says what was called, what came back and what was expected
+        text = outputs[named[0]]
+        assert "returned" in text and "expected" in text and "[stderr]" not in text
+    assert len(mistakes) >= 1
+
+
+def test_catalogued_mistakes_in_the_class():
+    from exercises_class import MISTAKE_VARIANTS
+
+    used = {m for variants in MISTAKE_VARIANTS.values() for m in variants}
+    assert {"no_perspective_divide", "plus_RC", "R_instead_of_R_transpose", "row_vs_column",
+            "swapped_principal_point", "skew_wrong_entry"} <= used
+    assert used <= set(MISTAKES)
+
+
+def test_no_stderr_in_any_test_cell(graded_course):
+    course, state = graded_course
+    for assignment in ASSIGNMENTS:
+        for student in state["expected"][assignment]:
+            for part, text in _test_outputs(course, assignment, student).items():
+                assert "[stderr]" not in text, (assignment, student, part, text)
+
+
+def test_export_totals(graded_course):
+    course, state = graded_course
+    with open(course / "grades.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    totals = {(r["assignment"], r["student_id"]): float(r["score"]) for r in rows}
+    for assignment in ASSIGNMENTS:
+        for student, exp in state["expected"][assignment].items():
+            assert totals[(assignment, student)] == pytest.approx(sum(exp["parts"].values())), (
+                assignment, student)
+
+
+def test_grading_twice_gives_the_same(graded_course):
+    _, state = graded_course
+    assert state["regraded"] == state["scores"]
+    assert state["outputs_before"] == state["outputs_after"]
+
+
+def test_different_students_see_different_hidden_inputs(graded_course):
+    course, _ = graded_course
+    a = _test_outputs(course, "ps5_camera", "mistake-swapped_principal_point")
+    b = _test_outputs(course, "ps5_camera", "mistake-skew_wrong_entry")
+    call_a = a["ps5_calibration_matrix"].split(" returned ")[0]
+    call_b = b["ps5_calibration_matrix"].split(" returned ")[0]
+    assert "calibration_matrix(f=" in call_a and call_a != call_b
+
+
+def test_feedback_html_names_the_mistake(graded_course):
+    course, _ = graded_course
+    html = (course / "feedback" / "mistake-plus_RC" / FEEDBACK_ASSIGNMENT
+            / f"{FEEDBACK_ASSIGNMENT}.html").read_text(encoding="utf-8")
+    assert "plus_RC" in html and "+RC instead of -RC" in html
