@@ -59,7 +59,9 @@ _libc = ctypes.CDLL(None, use_errno=True)
 
 def _mount(source, target, fstype=None, flags=0, data=None):
     """Call mount(2), raising OSError on failure."""
-    encode = (lambda s: s.encode() if s is not None else None)
+    def encode(text):
+        return text.encode() if text is not None else None
+
     if _libc.mount(encode(source), encode(target), encode(fstype), flags, encode(data)) != 0:
         err = ctypes.get_errno()
         raise OSError(err, f"mount {source} on {target}: {os.strerror(err)}")
@@ -85,6 +87,7 @@ def build_jail(settings):
         The settings line: ``mountpoint`` (an empty directory), ``binds`` (read-only
         directories to show), ``uid``, ``jail_size_mb``, ``shim`` (file name -> text of
         the kernel's ``coursecheck`` shim) and ``launcher`` (text of ``_launcher.py``).
+
     """
     root = settings["mountpoint"]
     # Private propagation first: none of the mounts below may leak to the host.
@@ -473,22 +476,101 @@ async def _main(settings, out):
     out.flush()
 
 
-def main():
-    """Entry point inside the namespaces."""
+def serve(settings_line=None):
+    """Run one jail: this process is already pid 1 of fresh namespaces, stdin/stdout the pipes."""
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)  # stray prints of libraries must not corrupt the protocol stream
-    settings = json.loads(sys.stdin.readline())
+    settings = json.loads(settings_line or sys.stdin.readline())
     try:
         build_jail(settings)
         bring_up_loopback()
         asyncio.run(_main(settings, out))
-    except Exception as exc:
-        out.write(json.dumps({"fatal": f"{type(exc).__name__}: {exc}"}) + "\n")
-        out.flush()
-        raise
+    except BaseException as exc:
+        with contextlib.suppress(Exception):
+            out.write(json.dumps({"fatal": f"{type(exc).__name__}: {exc}"}) + "\n")
+            out.flush()
     finally:
         # As the namespace's init, leaving ends every process still in it.
         os._exit(0)
+
+
+CLONE_NEWNS = 0x00020000
+CLONE_NEWNET = 0x40000000
+CLONE_NEWPID = 0x20000000
+PR_SET_PDEATHSIG = 1
+
+
+def _spawn_child(request, fds):
+    """In a fresh fork of the zygote: enter the namespaces and become the jail's init."""
+    signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+    os.setsid()
+    for path in request.get("cgroups", []):
+        with contextlib.suppress(OSError), open(os.path.join(path, "cgroup.procs"), "w") as fh:
+            fh.write(str(os.getpid()))
+    stdin_fd, stdout_fd, log_fd = fds
+    os.dup2(log_fd, 2)
+    os.dup2(stdin_fd, 0)
+    os.dup2(stdout_fd, 1)
+    os.closerange(3, 65536)
+    if _libc.unshare(CLONE_NEWNS | CLONE_NEWNET | CLONE_NEWPID) != 0:
+        err = ctypes.get_errno()
+        os.write(1, json.dumps({"fatal": f"unshare: {os.strerror(err)}"}).encode() + b"\n")
+        os._exit(1)
+    pid = os.fork()
+    if pid == 0:
+        # pid 1 of the new pid namespace; dies with the process the parent kills.
+        _libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        sys.stdin = open(0, encoding="utf-8", closefd=False)  # noqa: SIM115
+        serve()
+    os.close(0)
+    os.close(1)
+    os.waitpid(pid, 0)
+    os._exit(0)
+
+
+def zygote(sock_fd):
+    """Fork a jail for each request on the socket; everything heavy is imported already.
+
+    Each request is one SOCK_SEQPACKET message (JSON) carrying three file descriptors: the
+    jail's stdin, stdout and log. The answer is ``{"pid": ...}`` of the forked child, whose
+    process group the parent kills to end the jail.
+    """
+    sock = socket.socket(fileno=sock_fd)
+
+    def reap(*_):
+        with contextlib.suppress(ChildProcessError):
+            while os.waitpid(-1, os.WNOHANG)[0]:
+                pass
+
+    signal.signal(signal.SIGCHLD, reap)
+    while True:
+        try:
+            msg, fds, _, _ = socket.recv_fds(sock, 1 << 16, 3)
+        except OSError:
+            break
+        if not msg:
+            break  # the parent is gone
+        request = json.loads(msg)
+        pid = os.fork()
+        if pid == 0:
+            try:
+                sock.close()
+                _spawn_child(request, fds)
+            finally:
+                os._exit(1)
+        for fd in fds:
+            os.close(fd)
+        sock.send(json.dumps({"pid": pid}).encode())
+        reap()
+    os._exit(0)
+
+
+def main():
+    """Entry point: ``python -m autograder._executor --zygote FD``."""
+    if len(sys.argv) == 3 and sys.argv[1] == "--zygote":
+        zygote(int(sys.argv[2]))
+    else:
+        serve()
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ def _jobs(value: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser, one sub-command per step of a grading run."""
+    """Build the argument parser, one sub-command per step of a grading run."""
     parser = argparse.ArgumentParser(
         prog="autograder",
         description="Hardened, parallel, resumable grading of an nbgrader course: student "

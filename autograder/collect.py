@@ -46,7 +46,7 @@ class Report:
         return [r for r in self.rows if r["outcome"] == "rejected"]
 
     def table(self) -> str:
-        """A readable table of the rows."""
+        """Return a readable table of the rows."""
         width = max([3] + [len(r["who"]) for r in self.rows])
         lines = [f"{'who':<{width}}  outcome   reason", "-" * (width + 30)]
         lines += [f"{r['who']:<{width}}  {r['outcome']:<8}  {r['reason']}" for r in self.rows]
@@ -128,7 +128,9 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
     Parameters
     ----------
     course : Course
+        The course to import into.
     assignment : str
+        The assignment id.
     source : path-like
         Folder or zip laid out ``STUDENT_ID/ASSIGNMENT/*.ipynb``.
     progress : bool
@@ -137,6 +139,7 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
     Returns
     -------
     report : Report
+
     """
     course.check_assignment(assignment)
     source = Path(source)
@@ -210,7 +213,7 @@ def _finish(course, assignment, student, entry, expected, report, staging_root):
         else:
             unknown.append((name, item))
     missing = [n for n in expected if n not in accepted]
-    for name, (where, data, nb) in unknown:
+    for _name, (where, data, nb) in unknown:
         ids = {grade_id_of(c) for c in nb.cells} - {None}
         if len(missing) == 1 and len(unknown) == 1 and ids & expected[missing[0]]:
             report.add(where, "renamed", f"taken as {missing[0]}.ipynb (its cells match)")

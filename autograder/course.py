@@ -40,7 +40,7 @@ def valid_student_id(student_id: str) -> str | None:
 
 
 def nbgrader_command(*args):
-    """The command line of an nbgrader app, run with this virtualenv's tools on PATH."""
+    """Return the command line of an nbgrader app, run with this virtualenv's tools on PATH."""
     return [sys.executable, "-m", "nbgrader", *args]
 
 
@@ -65,26 +65,26 @@ def run_nbgrader(course, *args, check=True):
 
 
 def nb_meta(cell) -> dict:
-    """The nbgrader metadata of a cell, or {} when absent or malformed."""
+    """Return the nbgrader metadata of a cell, or {} when absent or malformed."""
     meta = cell.get("metadata", {})
     meta = meta.get("nbgrader", {}) if isinstance(meta, dict) else {}
     return meta if isinstance(meta, dict) else {}
 
 
 def grade_id_of(cell) -> str | None:
-    """The cell's nbgrader grade_id if it is a non-empty string."""
+    """Return the cell's nbgrader grade_id if it is a non-empty string."""
     gid = nb_meta(cell).get("grade_id")
     return gid if isinstance(gid, str) and gid else None
 
 
 def is_test(cell) -> bool:
-    """An autograder test cell: graded, not a solution, code."""
+    """Tell whether a cell is an autograder test cell: graded, code, not a solution."""
     meta = nb_meta(cell)
     return bool(meta.get("grade")) and not meta.get("solution") and cell.cell_type == "code"
 
 
 def is_solution(cell) -> bool:
-    """A cell whose content the student writes."""
+    """Tell whether the student writes the cell's content (an answer cell)."""
     return bool(nb_meta(cell).get("solution"))
 
 
@@ -102,6 +102,7 @@ class NotebookStructure:
         Test grade_id -> points, in notebook order.
     solutions : dict
         Solution grade_id -> cell type.
+
     """
 
     name: str
@@ -128,6 +129,7 @@ class Course:
     ----------
     root : path-like
         The directory holding ``nbgrader_config.py``, ``source/`` and the other steps.
+
     """
 
     def __init__(self, root):
@@ -136,15 +138,33 @@ class Course:
             raise CourseError(f"{self.root} is not an nbgrader course (no source/ folder)")
         self.state = self.root / ".autograder"
 
+    def _config(self):
+        """Return the CourseDirectory section of nbgrader_config.py (loaded as nbgrader does)."""
+        if not hasattr(self, "_course_config"):
+            from traitlets.config import Config
+            from traitlets.config.loader import ConfigFileNotFound, PyFileConfigLoader
+
+            try:
+                config = PyFileConfigLoader("nbgrader_config.py",
+                                            path=str(self.root)).load_config()
+            except ConfigFileNotFound:
+                config = Config()
+            except Exception as exc:
+                raise CourseError(f"cannot load {self.root / 'nbgrader_config.py'}: {exc}"
+                                  ) from None
+            self._course_config = config.CourseDirectory
+        return self._course_config
+
+    @property
+    def course_id(self) -> str:
+        """The course id nbgrader_config.py sets, or nbgrader's default."""
+        return str(self._config().get("course_id", "default_course"))
+
     @property
     def db_url(self) -> str:
         """The gradebook's URL (nbgrader's default unless nbgrader_config.py sets one)."""
-        config = self.root / "nbgrader_config.py"
-        if config.exists():
-            match = re.search(r"db_url\s*=\s*['\"]([^'\"]+)['\"]", config.read_text("utf-8"))
-            if match:
-                return match.group(1)
-        return f"sqlite:///{self.root / 'gradebook.db'}"
+        url = self._config().get("db_url")
+        return str(url) if url else f"sqlite:///{self.root / 'gradebook.db'}"
 
     @property
     def db_path(self) -> Path:
@@ -155,7 +175,7 @@ class Course:
         return Path(url[len("sqlite:///"):])
 
     def assignments(self) -> list:
-        """Assignment ids that have a source folder."""
+        """Return the assignment ids that have a source folder."""
         return sorted(p.name for p in (self.root / "source").iterdir()
                       if p.is_dir() and not p.name.startswith("."))
 
@@ -173,13 +193,14 @@ class Course:
         return self.root / name / student / assignment
 
     def structure(self, assignment: str) -> list:
-        """The trusted structure of every notebook of ``assignment``.
+        """Return the trusted structure of every notebook of ``assignment``.
 
         Raises
         ------
         CourseError
             If the assignment has not been released (``autograder release`` first) or its
             release does not match its source.
+
         """
         self.check_assignment(assignment)
         source_dir = self.step("source", None, assignment)
@@ -194,7 +215,8 @@ class Course:
             source = nbformat.read(path, as_version=4)
             release = nbformat.read(release_path, as_version=4)
             if len(source.cells) != len(release.cells) or any(
-                grade_id_of(a) != grade_id_of(b) for a, b in zip(source.cells, release.cells)
+                grade_id_of(a) != grade_id_of(b)
+                for a, b in zip(source.cells, release.cells, strict=True)
             ):
                 raise CourseError(f"release of {path.name} does not match its source: "
                                   f"run `autograder release {assignment}` again")

@@ -153,6 +153,7 @@ def feedback(course: Course, assignment: str, progress: bool = True) -> list:
     -------
     files : list of Path
         The feedback pages written.
+
     """
     course.check_assignment(assignment)
     autograded = sorted(course.root.glob(f"autograded/*/{assignment}/*.ipynb"))

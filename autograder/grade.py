@@ -66,7 +66,7 @@ class SubmissionResult:
 
 
 def shim_files() -> dict:
-    """The kernel's ``coursecheck``: the emit shim as ``__init__.py`` and ``kernel.py``."""
+    """Return the kernel's ``coursecheck``: the emit shim as ``__init__.py`` and ``kernel.py``."""
     import coursecheck
 
     folder = Path(coursecheck.__file__).parent
@@ -118,6 +118,7 @@ class Grader:
     course : Course
     assignment : str
     settings : SandboxSettings, optional
+
     """
 
     def __init__(self, course: Course, assignment: str, settings: SandboxSettings | None = None):
@@ -246,6 +247,7 @@ class Grader:
         rows : list of dict
             ``student``, ``score``, ``max_score``, ``status`` and ``result`` ("graded",
             "skipped" or "failed").
+
         """
         problem = sandbox_available()
         if problem:
@@ -302,18 +304,25 @@ class Grader:
                         pending.add(executor.submit(self.grade_one, pool, student, folder,
                                                     digest))
 
-                fill()
-                while pending:
-                    done, _ = concurrent.futures.wait(
-                        pending, return_when=concurrent.futures.FIRST_COMPLETED)
-                    for future in done:
-                        pending.discard(future)
-                        row = self._record(writer, future.result(), run_id)
-                        rows.append(row)
-                        if sink:
-                            sink(row)
-                        bar.update(1)
+                try:
                     fill()
+                    while pending:
+                        done, _ = concurrent.futures.wait(
+                            pending, return_when=concurrent.futures.FIRST_COMPLETED)
+                        for future in done:
+                            pending.discard(future)
+                            row = self._record(writer, future.result(), run_id)
+                            rows.append(row)
+                            if sink:
+                                sink(row)
+                            bar.update(1)
+                        fill()
+                except BaseException:
+                    # Interrupted: end the running jails now rather than wait for them.
+                    for future in pending:
+                        future.cancel()
+                    pool.close()
+                    raise
         finally:
             bar.close()
             pool.close()
@@ -365,7 +374,7 @@ def _progress(total, enabled):
 
 
 def format_table(rows) -> str:
-    """The run's table: one line per submission with its score or why it failed."""
+    """Format the run's table: one line per submission with its score or why it failed."""
     width = max([len("student")] + [len(r["student"]) for r in rows])
     lines = [f"{'student':<{width}}  {'score':>13}  result   details", "-" * (width + 40)]
     for row in rows:
@@ -379,7 +388,7 @@ def format_table(rows) -> str:
 
 
 def rows_json(rows) -> str:
-    """The rows as JSON (for scripts and tests)."""
+    """Return the rows as JSON (for scripts and tests)."""
     return json.dumps(rows, indent=1)
 
 

@@ -64,15 +64,8 @@ def integrity_ok(db_path: Path) -> bool:
 
 
 def course_id_of(course) -> str:
-    """The course id nbgrader_config.py sets, or nbgrader's default."""
-    import re
-
-    config = course.root / "nbgrader_config.py"
-    if config.exists():
-        match = re.search(r"course_id\s*=\s*['\"]([^'\"]+)['\"]", config.read_text("utf-8"))
-        if match:
-            return match.group(1)
-    return "default_course"
+    """Return the course id of ``course`` (from its nbgrader_config.py)."""
+    return course.course_id
 
 
 class GradebookWriter:
@@ -81,6 +74,7 @@ class GradebookWriter:
     Parameters
     ----------
     course : autograder.course.Course
+
     """
 
     def __init__(self, course):
@@ -119,7 +113,10 @@ class GradebookWriter:
 
         Parameters
         ----------
-        assignment, student : str
+        assignment : str
+            The assignment id.
+        student : str
+            The student id (created if the gradebook does not know them).
         timestamp : datetime.datetime or None
             The submission time (nbgrader's ``timestamp.txt``).
         grades : dict
@@ -128,6 +125,7 @@ class GradebookWriter:
             Notebook name -> {grade_id: auto_comment or None}.
         journal : dict
             ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds``.
+
         """
         db = self.gb.db
         try:

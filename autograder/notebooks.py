@@ -42,6 +42,7 @@ def read_student_notebook(data: bytes, max_bytes: int = MAX_NOTEBOOK_BYTES):
     ------
     BadNotebook
         With a reason a student can act on.
+
     """
     if len(data) > max_bytes:
         raise BadNotebook(f"notebook is {len(data) / 1024**2:.1f} MiB, over the "
@@ -90,7 +91,7 @@ def _normal(text: str) -> str:
 
 
 def _clean(cell, source=None):
-    """A copy of a release cell with its trusted metadata and no outputs."""
+    """Return a copy of a release cell with its trusted metadata and no outputs."""
     new = copy.deepcopy(cell)
     if source is not None:
         new.source = source
@@ -120,6 +121,7 @@ def rebuild(structure: NotebookStructure, student_nb):
         Test grade_id -> index of its cell in ``nb``.
     notes : list of str
         What was noticed (missing answers, ignored cells).
+
     """
     answers, extras, notes = {}, {}, []
     known = {gid for gid in (grade_id_of(c) for c in structure.release.cells) if gid}
@@ -148,7 +150,8 @@ def rebuild(structure: NotebookStructure, student_nb):
 
     cells = list(extras.get(None, []))
     test_cells = {}
-    for release_cell, source_cell in zip(structure.release.cells, structure.source.cells):
+    pairs = zip(structure.release.cells, structure.source.cells, strict=True)
+    for release_cell, source_cell in pairs:
         gid = grade_id_of(release_cell)
         if gid is not None and is_test(release_cell):
             test_cells[gid] = len(cells)
@@ -165,7 +168,7 @@ def rebuild(structure: NotebookStructure, student_nb):
 
 
 def feedback_cell(cell, text: str, release_cell):
-    """The autograded version of a test cell: the release's text and trusted feedback only."""
+    """Return the autograded test cell: the release's text and the trusted feedback only."""
     new = _clean(release_cell)
     new.outputs = [nbformat.v4.new_output("stream", name="stdout", text=text.rstrip() + "\n")]
     new.execution_count = cell.get("execution_count")
@@ -173,5 +176,5 @@ def feedback_cell(cell, text: str, release_cell):
 
 
 def cell_points(cell) -> float:
-    """The points of a graded cell (from its trusted metadata)."""
+    """Return the points of a graded cell (from its trusted metadata)."""
     return float(nb_meta(cell).get("points", 0) or 0)

@@ -17,13 +17,16 @@ def release(course: Course, assignment: str, output: Path | None = None) -> Path
     Parameters
     ----------
     course : Course
+        The course.
     assignment : str
+        The assignment id.
     output : Path, optional
         Where to write the zip (default ``<course>/handout/<assignment>.zip``).
 
     Returns
     -------
     zip_path : Path
+
     """
     course.check_assignment(assignment)
     run_nbgrader(course, "generate_assignment", assignment, "--force")

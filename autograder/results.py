@@ -60,6 +60,7 @@ def parse_line(line: str):
     ------
     Malformed
         For anything but the exact shape the emit shim writes.
+
     """
     if len(line) > MAX_LINE:
         raise Malformed("line too long")
@@ -116,6 +117,7 @@ def collect_results(tagged_lines, test_cells: dict):
         Part id -> list of problems (parts that get 0 because of what the kernel wrote).
     malformed : int
         Number of ignored malformed lines.
+
     """
     seen, problems, malformed = {}, {}, 0
     for entry in tagged_lines:
@@ -159,6 +161,7 @@ def score_part(part: str, points: float, seed: int, results, problems=(), why_mi
         Reasons the part gets 0 whatever its results.
     why_missing : str, optional
         Why there are no results (the test cell did not run, the kernel died...).
+
     """
     from coursecheck.scoring import format_feedback, score
 

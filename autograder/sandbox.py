@@ -14,8 +14,8 @@ import os
 import queue
 import selectors
 import shutil
-import shlex
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -56,6 +56,7 @@ class SandboxSettings:
         Bytes of cell output kept per notebook.
     preimport : list of str
         Modules the kernel imports before it is handed a notebook.
+
     """
 
     shim: dict
@@ -67,7 +68,7 @@ class SandboxSettings:
     preimport: list = field(default_factory=lambda: ["numpy"])
     limits: Limits = field(default_factory=Limits)
     startup_timeout: float = 60.0
-    uid_base: int = 61000
+    uid_base: int | None = None  # default: a block of uids of this run's own (see below)
 
 
 CGROUP_ROOT = Path("/sys/fs/cgroup")
@@ -81,7 +82,7 @@ class _Cgroup:
     written the jail runs without one.
     """
 
-    def __init__(self, name, limits: "Limits"):
+    def __init__(self, name, limits: Limits):
         self.paths = []
         self.name = name
         values = {
@@ -104,10 +105,6 @@ class _Cgroup:
                     (path / key).write_text(value)
                 except OSError:
                     pass
-
-    def enter_command(self):
-        """Shell words that move the shell itself into the cgroups before it execs."""
-        return "".join(f"echo $$ > {p}/cgroup.procs 2>/dev/null; " for p in self.paths)
 
     def remove(self):
         """Remove the (by now empty) cgroups."""
@@ -138,8 +135,8 @@ def sandbox_available():
     """Return None if jails can be built here, else the reason they cannot."""
     if os.geteuid() != 0:
         return "the sandbox needs root (mount and network namespaces, chroot, setuid)"
-    if shutil.which("unshare") is None:
-        return "the sandbox needs util-linux's unshare"
+    if not hasattr(socket, "send_fds"):
+        return "the sandbox needs Python 3.9 or newer (socket.send_fds)"
     return None
 
 
@@ -173,10 +170,49 @@ class _UidAllocator:
         self.free.put(uid)
 
 
+class Zygote:
+    """A root process with the executor's modules imported, forking one jail per request.
+
+    Importing nbclient and jupyter_client costs a couple of CPU seconds; paying it once per
+    run instead of once per submission is most of what makes the sandbox cheap.
+    """
+
+    def __init__(self, log_path: Path):
+        self.sock, child = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+        self.lock = threading.Lock()
+        with open(log_path, "ab") as log:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "autograder._executor", "--zygote", str(child.fileno())],
+                pass_fds=[child.fileno()], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                stderr=log, start_new_session=True, cwd="/",
+                env={"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LANG": "C.UTF-8",
+                     "PYTHONDONTWRITEBYTECODE": "1"},
+            )
+        child.close()
+
+    def spawn(self, request: dict, fds) -> int:
+        """Fork a jail with ``fds`` as its stdin, stdout and log; return its pid."""
+        with self.lock:
+            socket.send_fds(self.sock, [json.dumps(request).encode()], list(fds))
+            answer = self.sock.recv(4096)
+        if not answer:
+            raise SandboxError("the sandbox zygote is gone")
+        return json.loads(answer)["pid"]
+
+    def close(self):
+        """Stop the zygote (jails it started end on their own when their pipes close)."""
+        self.sock.close()
+        try:
+            self.proc.wait(5)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
 class Sandbox:
     """One jail: boots when created, runs one job, then is gone."""
 
-    def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path):
+    def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path, zygote: Zygote):
         self.settings = settings
         self.uid = uid
         self.log_path = log_dir / f"jail-{uid}-{time.monotonic_ns()}.log"
@@ -198,34 +234,35 @@ class Sandbox:
             "startup_timeout": settings.startup_timeout,
         }
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
-        env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LANG": "C.UTF-8",
-               "PYTHONDONTWRITEBYTECODE": "1"}
         self.cgroup = _Cgroup(f"autograder-{os.getpid()}-{uid}-{time.monotonic_ns()}",
                               settings.limits)
-        command = shlex.join(["unshare", "--net", "--mount", "--pid", "--fork",
-                              "--kill-child", "--", sys.executable, "-m",
-                              "autograder._executor"])
-        self.proc = subprocess.Popen(
-            ["/bin/sh", "-c", self.cgroup.enter_command() + "exec " + command],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=self._log,
-            start_new_session=True,
-            env=env,
-            cwd="/",
-        )
+        in_r, in_w = os.pipe()
+        out_r, out_w = os.pipe()
+        try:
+            self.pid = zygote.spawn({"cgroups": [str(p) for p in self.cgroup.paths]},
+                                    [in_r, out_w, self._log.fileno()])
+        finally:
+            os.close(in_r)
+            os.close(out_w)
+        self.stdin = os.fdopen(in_w, "wb")
+        self.stdout_fd = out_r
         self._buffer = b""
+        self.closed = False
+        self._close_lock = threading.Lock()
         self._send(config)
         self.ready = False
 
     def _send(self, document):
-        self.proc.stdin.write(json.dumps(document).encode() + b"\n")
-        self.proc.stdin.flush()
+        try:
+            self.stdin.write(json.dumps(document).encode() + b"\n")
+            self.stdin.flush()
+        except BrokenPipeError:
+            raise SandboxError(f"the sandbox exited early{self._log_tail()}") from None
 
     def _read_line(self, timeout, limit=256 * 1024**2):
         """Read one protocol line, or raise SandboxError after ``timeout`` seconds."""
         deadline = time.monotonic() + timeout
-        fd = self.proc.stdout.fileno()
+        fd = self.stdout_fd
         with selectors.DefaultSelector() as selector:
             selector.register(fd, selectors.EVENT_READ)
             while b"\n" not in self._buffer:
@@ -275,6 +312,7 @@ class Sandbox:
             Indices of test cells (not replayed after a kernel restart).
         files : dict, optional
             Relative path -> base64 data of files to put next to the notebook.
+
         """
         self.wait_ready()
         settings = self.settings
@@ -293,17 +331,20 @@ class Sandbox:
 
     def close(self):
         """Kill the whole jail (its init dies, so does every process in it)."""
-        if self.proc.poll() is None:
+        with self._close_lock:
+            if self.closed:
+                return
+            self.closed = True
+        for kill in (os.killpg, os.kill):
             try:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        for stream in (self.proc.stdin, self.proc.stdout):
-            try:
-                stream.close()
+                kill(self.pid, signal.SIGKILL)
             except OSError:
                 pass
-        self.proc.wait()
+        for close in (self.stdin.close, lambda: os.close(self.stdout_fd)):
+            try:
+                close()
+            except OSError:
+                pass
         self.cgroup.remove()
         self._log.close()
         try:
@@ -322,14 +363,20 @@ class SandboxPool:
         How many jails to keep booting or ready while jobs run.
     total : int
         How many jobs will be run in all (no jail is booted beyond that).
+
     """
 
     def __init__(self, settings: SandboxSettings, warm: int, total: int):
         self.settings = settings
         self.log_dir = Path(tempfile.mkdtemp(prefix="autograder-logs-"))
-        self.uids = _UidAllocator(settings.uid_base, 2 * warm + 4)
+        self.zygote = Zygote(self.log_dir / "zygote.log")
+        count = 2 * warm + 4
+        # Concurrent runs (two courses graded at once) must not share uids either.
+        base = settings.uid_base or 200_000 + (os.getpid() % 20_000) * max(100, count)
+        self.uids = _UidAllocator(base, count)
         self.lock = threading.Lock()
         self.ready = queue.Queue()
+        self.active = set()
         self.remaining = total
         remove_stale_cgroups()
         for _ in range(min(warm, total)):
@@ -342,7 +389,7 @@ class SandboxPool:
             self.remaining -= 1
         uid = self.uids.take()
         try:
-            self.ready.put(Sandbox(self.settings, uid, self.log_dir))
+            self.ready.put(Sandbox(self.settings, uid, self.log_dir, self.zygote))
         except Exception as exc:  # spawning failed: let the job that takes it report it
             self.uids.give(uid)
             self.ready.put(exc)
@@ -353,16 +400,23 @@ class SandboxPool:
         self._boot()
         if isinstance(sandbox, Exception):
             raise SandboxError(f"could not start a sandbox: {sandbox}")
+        with self.lock:
+            self.active.add(sandbox)
         try:
             return sandbox.run(notebook, cases, test_cells, files)
         finally:
+            with self.lock:
+                self.active.discard(sandbox)
             sandbox.close()
             self.uids.give(sandbox.uid)
 
     def close(self):
-        """Kill the jails that were booted but not used."""
+        """Kill every jail of the pool, running or waiting (their jobs fail)."""
         with self.lock:
             self.remaining = 0
+            active = list(self.active)
+        for sandbox in active:
+            sandbox.close()
         while True:
             try:
                 sandbox = self.ready.get_nowait()
@@ -370,4 +424,5 @@ class SandboxPool:
                 break
             if isinstance(sandbox, Sandbox):
                 sandbox.close()
+        self.zygote.close()
         shutil.rmtree(self.log_dir, ignore_errors=True)

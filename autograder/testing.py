@@ -47,7 +47,7 @@ def _cell(kind, source, **nbgrader):
 
 
 def source_notebook():
-    """The instructor's notebook (solutions and hidden tests included)."""
+    """Return the instructor's notebook (solutions and hidden tests included)."""
     nb = nbformat.v4.new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                  "language": "python"}
@@ -90,17 +90,19 @@ def make_course(root) -> Path:
 
 
 def student_notebook(release_nb, answers=None, extra=(), mutate=None):
-    """A student's notebook: the release with some answer cells filled in.
+    """Return a student's notebook: the release with some answer cells filled in.
 
     Parameters
     ----------
     release_nb : nbformat.NotebookNode
+        The release version of the notebook.
     answers : dict, optional
         grade_id -> new source of that answer cell.
     extra : sequence of (grade_id, source)
         Unmarked code cells inserted after the cell with that grade_id.
     mutate : callable, optional
         ``mutate(nb)`` edits the notebook further (attacks on its structure).
+
     """
     nb = nbformat.from_dict(json.loads(json.dumps(release_nb)))
     answers = answers or {}

@@ -1,9 +1,12 @@
 """Build the course book: ``python book/build.py [--clean]``.
 
-jupyter-cache re-executes a chapter only when the chapter's own code cells change.
-The chapters also depend on the reference library, so this script keeps a hash of
-``lib/projective_camera/*.py`` in ``_build/.lib-hash`` and clears the execution
-cache ``_build/.jupyter_cache`` when the library changed since the last build.
+jupyter-cache re-executes a chapter only when the chapter's own code cells change,
+and Sphinx re-reads a chapter only when its file changes. The chapters also depend on
+the reference library, so this script keeps a hash of ``lib/projective_camera/*.py``
+in ``_build/.lib-hash``; when the library changed since the last build it clears the
+execution cache ``_build/.jupyter_cache`` *and* Sphinx's saved environment
+``_build/.doctrees`` (without the latter Sphinx would not re-read, hence not
+re-execute, the unchanged chapters).
 It then runs ``jupyter-book build <repo> -W -n --keep-going`` (warnings are errors,
 nitpicky cross-references) and exits with its return code.
 
@@ -28,6 +31,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "_build"
 CACHE = BUILD / ".jupyter_cache"
+DOCTREES = BUILD / ".doctrees"
 HASH_FILE = BUILD / ".lib-hash"
 LIB = ROOT / "lib" / "projective_camera"
 
@@ -44,13 +48,14 @@ def library_hash() -> str:
 
 
 def refresh_cache() -> None:
-    """Clear the execution cache if the library changed since the last build."""
+    """Clear the execution cache and environment if the library changed since the last build."""
     current = library_hash()
     previous = HASH_FILE.read_text().strip() if HASH_FILE.is_file() else None
     if previous != current:
-        if CACHE.exists():
-            print(f"build.py: library changed, clearing {CACHE.relative_to(ROOT)}", flush=True)
-            shutil.rmtree(CACHE)
+        for path in (CACHE, DOCTREES):
+            if path.exists():
+                print(f"build.py: library changed, clearing {path.relative_to(ROOT)}", flush=True)
+                shutil.rmtree(path)
     BUILD.mkdir(exist_ok=True)
     HASH_FILE.write_text(current + "\n")
 
@@ -74,8 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     print("build.py:", " ".join(cmd), flush=True)
     start = time.perf_counter()
     result = subprocess.run(cmd, cwd=ROOT)
-    print(f"build.py: jupyter-book finished in {time.perf_counter() - start:.1f} s "
-          f"with exit code {result.returncode}", flush=True)
+    print(
+        f"build.py: jupyter-book finished in {time.perf_counter() - start:.1f} s "
+        f"with exit code {result.returncode}",
+        flush=True,
+    )
     return result.returncode
 
 

@@ -8,6 +8,8 @@
 * ``mistake-<name>``: the correct submission with the solution cell of one function replaced by a
   catalogued wrong variant (``MISTAKE_VARIANTS``; ``<name>`` is a key of
   ``projective_camera.mistakes.MISTAKES``),
+* ``partial-<name>``: a variant right on only some hidden cases (``PARTIAL_VARIANTS``), which
+  must get partial credit,
 
 and returns, per student, the expected points of every autograded part. The expectation is
 computed from the parts registry, not hard-coded: a mistake in function ``F`` loses exactly the
@@ -26,7 +28,8 @@ from pathlib import Path
 import nbformat
 from coursecheck.parts import PARTS, parts_of
 
-__all__ = ["MISTAKE_VARIANTS", "Expected", "make_class", "part_points", "solution_cells"]
+__all__ = ["MISTAKE_VARIANTS", "PARTIAL_VARIANTS", "Expected", "make_class", "part_points",
+           "solution_cells"]
 
 _SOLUTION_MARK = re.compile(r"^\s*### (BEGIN|END) SOLUTION\s*$")
 
@@ -115,6 +118,41 @@ def canonical_coordinates(K, pixels):
 '''),
     },
 }
+
+
+#: assignment -> student -> (function, code) of a variant that is right on only some hidden
+#: cases; its expected points are computed by scoring it in this process on the student's cases.
+PARTIAL_VARIANTS: dict[str, dict[str, tuple[str, str]]] = {
+    "ps1_homogeneous": {
+        "partial-divide_by_w": ("are_projectively_equal", '''
+def are_projectively_equal(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    # right for finite points; at infinity this divides by zero (nan: never equal)
+    return bool(np.allclose(a / a[-1], b / b[-1]))
+'''),
+    },
+}
+
+
+def _partial_points(student: str, assignment: str, function: str, code: str, points: dict):
+    import numpy as np
+    from coursecheck.kernel import evaluate
+    from coursecheck.scoring import cases_for, score
+    from coursecheck.seeding import seed_for
+
+    namespace = {"np": np}
+    exec(compile(code, f"<{student}>", "exec"), namespace)  # noqa: S102 - our own test code
+    out = {}
+    for pid, pts in points.items():
+        if function in PARTS[pid].uses:
+            if PARTS[pid].call != function:
+                raise ValueError(f"{pid}: partial variants must be the part's answer itself")
+            seed = seed_for(student, assignment, pid)
+            results = evaluate(namespace[function], cases_for(pid, seed))
+            out[pid] = round(pts * score(pid, seed, results).fraction, 4)
+        else:
+            out[pid] = pts
+    return out
 
 
 @dataclass
@@ -229,4 +267,10 @@ def make_class(course_dir, assignment: str) -> dict:
             parts={pid: (0.0 if pid in broken else pts) for pid, pts in points.items()},
             mistake=mistake, broken=broken,
         )
+    for student, (function, code) in PARTIAL_VARIANTS.get(assignment, {}).items():
+        nb = _fill(release, solutions, {f"{function}_code": code.strip("\n")})
+        _write(course_dir, student, assignment, nb)
+        parts = _partial_points(student, assignment, function, code, points)
+        broken = [pid for pid in points if function in PARTS[pid].uses]
+        expected[student] = Expected(parts=parts, broken=broken)
     return expected

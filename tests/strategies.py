@@ -84,3 +84,14 @@ def seeded_camera(rng, skew=True):
 
 
 nonzero_scales = st.one_of(st.floats(0.1, 10.0), st.floats(-10.0, -0.1))
+
+
+def assert_pixels_close(actual, desired, rtol=1e-9):
+    """Compare pixel arrays to ``rtol`` relative to the size of the pixel coordinates.
+
+    A pixel coordinate can be near 0 by chance; an entrywise relative test would then demand
+    more than float64 gives, so the tolerance is relative to the largest coordinate (>= 1 px).
+    """
+    desired = np.asarray(desired)
+    scale = max(1.0, float(np.nanmax(np.abs(desired)))) if desired.size else 1.0
+    np.testing.assert_allclose(actual, desired, rtol=rtol, atol=rtol * scale)

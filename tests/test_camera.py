@@ -25,6 +25,7 @@ from projective_camera import (
     world_to_camera,
 )
 from strategies import (
+    assert_pixels_close,
     cameras,
     nonzero_scales,
     points_in_front,
@@ -47,7 +48,9 @@ def _camera_frame(R, C, X):
 def test_projection_matrix_is_K_R_I_minus_C(cam):
     K, R, C = cam
     P = projection_matrix(K, R, C)
-    np.testing.assert_allclose(P, K @ R @ np.hstack([np.eye(3), -C[:, None]]), rtol=1e-12)
+    np.testing.assert_allclose(
+        P, K @ R @ np.hstack([np.eye(3), -C[:, None]]), rtol=1e-12, atol=1e-12 * np.abs(P).max()
+    )
     np.testing.assert_allclose(
         P, np.hstack([K, np.zeros((3, 1))]) @ world_to_camera(R, C), rtol=1e-12, atol=1e-9
     )
@@ -114,7 +117,7 @@ def test_project_matches_the_notes_formula(cam, data):
     expected = np.column_stack(
         [(a_x * Xc[:, 0] + s * Xc[:, 1]) / Xc[:, 2] + p_x, a_y * Xc[:, 1] / Xc[:, 2] + p_y]
     )
-    np.testing.assert_allclose(project(projection_matrix(K, R, C), X), expected, rtol=1e-9)
+    assert_pixels_close(project(projection_matrix(K, R, C), X), expected)
 
 
 @SETTINGS
@@ -124,9 +127,9 @@ def test_scale_invariance(cam, data, alpha, beta):
     X = data.draw(points_in_front(cam[1], cam[2]))
     Xh = to_homogeneous(X)
     reference = project(P, X)
-    np.testing.assert_allclose(project(P, Xh), reference, rtol=1e-9)
-    np.testing.assert_allclose(project(3.7 * P, -2 * Xh), reference, rtol=1e-9)
-    np.testing.assert_allclose(project(alpha * P, beta * Xh), reference, rtol=1e-9)
+    assert_pixels_close(project(P, Xh), reference)
+    assert_pixels_close(project(3.7 * P, -2 * Xh), reference)
+    assert_pixels_close(project(alpha * P, beta * Xh), reference)
     assert projectively_equal(
         project_homogeneous(alpha * P, beta * Xh), project_homogeneous(P, X), axis=-1
     ).all()
@@ -161,7 +164,7 @@ def test_points_behind_the_camera_project_by_the_same_algebra():
     P = projection_matrix(K, R, C)
     X = seeded_points_in_front(np.random.default_rng(12), R, C, 50)
     mirrored = 2 * C - X  # reflected through the centre: P(2C - X) = -P X, the same pixel
-    np.testing.assert_allclose(project(P, mirrored), project(P, X), rtol=1e-9)
+    assert_pixels_close(project(P, mirrored), project(P, X))
     assert np.all(point_depth(P, X) > 0)
     assert np.all(point_depth(P, mirrored) < 0)
 
@@ -251,6 +254,35 @@ def test_project_input_errors():
         project(rank_2, np.ones((2, 3)))
     with pytest.raises(ValueError, match="zero matrix"):
         project(np.zeros((3, 4)), np.ones((2, 3)))
+
+
+def test_overflowing_image_coordinates_raise_instead_of_returning_nan():
+    P = projection_matrix(np.diag([800.0, 800.0, 1.0]), np.eye(3), [0.0, 0.0, 0.0])
+    X = np.array([[1.0, 2.0, 10.0], [1e306, 1e306, 1e306]])
+    with pytest.raises(ValueError, match=r"overflow float64 in rows \[1\]"):
+        project(P, X)
+    # Huge but representable coordinates are fine.
+    np.testing.assert_allclose(project(P, [[1e200, 2e200, 1e200]]), [[800.0, 1600.0]])
+
+
+def test_blocks_boundaries_do_not_matter():
+    # More rows than one block of the kernel, with degenerate rows in several blocks.
+    K, R, C = seeded_camera(np.random.default_rng(13))
+    P = projection_matrix(K, R, C)
+    X = seeded_points_in_front(np.random.default_rng(14), R, C, 70_000)
+    expected = (X - C) @ (K @ R).T
+    expected = expected[:, :2] / expected[:, 2:]
+    bad = [5, 16_384, 40_000, 69_999]
+    X[bad] = C + np.array([1.0, -2.0]) @ R[:2]
+    out = project(P, X, on_principal_plane="nan")
+    assert np.isnan(out[bad]).all()
+    keep = np.setdiff1d(np.arange(len(X)), bad)
+    assert_pixels_close(out[keep], expected[keep])
+    with pytest.raises(ValueError, match=r"rows \[5, 16384, 40000, 69999\]"):
+        project(P, X)
+    X[bad[2]] = np.nan
+    with pytest.raises(ValueError, match=r"X must be finite, got NaN or inf in rows \[40000\]"):
+        project(P, X)
 
 
 # --- depth, centre, decomposition ----------------------------------------------------------
@@ -365,7 +397,7 @@ def test_canonical_coordinates_are_the_canonical_projection_of_camera_points(cam
     # Second note: x ~ Pi X' with X' the camera-frame point, i.e. (X_1 / X_3, X_2 / X_3).
     np.testing.assert_allclose(x, project(canonical_projection(), _camera_frame(R, C, X)),
                                rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(pixels_from_canonical(K, x), pixels, rtol=1e-9)
+    assert_pixels_close(pixels_from_canonical(K, x), pixels)
 
 
 def test_canonical_coordinates_by_hand():

@@ -21,7 +21,13 @@ from projective_camera import (
     rotation_y,
     rotation_z,
 )
-from strategies import cameras, points_in_front, seeded_camera, seeded_points_in_front
+from strategies import (
+    assert_pixels_close,
+    cameras,
+    points_in_front,
+    seeded_camera,
+    seeded_points_in_front,
+)
 
 SETTINGS = settings(deadline=None, max_examples=30)
 
@@ -57,7 +63,7 @@ def test_project_agrees_with_cv2_projectPoints(cam, data):
     K, R, C = cam
     X = data.draw(points_in_front(R, C))
     theirs, R_cv = opencv_project(K, R, C, X)
-    np.testing.assert_allclose(project(projection_matrix(K, R_cv, C), X), theirs, rtol=1e-9)
+    assert_pixels_close(project(projection_matrix(K, R_cv, C), X), theirs)
 
 
 def test_project_agrees_with_cv2_on_many_seeded_cameras():
@@ -66,7 +72,7 @@ def test_project_agrees_with_cv2_on_many_seeded_cameras():
         K, R, C = seeded_camera(rng, skew=False)
         X = seeded_points_in_front(rng, R, C, 500)
         theirs, R_cv = opencv_project(K, R, C, X)
-        np.testing.assert_allclose(project(projection_matrix(K, R_cv, C), X), theirs, rtol=1e-9)
+        assert_pixels_close(project(projection_matrix(K, R_cv, C), X), theirs)
 
 
 def test_cv2_projectPoints_ignores_skew_but_the_notes_do_not():
@@ -87,8 +93,8 @@ def test_cv2_projectPoints_ignores_skew_but_the_notes_do_not():
     np.testing.assert_allclose(R_cv, R, atol=1e-12)
     np.testing.assert_allclose(ours, by_hand, rtol=1e-12)
     # OpenCV drops the skew term s Y / Z from x and leaves y alone.
-    np.testing.assert_allclose(cv[:, 0], by_hand[:, 0] - 25.0 * Xc[:, 1] / Xc[:, 2], rtol=1e-9)
-    np.testing.assert_allclose(cv[:, 1], by_hand[:, 1], rtol=1e-9)
+    assert_pixels_close(cv[:, 0], by_hand[:, 0] - 25.0 * Xc[:, 1] / Xc[:, 2])
+    assert_pixels_close(cv[:, 1], by_hand[:, 1])
     assert np.min(np.abs(cv[:, 0] - ours[:, 0])) > 1e-3
 
 
@@ -96,7 +102,7 @@ def test_behind_the_camera_both_project_by_the_same_algebra():
     K, R, C = seeded_camera(np.random.default_rng(21), skew=False)
     X = 2 * C - seeded_points_in_front(np.random.default_rng(22), R, C, 10)
     theirs, R_cv = opencv_project(K, R, C, X)
-    np.testing.assert_allclose(project(projection_matrix(K, R_cv, C), X), theirs, rtol=1e-9)
+    assert_pixels_close(project(projection_matrix(K, R_cv, C), X), theirs)
 
 
 @SETTINGS

@@ -28,7 +28,14 @@ from projective_camera import (
     translation_matrix,
     world_to_camera,
 )
-from strategies import points_in_front, rotations, seeded_camera, seeded_points_in_front, vectors3
+from strategies import (
+    assert_pixels_close,
+    points_in_front,
+    rotations,
+    seeded_camera,
+    seeded_points_in_front,
+    vectors3,
+)
 
 SETTINGS = settings(deadline=None, max_examples=30)
 
@@ -90,7 +97,7 @@ def test_project_agrees_with_world2image(R, C, focal_length, sensor_size, image_
     cam2world = invert_rigid_transform(world_to_camera(R, C))
     Xh = np.hstack([X, np.ones((len(X), 1))])
     theirs = pt_camera.world2image(Xh, cam2world, sensor_size, image_size, focal_length)
-    np.testing.assert_allclose(project(projection_matrix(K, R, C), X), theirs, rtol=1e-9)
+    assert_pixels_close(project(projection_matrix(K, R, C), X), theirs)
 
 
 def test_behind_the_camera_pytransform3d_gives_nan_we_project():

@@ -1,8 +1,7 @@
 """Every symbolic identity of the two notes holds; every erratum's printed form fails."""
 
-import sympy as sp
 import pytest
-
+import sympy as sp
 from projective_camera import derivations as d
 
 IDENTITIES = d.all_identities()
@@ -73,3 +72,22 @@ def test_show_raises_on_false_identity():
     bad = d.Identity("bad", sp.Integer(1), sp.Integer(2), "Note 1")
     with pytest.raises(AssertionError, match="bad"):
         d.show(bad)
+
+
+def test_every_displayed_equation_is_checked():
+    names = {ident.name for ident in IDENTITIES}
+    for note, section, equation, ids in d.NOTE_EQUATIONS:
+        assert ids, (note, section, equation)
+        missing = [name for name in ids if name not in names]
+        assert not missing, (note, section, equation, missing)
+
+
+def test_every_identity_belongs_to_an_equation():
+    used = {name for *_, ids in d.NOTE_EQUATIONS for name in ids}
+    assert {ident.name for ident in IDENTITIES} <= used
+
+
+def test_display_latex_has_statement_or_sides():
+    for ident in IDENTITIES:
+        text = d.display_latex(ident)
+        assert text and (not ident.statement or text.startswith(ident.statement))

@@ -21,13 +21,13 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import nbformat
 import pytest
-from exercises_class import make_class, part_points
-
 from coursecheck.parts import ASSIGNMENTS, PARTS
+from exercises_class import make_class, part_points
 from projective_camera.mistakes import MISTAKES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,10 +42,11 @@ def _nbgrader(course: Path, *args: str, log: list) -> str:
     for key in ("COURSECHECK_MODE", "COURSECHECK_STUDENT", "COURSECHECK_ASSIGNMENT",
                 "COURSECHECK_CASES", "COURSECHECK_RESULTS"):
         env.pop(key, None)
+    start = time.monotonic()
     proc = subprocess.run([str(BIN / "nbgrader"), *args], cwd=course, env=env,
                           capture_output=True, text=True, timeout=900)
     out = proc.stdout + proc.stderr
-    log.append(f"$ nbgrader {' '.join(args)}\n{out}")
+    log.append(f"$ nbgrader {' '.join(args)}  # {time.monotonic() - start:.1f} s\n{out}")
     if proc.returncode != 0:
         raise RuntimeError(f"nbgrader {' '.join(args)} failed ({proc.returncode}):\n{out[-4000:]}")
     return out
@@ -90,23 +91,23 @@ def _run(course: Path) -> dict:
     course.mkdir(parents=True)
     shutil.copy(ROOT / "exercises" / "nbgrader_config.py", course)
     shutil.copytree(ROOT / "exercises" / "source", course / "source")
-    for assignment in ASSIGNMENTS:
-        _nbgrader(course, "generate_assignment", assignment, "--force", log=log)
+    # One nbgrader process per step ("*" globs the assignments): nbgrader's start-up is slow.
+    _nbgrader(course, "generate_assignment", "*", "--force", log=log)
     validate_source = _nbgrader(course, "validate",
                                 *[f"source/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log)
     validate_release = _nbgrader(course, "validate", "--invert",
                                  *[f"release/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log)
-    expected = {}
-    for assignment in ASSIGNMENTS:
-        expected[assignment] = {s: e.__dict__ for s, e in make_class(course, assignment).items()}
-        _nbgrader(course, "autograde", assignment, "--create", "--force", log=log)
+    expected = {a: {s: e.__dict__ for s, e in make_class(course, a).items()}
+                for a in ASSIGNMENTS}
+    _nbgrader(course, "autograde", "*", "--create", "--force", log=log)
     first = _scores(course)
     assignment, student = REGRADE
     outputs_before = _test_outputs(course, assignment, student)
     _nbgrader(course, "autograde", assignment, "--student", student, "--force", log=log)
     outputs_after = _test_outputs(course, assignment, student)
     _nbgrader(course, "export", "--to", str(course / "grades.csv"), log=log)
-    _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--force", log=log)
+    _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--student", "mistake-plus_RC",
+              "--force", log=log)
     state = {
         "expected": expected,
         "scores": first,
@@ -193,6 +194,21 @@ def test_mistakes_break_only_their_parts_and_are_named(graded_course, assignment
         text = outputs[named[0]]
         assert "returned" in text and "expected" in text and "[stderr]" not in text
     assert len(mistakes) >= 1
+
+
+def test_partial_credit_through_nbgrader(graded_course):
+    course, state = graded_course
+    partial = {(a, s): e for a in ASSIGNMENTS for s, e in state["expected"][a].items()
+               if s.startswith("partial-")}
+    assert partial
+    for (assignment, student), exp in partial.items():
+        full = state["expected"][assignment]["correct"]["parts"]
+        outputs = _test_outputs(course, assignment, student)
+        for part in exp["broken"]:
+            got = state["scores"][f"{assignment}/{student}/{part}"]
+            assert 0 < got < full[part], (student, part, got)
+            assert got == pytest.approx(exp["parts"][part])
+            assert f"[result] {got:g}" in outputs[part]
 
 
 def test_catalogued_mistakes_in_the_class():

@@ -51,7 +51,7 @@ class Allclose:
     @property
     def describe(self) -> str:
         """Say how values are compared, for the feedback."""
-        return f"entry by entry (rtol={self.rtol:g}, atol={self.atol:g})"
+        return f"entry by entry with rtol={self.rtol:g}, atol={self.atol:g}"
 
     def __call__(self, got, expected) -> bool:
         """Return True when ``got`` matches ``expected``."""
@@ -75,7 +75,7 @@ class Projective:
     def describe(self) -> str:
         """Say how values are compared, for the feedback."""
         what = "each row up to its own scale" if self.axis is not None else "up to scale"
-        return f"{what} (projective equality, rtol={self.rtol:g})"
+        return f"{what}, by projective equality with rtol={self.rtol:g}"
 
     def __call__(self, got, expected) -> bool:
         """Return True when ``got`` is projectively equal to ``expected``."""

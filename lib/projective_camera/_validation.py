@@ -83,20 +83,6 @@ def check_finite(a: np.ndarray, name: str, rows: bool = False) -> None:
     raise ValueError(f"{name} must be finite, got NaN or inf at entries {describe_indices(bad)}")
 
 
-def finite_max_abs(a: np.ndarray, name: str) -> float:
-    """Return ``max |a|`` after checking that ``a`` (row points) is finite.
-
-    ``max`` and ``min`` propagate NaN and reach inf whenever present, so these two reductions
-    replace the separate finiteness test on the hot path of ``project``.
-    """
-    if a.size == 0:
-        return 0.0
-    hi, lo = float(a.max()), float(a.min())
-    if not (np.isfinite(hi) and np.isfinite(lo)):
-        check_finite(a, name, rows=True)
-    return max(hi, -lo)
-
-
 def _shape_text(dims: tuple[int, ...], single: bool) -> str:
     if single:
         return " or ".join(f"({d},)" for d in dims)
@@ -109,7 +95,7 @@ def as_points(
     """Return ``x`` as a float array of row points, shape ``(..., n)``, finite by default.
 
     ``dims`` restricts the allowed lengths n of the last axis; otherwise any ``n >= min_dim``.
-    ``finite=False`` leaves the finiteness test to the caller (see :func:`finite_max_abs`).
+    ``finite=False`` leaves the finiteness test to the caller.
     """
     a = as_float_array(x, name)
     if dims is not None:

@@ -25,7 +25,8 @@ numerical library: points are column vectors here (sympy's natural layout),
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from functools import wraps
 
 import sympy as sp
 
@@ -78,6 +79,7 @@ def h(v: sp.Matrix) -> sp.Matrix:
     Parameters
     ----------
     v : sympy.Matrix, shape (n, 1)
+        Euclidean coordinates.
 
     Returns
     -------
@@ -176,6 +178,31 @@ def rotation_from_quaternion(a, b, c, d) -> sp.Matrix:
     return m / q2
 
 
+def product(*factors) -> sp.MatMul:
+    """Return the unevaluated matrix product of ``factors`` (displayed as the notes write it).
+
+    :meth:`Identity.holds` evaluates it with ``doit()``.
+
+    Examples
+    --------
+    >>> product(sp.eye(2), vector("x", "y")).doit()
+    Matrix([
+    [x],
+    [y]])
+
+    """
+    return sp.MatMul(
+        *[sp.ImmutableMatrix(f) if isinstance(f, sp.MatrixBase) else f for f in factors],
+        evaluate=False,
+    )
+
+
+def _evaluate(side):
+    if isinstance(side, sp.MatrixExpr):
+        return sp.Matrix(side.doit())
+    return side
+
+
 def _is_zero(expr) -> bool:
     expr = sp.sympify(expr)
     if expr == 0:
@@ -193,7 +220,8 @@ def projectively_equal(a: sp.Matrix, b: sp.Matrix) -> bool:
 
     Examples
     --------
-    >>> projectively_equal(vector("x", "y", 1), vector("2*x", "2*y", 2))
+    >>> x, y = sp.symbols("x y")
+    >>> projectively_equal(vector(x, y, 1), vector(2 * x, 2 * y, 2))
     True
     >>> projectively_equal(vector(1, 0, 0), vector(0, 1, 0))
     False
@@ -213,7 +241,9 @@ def _latex(x) -> str:
         return x
     if isinstance(x, tuple):
         return r",\ ".join(_latex(v) for v in x)
-    return sp.latex(x, mat_delim="[", mat_str="bmatrix")
+    if isinstance(x, sp.MatMul):
+        return " ".join(_latex(f) for f in x.args)
+    return sp.latex(x, mat_delim="", mat_str="bmatrix")
 
 
 @dataclass(frozen=True)
@@ -234,6 +264,10 @@ class Identity:
         :func:`projectively_equal`).
     assumptions : str, optional (default: "")
         Conditions under which the identity is claimed, for the reader.
+    statement : str, optional (default: "")
+        The identity as the note writes it, in LaTeX, shown by :func:`show` when the
+        two computed sides are too long to be read (the sides are still what
+        ``holds()`` compares).
 
     """
 
@@ -243,6 +277,7 @@ class Identity:
     note: str
     relation: str = "="
     assumptions: str = field(default="")
+    statement: str = field(default="")
 
     def holds(self) -> bool:
         """Return True when the identity holds symbolically.
@@ -254,7 +289,7 @@ class Identity:
         True
 
         """
-        lhs, rhs = self.lhs, self.rhs
+        lhs, rhs = _evaluate(self.lhs), _evaluate(self.rhs)
         if self.relation == "~":
             return projectively_equal(lhs, rhs)
         if self.relation != "=":
@@ -316,11 +351,38 @@ class Erratum:
     wrong: Identity | None = None
 
 
+#: Computed sides longer than this (characters of LaTeX) are not displayed by show().
+DISPLAY_LIMIT = 700
+
+
+def display_latex(ident: Identity) -> str:
+    r"""Return the LaTeX that :func:`show` displays for one identity.
+
+    The two computed sides when there is no ``statement``; otherwise the note's
+    form (``statement``) followed by the computed sides when they are short, or
+    by a remark that SymPy compared the expanded sides.
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> display_latex(Identity("t", x, x, "trivial", statement="x = x"))
+    'x = x \\\\ \\text{SymPy: }\\ x = x'
+
+    """
+    computed = ident.latex()
+    if not ident.statement:
+        return computed
+    if len(computed) <= DISPLAY_LIMIT:
+        return ident.statement + r" \\ \text{SymPy: }\ " + computed
+    return ident.statement + r" \\ \small\text{(both sides expanded and compared by SymPy)}"
+
+
 def show(*identities: Identity):
     """Assert that every identity holds and return them for display in a notebook.
 
     Returns an IPython ``Math`` object (imported lazily, so this module does
-    not depend on IPython) showing the identities one per line.
+    not depend on IPython) showing the identities one per line, as given by
+    :func:`display_latex`.
 
     Raises
     ------
@@ -332,9 +394,7 @@ def show(*identities: Identity):
 
     for ident in identities:
         assert ident.holds(), f"identity {ident.name!r} does not hold: {ident.latex()}"
-    lines = r" \\[4pt] ".join(i.latex() for i in identities)
-    if len(identities) == 1:
-        return Math(lines)
+    lines = r" \\[8pt] ".join(display_latex(i) for i in identities)
     return Math(r"\begin{gathered} " + lines + r" \end{gathered}")
 
 
@@ -397,23 +457,23 @@ N2_CANON = "Note 2, The canonical camera"
 
 
 def translation_3d() -> tuple[Identity, ...]:
-    """Translation of a 3D point as a 4x4 matrix product (note 1, first display)."""
+    """Return the translation of a 3D point as a 4x4 matrix product (note 1, first display)."""
     P = vector(X, Y, Z)
     t = vector(t_x, t_y, t_z)
     T = _translation(t)
     return (
-        Identity("n1_translation_3d", h(P + t), T * h(P), f"{N1_HOMOG}: translation by t"),
+        Identity("n1_translation_3d", h(P + t), product(T, h(P)), f"{N1_HOMOG}: translation by t"),
     )
 
 
 def rotation_block_3d() -> tuple[Identity, ...]:
-    """A 3x3 matrix in the upper-left corner of a 4x4 matrix acts as on 3D points."""
+    """Return: a 3x3 matrix in the upper-left corner of a 4x4 matrix acts as on 3D points."""
     A = general_matrix("r", 3, 3)
     P = vector(X, Y, Z)
     return (
         Identity(
             "n1_rotation_block_3d",
-            _embed(A) * h(P),
+            product(_embed(A), h(P)),
             h(A * P),
             f"{N1_HOMOG}: [R 0; 0 1] h(X) = h(R X); nothing happens in the 4th row/column",
         ),
@@ -428,14 +488,14 @@ def scaling_3d() -> tuple[Identity, ...]:
         Identity(
             "n1_scaling_3d",
             vector(sigma_X * X, sigma_Y * Y, sigma_Z * Z, 1),
-            S * h(P),
+            product(S, h(P)),
             f"{N1_HOMOG}: scaling by sigma_X, sigma_Y, sigma_Z",
         ),
     )
 
 
 def homogeneous_line() -> tuple[Identity, ...]:
-    """The set {(wX, wY, wZ, w)} is the line through 0 and (X, Y, Z, 1); all represent (X, Y, Z)."""
+    """Return: {(wX, wY, wZ, w)} is the line through 0 and (X, Y, Z, 1), one 3D point."""
     P = vector(X, Y, Z)
     scaled = vector(w * X, w * Y, w * Z, w)
     return (
@@ -508,7 +568,7 @@ def approach_infinity() -> tuple[Identity, ...]:
 
 
 def transformations_at_infinity() -> tuple[Identity, ...]:
-    """Translation fixes points at infinity; rotation and scaling act on them as on finite points."""
+    """Return: translation fixes points at infinity, rotation and scaling act as on points."""
     d = vector(X, Y, Z)
     inf = d.col_join(sp.Matrix([0]))
     T = _translation(vector(t_x, t_y, t_z))
@@ -517,31 +577,31 @@ def transformations_at_infinity() -> tuple[Identity, ...]:
     return (
         Identity(
             "n1_translation_fixes_infinity",
-            T * inf,
+            product(T, inf),
             inf,
             f"{N1_INF}: a translation does not affect a point at infinity",
         ),
         Identity(
             "n1_rotation_at_infinity_finite",
-            _embed(A) * h(d),
+            product(_embed(A), h(d)),
             h(A * d),
             f"{N1_INF}: (X, Y, Z, 1) rotates to (X', Y', Z', 1) with (X', Y', Z') = R (X, Y, Z)",
         ),
         Identity(
             "n1_rotation_at_infinity",
-            _embed(A) * inf,
+            product(_embed(A), inf),
             (A * d).col_join(sp.Matrix([0])),
             f"{N1_INF}: ... if and only if (X, Y, Z, 0) rotates to (X', Y', Z', 0)",
         ),
         Identity(
             "n1_scaling_at_infinity_finite",
-            _embed(S) * h(d),
+            product(_embed(S), h(d)),
             vector(sigma_X * X, sigma_Y * Y, sigma_Z * Z, 1),
             f"{N1_INF}: (X, Y, Z, 1) scales to (sigma_X X, sigma_Y Y, sigma_Z Z, 1)",
         ),
         Identity(
             "n1_scaling_at_infinity",
-            _embed(S) * inf,
+            product(_embed(S), inf),
             vector(sigma_X * X, sigma_Y * Y, sigma_Z * Z, 0),
             f"{N1_INF}: ... if and only if (X, Y, Z, 0) scales to (sigma_X X, ..., 0)",
         ),
@@ -571,7 +631,12 @@ def transformations_2d() -> tuple[Identity, ...]:
     S = _embed(sp.diag(sigma_x, sigma_y))
     H = sp.Matrix([[1, s_shear, 0], [0, 1, 0], [0, 0, 1]])
     return (
-        Identity("n1_translation_2d", vector(x + t_x, y + t_y, 1), T * h(p), f"{N1_2D}: translation"),
+        Identity(
+            "n1_translation_2d",
+            vector(x + t_x, y + t_y, 1),
+            product(T, h(p)),
+            f"{N1_2D}: translation",
+        ),
         Identity(
             "n1_linear_fixes_origin",
             general_matrix("a", 2, 2) * sp.zeros(2, 1),
@@ -586,18 +651,18 @@ def transformations_2d() -> tuple[Identity, ...]:
         ),
         Identity(
             "n1_rotation_2d",
-            Rh * h(p),
+            product(Rh, h(p)),
             h(_rotation_2d(theta) * p),
             f"{N1_2D}: the 2D rotation goes into the upper-left 2x2 corner",
         ),
         Identity(
             "n1_scaling_2d",
             vector(sigma_x * x, sigma_y * y, 1),
-            S * h(p),
+            product(S, h(p)),
             f"{N1_2D}: scaling (with the symbols of the vector, sigma_x and sigma_y; "
             "the note writes sigma_X, sigma_Y in the matrix)",
         ),
-        Identity("n1_shear_2d", vector(x + s_shear * y, y, 1), H * h(p), f"{N1_2D}: shear"),
+        Identity("n1_shear_2d", vector(x + s_shear * y, y, 1), product(H, h(p)), f"{N1_2D}: shear"),
     )
 
 
@@ -749,7 +814,7 @@ def extrinsics() -> tuple[Identity, ...]:
         Identity(
             "n1_extrinsic_factorization",
             E,
-            Rot4 * Tr4,
+            product(Rot4, Tr4),
             f"{N1_EXT}: [R -RC; 0 1] = [R 0; 0 1][I -C; 0 1] (translate first, then rotate)",
         ),
         Identity(
@@ -801,18 +866,20 @@ def perspective_projection() -> tuple[Identity, ...]:
         Identity(
             "n1_projection_matrix",
             vector(f * X, f * Y, Zn),
-            Pf * h(P),
+            product(Pf, h(P)),
             f"{N1_PROJ}: (f X, f Y, Z) = [f 0 0 0; 0 f 0 0; 0 0 1 0] (X, Y, Z, 1)",
         ),
     )
 
 
 def projection_rank_nullspace() -> tuple[Identity, ...]:
-    """The focal projection matrix has rank 3 and null space spanned by the centre (0, 0, 0, 1)."""
+    """Return: the focal projection has rank 3, its null space is the centre (0, 0, 0, 1)."""
     Pf = _focal_projection(f)
     null = Pf.nullspace()
     return (
-        Identity("n1_projection_rank", Pf.rank(), 3, f"{N1_PROJ}: the projection matrix has rank 3"),
+        Identity(
+            "n1_projection_rank", Pf.rank(), 3, f"{N1_PROJ}: the projection matrix has rank 3"
+        ),
         Identity(
             "n1_projection_nullity",
             len(null),
@@ -828,7 +895,7 @@ def projection_rank_nullspace() -> tuple[Identity, ...]:
         ),
         Identity(
             "n1_projection_centre_maps_to_zero",
-            Pf * vector(0, 0, 0, 1),
+            product(Pf, vector(0, 0, 0, 1)),
             sp.zeros(3, 1),
             f"{N1_PROJ}: the centre maps to (0, 0, 0), which is no point of P^2",
         ),
@@ -853,13 +920,13 @@ def intrinsics() -> tuple[Identity, ...]:
         Identity(
             "n1_pixel_scaling",
             scaled,
-            Mpix * Pf,
+            product(Mpix, Pf),
             f"{N1_INT}: [f m_x 0 0 0; 0 f m_y 0 0; 0 0 1 0] = diag(m_x, m_y, 1) [f 0 0 0; ...]",
         ),
         Identity(
             "n1_principal_point",
             with_pp,
-            Tpp * scaled,
+            product(Tpp, scaled),
             f"{N1_INT}: adding the principal point is a 2D translation applied after scaling",
         ),
         Identity(
@@ -870,19 +937,19 @@ def intrinsics() -> tuple[Identity, ...]:
         ),
         Identity(
             "n1_K_definition",
-            K * PI,
+            product(K, PI),
             with_skew,
             f"{N1_INT}: K [I | 0] is the 3x4 projection with skew",
         ),
         Identity(
             "n1_K_factorization",
-            Tpp * Mpix * sp.diag(f, f, 1),
+            product(Tpp, Mpix, sp.diag(f, f, 1)),
             K.subs(skew, 0),
             f"{N1_INT}: without skew K = (principal point) (pixels per mm) (focal length)",
         ),
         Identity(
             "n1_K_skew_is_shear",
-            Tpp * K_shear * K_scale,
+            product(Tpp, K_shear, K_scale),
             K_nz,
             f"{N1_INT}: the skew s is a 2D shear of the pixel grid with factor s/(f m_y)",
         ),
@@ -959,7 +1026,7 @@ def _rigid():
 
 
 def note2_intro() -> tuple[Identity, ...]:
-    """The Cartesian equations of note 2 and the messy coordinate formulas for eta'."""
+    """Return the Cartesian equations of note 2 and the coordinate formulas for eta'."""
     R = general_matrix("r", 3, 3)  # the formulas hold for any 3x3 matrix R
     G = _block(R, -R * t_vec)
     Xp = R * (X_vec - t_vec)
@@ -1018,7 +1085,9 @@ def note2_homogeneous() -> tuple[Identity, ...]:
     Xv = vector(X1, X2, X3, X4n)
     Yv = vector(*sp.symbols("Y_1 Y_2 Y_3 Y_4"))
     return (
-        Identity("n2_e_2d", e(xv), vector(x1 / x3, x2 / x3), f"{N2_HOMOG}: e(x) = (x_1/x_3, x_2/x_3)"),
+        Identity(
+            "n2_e_2d", e(xv), vector(x1 / x3, x2 / x3), f"{N2_HOMOG}: e(x) = (x_1/x_3, x_2/x_3)"
+        ),
         Identity(
             "n2_scale_invariance",
             e(alpha * xv),
@@ -1037,7 +1106,8 @@ def note2_homogeneous() -> tuple[Identity, ...]:
             "n2_point_at_infinity_unsigned",
             vector(a, b, 0),
             vector(-a, -b, 0),
-            f"{N2_HOMOG}: both ends of the line (c -> 0+ and c -> 0-) meet at one point at infinity",
+            f"{N2_HOMOG}: both ends of the line (c -> 0+ and c -> 0-) meet at one point "
+            "at infinity",
             relation="~",
             assumptions="(a, b) != (0, 0)",
         ),
@@ -1064,7 +1134,7 @@ def note2_homogeneous() -> tuple[Identity, ...]:
 
 
 def note2_rigid() -> tuple[Identity, ...]:
-    """G = [R -Rt; 0 1], the meaning of t and of the rows of R, and s' = -Rt (note 2, (1) and (3))."""
+    """Return G = [R -Rt; 0 1], the meaning of t and of R's rows, s' = -Rt (note 2, (1), (3))."""
     R, G = _rigid()
     return (
         Identity(
@@ -1102,7 +1172,7 @@ def note2_rigid() -> tuple[Identity, ...]:
 
 
 def note2_cameras() -> tuple[Identity, ...]:
-    """The key relationships: P = K_s K_f Pi, P' = K'_s K'_f Pi G, and K_s K_f = note 1's K."""
+    """Return the key relationships P = K_s K_f Pi, P' = K'_s K'_f Pi G, K_s K_f = K."""
     R, G = _rigid()
     s1, s2, c01, c02 = sp.symbols("s_1 s_2 c_{01} c_{02}")
     Ks = _block(sp.diag(s1, s2), vector(c01, c02))
@@ -1114,7 +1184,7 @@ def note2_cameras() -> tuple[Identity, ...]:
     return (
         Identity(
             "n2_canonical_projection_C",
-            PI * Xh,
+            product(PI, Xh),
             vector(X1, X2, X3),
             f"{N2_PROJ}: x ~ Pi X with Pi = [I_3 | 0]",
         ),
@@ -1133,7 +1203,7 @@ def note2_cameras() -> tuple[Identity, ...]:
         ),
         Identity(
             "n2_KsKf_is_K",
-            Ks * Kf,
+            product(Ks, Kf),
             K_note1.subs({m_x: s1, m_y: s2, p_x: c01, p_y: c02, skew: 0}),
             f"{N2_PROJ}: K = K_s K_f is note 1's K with m = s, p = c_0 and no skew",
         ),
@@ -1174,7 +1244,7 @@ def canonical_projection() -> tuple[Identity, ...]:
     return (
         Identity(
             "n2_canonical_drops_X4",
-            PI * vector(X1, X2, X3, X4),
+            product(PI, vector(X1, X2, X3, X4)),
             vector(X1, X2, X3),
             f"{N2_CANON}: Pi X = (X_1, X_2, X_3): X_4 is eliminated",
         ),
@@ -1208,7 +1278,7 @@ def canonical_projection() -> tuple[Identity, ...]:
         ),
         Identity(
             "n2_principal_plane_to_infinity",
-            PI * vector(X1, X2, 0, X4),
+            product(PI, vector(X1, X2, 0, X4)),
             vector(X1, X2, 0),
             f"{N2_CANON}: X_3 = 0 (plane through the centre parallel to the image plane) "
             "maps to the image point at infinity (X_1, X_2, 0)",
@@ -1269,7 +1339,7 @@ def canonical_camera() -> tuple[Identity, ...]:
 
 
 def canonical_statement() -> tuple[Identity, ...]:
-    """The corrected form of note 2's 'x ~ h(e(X))': x ~ e(X) for X_4 != 0."""
+    """Return the corrected form of note 2's 'x ~ h(e(X))': x ~ e(X) for X_4 != 0."""
     X4n = sp.Symbol("X_4", nonzero=True)
     Xf = vector(X1, X2, X3, X4n)
     return (
@@ -1322,6 +1392,440 @@ DERIVATIONS: tuple[Callable[[], tuple[Identity, ...]], ...] = (
     canonical_statement,
 )
 """Every derivation function, in the order of the notes."""
+
+
+STATEMENTS: dict[str, str] = {
+    "n1_scale_commutes": r"w(M\mathbf{X}) = M(w\mathbf{X}) \quad (M \text{ any } 4\times 4)",
+    "n1_scale_commutes_projectively": r"M(w\mathbf{X}) \sim M\mathbf{X}",
+    "n1_rotation_maps_u": r"R\mathbf{u} = [1, 0, 0]^T",
+    "n1_rotation_maps_v": r"R\mathbf{v} = [0, 1, 0]^T",
+    "n1_rotation_maps_n": r"R\mathbf{n} = [0, 0, 1]^T",
+    "n1_rotation4_maps_u": r"\begin{bmatrix} R & \mathbf{0} \\ \mathbf{0}^T & 1 \end{bmatrix}"
+    r"\begin{bmatrix} \mathbf{u} \\ 0 \end{bmatrix} = [1, 0, 0, 0]^T",
+    "n1_rotation4_maps_v": r"\begin{bmatrix} R & \mathbf{0} \\ \mathbf{0}^T & 1 \end{bmatrix}"
+    r"\begin{bmatrix} \mathbf{v} \\ 0 \end{bmatrix} = [0, 1, 0, 0]^T",
+    "n1_rotation4_maps_n": r"\begin{bmatrix} R & \mathbf{0} \\ \mathbf{0}^T & 1 \end{bmatrix}"
+    r"\begin{bmatrix} \mathbf{n} \\ 0 \end{bmatrix} = [0, 0, 1, 0]^T",
+    "n2_rotation_RtR": r"R^T R = I_3",
+    "n2_rotation_RRt": r"R R^T = I_3",
+    "n2_rotation_det": r"\det R = 1",
+    "n1_rotation_third_row_is_cross": r"\mathbf{n} = \mathbf{u} \times \mathbf{v}",
+    "n1_reflection_orthogonal": r"F = \begin{bmatrix} \mathbf{u}^T \\ \mathbf{v}^T \\ "
+    r"-\mathbf{n}^T \end{bmatrix}: \quad F^T F = I_3",
+    "n1_reflection_det": r"\det F = -1",
+    "n1_extrinsic_expand": r"R(\mathbf{X}_w - \mathbf{C}) = R\mathbf{X}_w - R\mathbf{C}",
+    "n1_extrinsic_homogeneous": r"\begin{bmatrix} R & -R\mathbf{C} \\ \mathbf{0}^T & 1 "
+    r"\end{bmatrix} h(\mathbf{X}_w) = h(R(\mathbf{X}_w - \mathbf{C}))",
+    "n1_extrinsic_factorization": r"\begin{bmatrix} R & -R\mathbf{C} \\ \mathbf{0}^T & 1 "
+    r"\end{bmatrix} = \begin{bmatrix} R & \mathbf{0} \\ \mathbf{0}^T & 1 \end{bmatrix}"
+    r"\begin{bmatrix} I & -\mathbf{C} \\ \mathbf{0}^T & 1 \end{bmatrix}",
+    "n1_finite_camera_chain": r"K R\,[\,I \mid -\mathbf{C}\,] = K\,[\,I \mid \mathbf{0}\,]"
+    r"\begin{bmatrix} R & -R\mathbf{C} \\ \mathbf{0}^T & 1 \end{bmatrix}",
+    "n1_finite_camera_centre": r"K R\,[\,I \mid -\mathbf{C}\,]\, h(\mathbf{C}) = \mathbf{0}",
+    "n1_finite_camera_pixel": r"P\mathbf{X} = K R\,([X_1, X_2, X_3]^T - X_4 \mathbf{C})",
+    "n2_rigid_cartesian": r"e(G\, h(\mathbf{X})) = R(\mathbf{X} - \mathbf{t})",
+    "n2_eta_formulas": r"e(K'_s K'_f \Pi G\, h(\mathbf{X})) = \begin{bmatrix} "
+    r"s'_1 f' \frac{\mathbf{i}^T(\mathbf{X}-\mathbf{t})}{\mathbf{k}^T(\mathbf{X}-\mathbf{t})}"
+    r" + c'_{01} \\ s'_2 f' \frac{\mathbf{j}^T(\mathbf{X}-\mathbf{t})}"
+    r"{\mathbf{k}^T(\mathbf{X}-\mathbf{t})} + c'_{02} \end{bmatrix}",
+    "n2_G_maps_points": r"G\, h(\mathbf{X}) = h(R(\mathbf{X} - \mathbf{t})), \quad "
+    r"G = \begin{bmatrix} R & -R\mathbf{t} \\ \mathbf{0}^T & 1 \end{bmatrix}",
+    "n2_G_inverse": r"G \begin{bmatrix} R^T & \mathbf{t} \\ \mathbf{0}^T & 1 \end{bmatrix}"
+    r" = I_4",
+    "n2_t_is_centre_of_D": r"G\, h(\mathbf{t}) = h(\mathbf{0})",
+    "n2_centre_of_C_in_D": r"\mathbf{s}' = e(G\, h(\mathbf{0})) = -R\mathbf{t}",
+    "n2_rows_are_axes_of_D": r"G\, h(\mathbf{t} + \mathbf{i}) = [1, 0, 0, 1]^T",
+    "n2_camera_C": r"K_s K_f (\Pi \mathbf{X}) = (K_s K_f \Pi)\mathbf{X} = P\mathbf{X}",
+    "n2_camera_D": r"K'_s K'_f (\Pi (G \mathbf{X})) = (K'_s K'_f \Pi G)\mathbf{X} = P'\mathbf{X}",
+    "n2_camera_D_is_finite_camera": r"K'_s K'_f \Pi G = (K'_s K'_f)\, R\,[\,I \mid -\mathbf{t}\,]",
+    "n2_camera_C_is_finite_camera": r"K_s K_f \Pi = (K_s K_f)\, I\,[\,I \mid -\mathbf{0}\,]",
+    "n1_homogeneous_line": r"(wX, wY, wZ, w)^T = w\,(X, Y, Z, 1)^T",
+    "n1_homogeneous_line_same_point": r"e\big((wX, wY, wZ, w)^T\big) = (X, Y, Z)^T"
+    r" \quad (w \neq 0)",
+    "n1_approach_infinity_direction": r"\epsilon\, e\big((X, Y, Z, \epsilon)^T\big) = (X, Y, Z)^T",
+    "n1_approach_infinity_limit_point": r"\lim_{\epsilon \to 0}\, (X, Y, Z, \epsilon)^T"
+    r" = (X, Y, Z, 0)^T",
+    "n1_bottom_row_keeps_infinity": r"\left(\begin{bmatrix} A \\ 0\;0\;0\;1 \end{bmatrix}"
+    r"\begin{bmatrix} X \\ Y \\ Z \\ 0 \end{bmatrix}\right)_4 = 0"
+    r" \quad (A \text{ any } 3 \times 4)",
+    "n1_linear_fixes_origin": r"A\,\mathbf{0} = \mathbf{0} \quad (A \text{ any } 2 \times 2)",
+    "n1_translation_moves_origin": r"e\big(T(t_x, t_y)\, h(\mathbf{0})\big) = (t_x, t_y)^T",
+    "n1_approach_infinity_2d_limit": r"\lim_{\epsilon \to 0}\, (x, y, \epsilon)^T = (x, y, 0)^T",
+    "n2_x2_axis_points_down": r"X_2 = X_3 \times X_1 = \text{forward} \times \text{right} = "
+    r"-\,\text{up}",
+    "n1_extrinsic_centre_to_origin": r"\begin{bmatrix} R & -R\mathbf{C} \\ \mathbf{0}^T & 1 "
+    r"\end{bmatrix} h(\mathbf{C}) = h(\mathbf{0})",
+    "n1_projection_euclidean": r"e\big(P_f\, h(X, Y, Z)\big)"
+    r" = \left(f\frac{X}{Z}, f\frac{Y}{Z}\right)^T",
+    "n1_projection_homogeneous_lift": r"h\left(f\frac{X}{Z}, f\frac{Y}{Z}\right) = "
+    r"\left(f\frac{X}{Z}, f\frac{Y}{Z}, 1\right)^T",
+    "n1_projection_rank": r"\operatorname{rank} \begin{bmatrix} f & 0 & 0 & 0 \\ 0 & f & 0 & 0 "
+    r"\\ 0 & 0 & 1 & 0 \end{bmatrix} = 3",
+    "n1_projection_nullity": r"\dim \ker P_f = 4 - 3 = 1",
+    "n1_projection_nullspace": r"\ker P_f = \operatorname{span}\{(0, 0, 0, 1)^T\}",
+    "n1_skew_form": r"\begin{bmatrix} f m_x & s & p_x & 0 \\ 0 & f m_y & p_y & 0 \\ 0 & 0 & 1 & 0 "
+    r"\end{bmatrix} = [\, K \mid \mathbf{0} \,]",
+    "n1_K_alpha_form": r"K = \begin{bmatrix} \alpha_x & s & p_x \\ 0 & \alpha_y & p_y \\ 0 & 0 & 1 "
+    r"\end{bmatrix}, \quad \alpha_x = f m_x,\ \alpha_y = f m_y",
+    "n1_finite_camera_rank": r"\operatorname{rank} P = 3 \quad (\text{sample } K, R, \mathbf{C})",
+    "n1_finite_camera_nullspace": r"\ker P = \operatorname{span}\{h(\mathbf{C})\} \quad "
+    r"(\text{sample } \mathbf{C} = (1, -2, 5))",
+    "n2_projection_cartesian": r"e\big(K_f\, \Pi\, h(\mathbf{X})\big) = "
+    r"\left(f\frac{X_1}{X_3}, f\frac{X_2}{X_3}\right)^T",
+    "n2_affine_image": r"e\big(K'_s\, h(\mathbf{y}')\big) = S'\mathbf{y}' + \mathbf{c}'_0",
+    "n2_e_2d": r"e(\mathbf{x}) = \left(\frac{x_1}{x_3}, \frac{x_2}{x_3}\right)^T",
+    "n2_scale_invariance": r"e(\alpha\mathbf{x}) = e(\mathbf{x}) \quad (\alpha \neq 0)",
+    "n2_scaling_factor": r"e(\mathbf{x}_c) = e\big((a, b, c)^T\big) = \tfrac{1}{c}\,(a, b)^T",
+    "n2_e_3d": r"e(\mathbf{X}) = \left(\frac{X_1}{X_4}, \frac{X_2}{X_4}, \frac{X_3}{X_4}\right)^T",
+    "n2_e_after_h": r"e(h(\mathbf{x})) = \mathbf{x}, \quad h(\mathbf{x}) = "
+    r"\begin{bmatrix} \mathbf{x} \\ 1 \end{bmatrix}",
+    "n2_shapes_P": r"\operatorname{shape}(P) = \operatorname{shape}(K_s K_f \Pi) = (3, 4)",
+    "n2_shapes_K": r"\operatorname{shape}(K) = \operatorname{shape}(K_s K_f) = (3, 3)",
+    "n2_canonical_ray": r"\Pi\, h\big(w\,(X_1, X_2, X_3)^T\big) = w\,(X_1, X_2, X_3)^T",
+    "n2_canonical_finite": r"e(\Pi\mathbf{X}) = \left(\frac{X_1}{X_3}, \frac{X_2}{X_3}\right)^T "
+    r"\quad (X_4 \neq 0)",
+    "n2_canonical_finite_via_e": r"e\big(\Pi\, h(e(\mathbf{X}))\big) = "
+    r"\left(\frac{X_1}{X_3}, \frac{X_2}{X_3}\right)^T",
+    "n2_canonical_infinite": r"e\big(\Pi\,(X_1, X_2, X_3, 0)^T\big) = "
+    r"\left(\frac{X_1}{X_3}, \frac{X_2}{X_3}\right)^T",
+    "n2_canonical_camera_is_Pi": r"K_s = K_f = I_3 \implies P = K_s K_f \Pi = \Pi",
+    "n2_canonical_focal_one": r"K_f\big|_{f = 1} = I_3",
+    "n2_canonical_principal_point": r"K_s\big|_{s_1 = s_2 = 1,\ \mathbf{c}_0 = \mathbf{0}} = I_3",
+    "n2_canonical_coincidence": r"\frac{X_3}{X_4} \begin{bmatrix} X_1/X_3 \\ X_2/X_3 \\ 1 "
+    r"\end{bmatrix} = e(\mathbf{X})",
+    "n2_canonical_on_unit_plane": r"\left(\frac{\Pi\mathbf{X}}{X_3}\right)_3 = 1",
+    "n2_canonical_Pi_h_e": r"\Pi\, h(e(\mathbf{X})) = e(\mathbf{X})",
+}
+"""The notes' form of identities whose computed sides are long (see :func:`display_latex`)."""
+
+
+def _with_statement(ident: Identity) -> Identity:
+    text = STATEMENTS.get(ident.name)
+    if text and not ident.statement:
+        return replace(ident, statement=text)
+    return ident
+
+
+def _derivation(fn: Callable[[], tuple[Identity, ...]]) -> Callable[[], tuple[Identity, ...]]:
+    @wraps(fn)
+    def wrapper() -> tuple[Identity, ...]:
+        return tuple(_with_statement(ident) for ident in fn())
+
+    return wrapper
+
+
+DERIVATIONS = tuple(_derivation(fn) for fn in DERIVATIONS)
+for _fn in DERIVATIONS:
+    globals()[_fn.__name__] = _fn
+del _fn
+
+
+#: Every displayed equation of the two notes, in order: (note, section, equation as
+#: printed, names of the identities that derive or check it).
+NOTE_EQUATIONS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
+    (
+        "1",
+        "Homogeneous coordinates",
+        r"(X+t_x, Y+t_y, Z+t_z, 1)^T = T\,(X, Y, Z, 1)^T",
+        ("n1_translation_3d",),
+    ),
+    (
+        "1",
+        "Homogeneous coordinates",
+        r"\text{rotation in the upper-left } 3\times3 \text{ block}",
+        ("n1_rotation_block_3d",),
+    ),
+    (
+        "1",
+        "Homogeneous coordinates",
+        r"(\sigma_X X, \sigma_Y Y, \sigma_Z Z, 1)^T = S\,(X, Y, Z, 1)^T",
+        ("n1_scaling_3d",),
+    ),
+    (
+        "1",
+        "Homogeneous coordinates",
+        r"\{(wX, wY, wZ, w) : w \neq 0\}",
+        ("n1_homogeneous_line", "n1_homogeneous_line_same_point"),
+    ),
+    (
+        "1",
+        "Homogeneous coordinates",
+        r"w(M\mathbf{X}) \equiv M(w\mathbf{X})",
+        ("n1_scale_commutes", "n1_scale_commutes_projectively"),
+    ),
+    (
+        "1",
+        "Points at infinity",
+        r"(X, Y, Z, \epsilon) \equiv (X/\epsilon, Y/\epsilon, Z/\epsilon, 1)",
+        (
+            "n1_approach_infinity",
+            "n1_approach_infinity_direction",
+            "n1_approach_infinity_limit_point",
+        ),
+    ),
+    (
+        "1",
+        "Points at infinity",
+        r"\text{translation / rotation / scaling of } (X, Y, Z, 0)",
+        (
+            "n1_bottom_row_keeps_infinity",
+            "n1_translation_fixes_infinity",
+            "n1_rotation_at_infinity_finite",
+            "n1_rotation_at_infinity",
+            "n1_scaling_at_infinity_finite",
+            "n1_scaling_at_infinity",
+        ),
+    ),
+    (
+        "1",
+        "Homogeneous coordinates in 2D",
+        r"(x+t_x, y+t_y, 1)^T = T\,(x, y, 1)^T",
+        ("n1_translation_2d", "n1_linear_fixes_origin", "n1_translation_moves_origin"),
+    ),
+    ("1", "Homogeneous coordinates in 2D", r"\text{2D rotation matrix}", ("n1_rotation_2d",)),
+    (
+        "1",
+        "Homogeneous coordinates in 2D",
+        r"(\sigma_x x, \sigma_y y, 1)^T = S\,(x, y, 1)^T",
+        ("n1_scaling_2d",),
+    ),
+    ("1", "Homogeneous coordinates in 2D", r"(x + sy, y, 1)^T = H\,(x, y, 1)^T", ("n1_shear_2d",)),
+    (
+        "1",
+        "Homogeneous coordinates in 2D",
+        r"(x, y, \epsilon) \to (x, y, 0)",
+        ("n1_approach_infinity_2d", "n1_approach_infinity_2d_limit"),
+    ),
+    (
+        "1",
+        "Rotation matrices",
+        r"R = [\mathbf{u}; \mathbf{v}; \mathbf{n}]",
+        (
+            "n1_rotation_maps_u",
+            "n1_rotation_maps_v",
+            "n1_rotation_maps_n",
+            "n1_det_is_triple_product",
+            "n1_rotation_third_row_is_cross",
+            "n1_reflection_orthogonal",
+            "n1_reflection_det",
+        ),
+    ),
+    (
+        "1",
+        "Rotation matrices",
+        r"\text{the } 4\times4 \text{ form of } R",
+        ("n1_rotation4_maps_u", "n1_rotation4_maps_v", "n1_rotation4_maps_n"),
+    ),
+    (
+        "1",
+        "Camera extrinsic parameters",
+        r"\mathbf{X}_w \to R(\mathbf{X}_w - \mathbf{C}) = \mathbf{X}_c",
+        ("n1_extrinsic_expand",),
+    ),
+    ("1", "Camera extrinsic parameters", r"X_c = RX_w - RC", ("n1_extrinsic_expand",)),
+    (
+        "1",
+        "Camera extrinsic parameters",
+        r"h(\mathbf{X}_c) = [R\ {-R\mathbf{C}}; 0\ 1]\, h(\mathbf{X}_w)",
+        ("n1_extrinsic_homogeneous", "n1_extrinsic_centre_to_origin"),
+    ),
+    (
+        "1",
+        "Camera extrinsic parameters",
+        r"[R\ {-R\mathbf{C}}; 0\ 1] = [R\ 0; 0\ 1][I\ {-\mathbf{C}}; 0\ 1]",
+        ("n1_extrinsic_factorization",),
+    ),
+    ("1", "Projection matrix", r"(x, y) = (fX/Z, fY/Z)", ("n1_projection_euclidean",)),
+    ("1", "Projection matrix", r"(x, y, 1) = (fX/Z, fY/Z, 1)", ("n1_projection_homogeneous_lift",)),
+    (
+        "1",
+        "Projection matrix",
+        r"(fX/Z, fY/Z, 1) \equiv (fX, fY, Z)",
+        ("n1_projection_equivalence",),
+    ),
+    (
+        "1",
+        "Projection matrix",
+        r"(fX, fY, Z)^T = P_f\,(X, Y, Z, 1)^T",
+        (
+            "n1_projection_matrix",
+            "n1_projection_rank",
+            "n1_projection_nullity",
+            "n1_projection_nullspace",
+            "n1_projection_centre_maps_to_zero",
+        ),
+    ),
+    (
+        "1",
+        "Camera intrinsic parameters",
+        r"\operatorname{diag}(m_x, m_y, 1)\, P_f",
+        ("n1_pixel_scaling",),
+    ),
+    (
+        "1",
+        "Camera intrinsic parameters",
+        r"\text{principal point translation}",
+        ("n1_principal_point",),
+    ),
+    (
+        "1",
+        "A few more details",
+        r"\text{projection with skew } s",
+        ("n1_skew_form", "n1_K_skew_is_shear"),
+    ),
+    (
+        "1",
+        "A few more details",
+        r"K \equiv [f m_x\ s\ p_x; 0\ f m_y\ p_y; 0\ 0\ 1]",
+        ("n1_K_definition", "n1_K_factorization"),
+    ),
+    (
+        "1",
+        "A few more details",
+        r"K = [\alpha_x\ s\ p_x; 0\ \alpha_y\ p_y; 0\ 0\ 1]",
+        ("n1_K_alpha_form",),
+    ),
+    (
+        "1",
+        "A few more details",
+        r"P = KR[\,I \mid -\mathbf{C}\,]",
+        (
+            "n1_finite_camera_chain",
+            "n1_finite_camera_centre",
+            "n1_finite_camera_rank",
+            "n1_finite_camera_nullspace",
+            "n1_finite_camera_pixel",
+        ),
+    ),
+    ("2", "Introduction", r"\mathbf{X}' = R(\mathbf{X} - \mathbf{t})", ("n2_rigid_cartesian",)),
+    ("2", "Introduction", r"x_1 = f X_1/X_3,\ x_2 = f X_2/X_3", ("n2_projection_cartesian",)),
+    (
+        "2",
+        "Introduction",
+        r"\boldsymbol{\eta}' = S'\mathbf{y}' + \mathbf{c}'_0",
+        ("n2_affine_image",),
+    ),
+    ("2", "Introduction", r"\eta'_1 = \dots,\ \eta'_2 = \dots", ("n2_eta_formulas",)),
+    ("2", "Homogeneous coordinates", r"\mathbf{x} = [x_1, x_2, x_3]^T", ("n2_e_2d",)),
+    ("2", "Homogeneous coordinates", r"e(\mathbf{x}) = [x_1/x_3, x_2/x_3]^T", ("n2_e_2d",)),
+    (
+        "2",
+        "Homogeneous coordinates",
+        r"[\alpha x_1, \alpha x_2, \alpha x_3]^T",
+        ("n2_scale_invariance",),
+    ),
+    ("2", "Homogeneous coordinates", r"\mathbf{x}_c = [a, b, c]^T", ("n2_scaling_factor",)),
+    (
+        "2",
+        "Homogeneous coordinates",
+        r"e(\mathbf{x}_c) = [a/c, b/c]^T",
+        ("n2_scaling_factor", "n2_point_at_infinity_unsigned"),
+    ),
+    (
+        "2",
+        "Homogeneous coordinates",
+        r"\mathbf{X} = [X_1, \dots, X_4]^T \neq \mathbf{0}",
+        ("n2_e_3d",),
+    ),
+    (
+        "2",
+        "Homogeneous coordinates",
+        r"e(\mathbf{X}) = [X_1/X_4, X_2/X_4, X_3/X_4]^T",
+        ("n2_e_3d",),
+    ),
+    (
+        "2",
+        "Projection equations",
+        r"(1)\ \mathbf{X}' \sim G\mathbf{X},\ G \sim [R\ {-R\mathbf{t}}; \mathbf{0}^T\ 1]",
+        (
+            "n2_G_maps_points",
+            "n2_t_is_centre_of_D",
+            "n2_rows_are_axes_of_D",
+            "n2_G_inverse",
+            "n2_x2_axis_points_down",
+        ),
+    ),
+    (
+        "2",
+        "Projection equations",
+        r"(2)\ R^TR = RR^T = I_3,\ \det R = 1",
+        ("n2_rotation_RtR", "n2_rotation_RRt", "n2_rotation_det"),
+    ),
+    ("2", "Projection equations", r"(3)\ \mathbf{s}' = -R\mathbf{t}", ("n2_centre_of_C_in_D",)),
+    (
+        "2",
+        "Projection equations",
+        r"\text{key relationships } G, \Pi, K_s, K_f, K'_s, K'_f",
+        (
+            "n2_G_maps_points",
+            "n2_canonical_projection_C",
+            "n2_camera_C",
+            "n2_camera_D",
+            "n2_KsKf_is_K",
+        ),
+    ),
+    (
+        "2",
+        "Projection equations",
+        r"S = \operatorname{diag}(s_1, s_2),\ S' = \operatorname{diag}(s'_1, s'_2)",
+        ("n2_KsKf_is_K", "n2_affine_image"),
+    ),
+    ("2", "Projection equations", r"\mathbf{X} \sim \mathbf{Y}", ("n2_projective_equality",)),
+    (
+        "2",
+        "Projection equations",
+        r"\mathbf{X} \sim \mathbf{Y} \Leftrightarrow \mathbf{X} = \alpha\mathbf{Y}",
+        ("n2_projective_equality",),
+    ),
+    (
+        "2",
+        "Projection equations",
+        r"\xi = P\mathbf{X},\ \eta' = P'\mathbf{X},\ P = K_sK_f\Pi,\ P' = K'_sK'_f\Pi G",
+        (
+            "n2_camera_C",
+            "n2_camera_D",
+            "n2_camera_C_is_finite_camera",
+            "n2_camera_D_is_finite_camera",
+            "n2_shapes_P",
+            "n2_shapes_K",
+        ),
+    ),
+    (
+        "2",
+        "The canonical camera",
+        r"\mathbf{x} \sim [I_3 \mid \mathbf{0}]\,\mathbf{X}",
+        ("n2_canonical_drops_X4", "n2_canonical_ray"),
+    ),
+    ("2", "The canonical camera", r"e(\mathbf{X}) \in \mathbb{R}^3", ("n2_canonical_finite",)),
+    ("2", "The canonical camera", r"[X_1, X_2, X_3, 0]^T", ("n2_canonical_infinite",)),
+    (
+        "2",
+        "The canonical camera",
+        r"e(\mathbf{x}) = [X_1/X_3, X_2/X_3]^T",
+        ("n2_canonical_finite", "n2_canonical_finite_via_e", "n2_canonical_infinite"),
+    ),
+    ("2", "The canonical camera", r"[X_1, X_2, 0]^T", ("n2_principal_plane_to_infinity",)),
+    ("2", "The canonical camera", r"h(\mathbf{x}) = [\mathbf{x}^T, 1]^T", ("n2_e_after_h",)),
+    (
+        "2",
+        "The canonical camera",
+        r"\mathbf{x} \sim h(e(\mathbf{X}))\ \text{(erratum)}",
+        ("n2_canonical_x_sim_eX", "n2_canonical_Pi_h_e"),
+    ),
+    (
+        "2",
+        "The canonical camera",
+        r"\text{canonical camera: } K_s = K_f = I_3",
+        (
+            "n2_canonical_camera_is_Pi",
+            "n2_canonical_focal_one",
+            "n2_canonical_principal_point",
+            "n2_canonical_from_pixels",
+            "n2_canonical_coincidence",
+            "n2_canonical_on_unit_plane",
+        ),
+    ),
+)
 
 
 def all_identities() -> list[Identity]:
@@ -1450,7 +1954,8 @@ def errata() -> tuple[Erratum, ...]:
             "direction_sign",
             f"{N1_INF}; {N2_HOMOG}",
             r"$(X, Y, Z, 0)$ is 'a point in direction $(X, Y, Z)$' (note 1); "
-            r"$[a, b, 0]^T$ represents 'the direction of the half-line' through $[a, b]^T$ (note 2).",
+            r"$[a, b, 0]^T$ represents 'the direction of the half-line' through $[a, b]^T$ "
+            r"(note 2).",
             r"Projective equality allows negative $\alpha$, so $(a, b, 0) \sim (-a, -b, 0)$: a "
             r"point at infinity is an unoriented direction, shared by both half-lines of a line "
             r"through the origin (note 2 itself says $c \to 0$ from either sign reaches it). "
