@@ -2,6 +2,9 @@
 format: jb-book
 root: book/intro
 parts:
+  - caption: For students
+    chapters:
+      - file: book/students
   - caption: Homogeneous coordinates
     numbered: true
     chapters:

@@ -1,8 +1,11 @@
 """The sandbox executor: runs as root inside fresh mount, network and pid namespaces.
 
-Started by :class:`autograder.sandbox.Sandbox` as
-``unshare --net --mount --pid --fork --kill-child python -m autograder._executor``.
-It talks to the trusted parent over its standard streams, one JSON document per line:
+The trusted parent starts one *zygote* per run (``python -m autograder._executor --zygote
+FD``), which imports nbclient and jupyter_client once and forks a jail per submission: the
+fork calls unshare(2) for new mount, network and pid namespaces and forks again, so the jail's
+init is pid 1 of its own pid namespace (like ``unshare --fork``) and dies, with everything it
+started, when the parent kills it. The jail talks to the parent over the pipes it was handed,
+one JSON document per line:
 
 1. reads the settings line, builds the jail (a tmpfs root holding read-only binds of the
    Python installation and the virtualenv, fresh ``/tmp`` and ``/proc``, nothing of the

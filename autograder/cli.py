@@ -36,6 +36,16 @@ def build_parser() -> argparse.ArgumentParser:
                              "current directory if it holds source/)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    # --course is accepted after the command too (``autograder grade ps1 --course DIR``).
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--course", default=argparse.SUPPRESS, metavar="DIR",
+                        help="the nbgrader course directory")
+    original = sub.add_parser
+
+    def add_parser(name, **kwargs):
+        return original(name, parents=[common], **kwargs)
+
+    sub.add_parser = add_parser
 
     p = sub.add_parser("release", help="generate the student version and a zip to hand out",
                        description="Run nbgrader generate_assignment and zip the release "

@@ -119,7 +119,7 @@ def test_missing_notebook_uses_the_blanks(structure):
     (json.dumps({"nbformat": 3, "worksheets": []}).encode(), "nbformat 3"),
     (json.dumps([1, 2]).encode(), "not a notebook"),
     (b" " * (9 * 1024**2), "limit"),
-])
+], ids=["latin1", "json", "nbformat3", "not-notebook", "too-large"])
 def test_bad_notebooks_have_clear_reasons(data, reason):
     with pytest.raises(BadNotebook, match=reason):
         read_student_notebook(data)

@@ -147,6 +147,9 @@ def test_page(browser, server, rel):
     visit = _Visit(browser, server)
     try:
         page = visit.open(rel)
+        if rel == "index.html":  # Jupyter Book's redirect to the root page
+            page.wait_for_url("**/book/intro.html", timeout=15000)
+            page.wait_for_load_state("load")
         n_math = _wait_for_mathjax(page)
         if n_math:
             typeset = page.evaluate("() => document.querySelectorAll('mjx-container').length")

@@ -43,7 +43,22 @@ ASSIGNMENTS = (
 
 @dataclass(frozen=True)
 class Allclose:
-    """Entry-by-entry comparison: same shape and ``np.allclose(got, expected, rtol, atol)``."""
+    """Entry-by-entry comparison: same shape and ``np.allclose(got, expected, rtol, atol)``.
+
+    Parameters
+    ----------
+    rtol : float, optional (default: 1e-6)
+        Relative tolerance.
+    atol : float, optional (default: 1e-8)
+        Absolute tolerance.
+
+    Examples
+    --------
+    >>> Allclose()([1.0, 2.0], [1.0, 2.0 + 1e-9])
+    True
+    >>> Allclose()([1.0, 2.0], [[1.0, 2.0]])
+    False
+    """
 
     rtol: float = 1e-6
     atol: float = 1e-8
@@ -63,8 +78,24 @@ class Allclose:
 class Projective:
     """Comparison up to scale with ``projective_camera.projectively_equal``.
 
-    ``axis=None`` compares the whole array as one projective object (one scale factor, for a
-    vector or a matrix); ``axis=-1`` compares a batch of row points, each with its own scale.
+    Parameters
+    ----------
+    axis : None or int, optional (default: None)
+        None compares the whole array as one projective object (one scale factor, for a vector
+        or a matrix); ``-1`` compares a batch of row points, each with its own scale.
+    rtol : float, optional (default: 1e-6)
+        Relative tolerance on the unit-normalized entries.
+    atol : float, optional (default: 1e-9)
+        Absolute tolerance on the unit-normalized entries.
+
+    Examples
+    --------
+    >>> Projective()([[1.0, 2.0], [3.0, 4.0]], [[-2.0, -4.0], [-6.0, -8.0]])
+    True
+    >>> Projective(axis=-1)([[1.0, 2.0], [3.0, 4.0]], [[2.0, 4.0], [-3.0, -4.0]])
+    True
+    >>> Projective()([0.0, 0.0], [1.0, 0.0])
+    False
     """
 
     axis: int | None = None

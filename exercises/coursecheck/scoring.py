@@ -197,8 +197,11 @@ def score(part_id: str, seed: int, results: list) -> PartResult:
             continue
         call = _describe_call(part, case)
         if "value" in res:
+            got_shape, exp_shape = np.shape(res["value"]), np.shape(exp["value"])
+            shapes = (f" The shape is {got_shape}, the expected shape {exp_shape}."
+                      if got_shape != exp_shape else "")
             text = (f"{call} returned {_fmt(res['value'])}; expected {_fmt(exp['value'])} "
-                    f"(compared {part.compare.describe}).")
+                    f"(compared {part.compare.describe}).{shapes}")
             for name in _matching_mistakes(part, case, res["value"], exp["value"]):
                 if name not in found:
                     found.append(name)

@@ -42,7 +42,12 @@ __all__ = [
     "DERIVATIONS",
     "all_identities",
     "identities_by_name",
+    "find_identity",
     "errata",
+    "NOTE_EQUATIONS",
+    "STATEMENTS",
+    "display_latex",
+    "product",
     "show",
 ]
 
@@ -2028,8 +2033,8 @@ def errata() -> tuple[Erratum, ...]:
             r"$\det R = \mathbf{n}\cdot(\mathbf{u}\times\mathbf{v}) = +1$, i.e. "
             r"$\mathbf{n} = \mathbf{u} \times \mathbf{v}$ (a right-handed camera frame); "
             r"with $\mathbf{n} = -\mathbf{u}\times\mathbf{v}$ it is a reflection.",
-            right=identities_by_name_local("n1_det_is_triple_product"),
-            wrong=identities_by_name_local("n1_reflection_det_as_rotation"),
+            right=find_identity("n1_det_is_triple_product"),
+            wrong=find_identity("n1_reflection_det_as_rotation"),
         ),
         Erratum(
             "n1_sensor_centre",
@@ -2055,7 +2060,7 @@ def errata() -> tuple[Erratum, ...]:
             r"$\mathcal{P}$, the name of the world point (it is $\mathcal{P}^2$).",
             r"Harmless once noticed; the book uses distinct names. The skew really is a shear "
             r"of the pixel grid, with factor $s/(f m_y)$.",
-            right=identities_by_name_local("n1_K_skew_is_shear"),
+            right=find_identity("n1_K_skew_is_shear"),
         ),
     )
 
@@ -2071,8 +2076,18 @@ def _reflection_as_rotation() -> Identity:
     )
 
 
-def identities_by_name_local(name: str) -> Identity:
-    """Return the identity called ``name`` (also the erratum helpers)."""
+def find_identity(name: str) -> Identity:
+    """Return the identity called ``name``.
+
+    Also knows ``n1_reflection_det_as_rotation``, the (false) statement used by the
+    reflection erratum, which is not part of :data:`DERIVATIONS`.
+
+    Raises
+    ------
+    KeyError
+        If there is no identity of that name.
+
+    """
     if name == "n1_reflection_det_as_rotation":
         return _reflection_as_rotation()
     for fn in DERIVATIONS:
