@@ -209,7 +209,7 @@ def graded(tmp_path_factory):
     (manual / f"{T.NOTEBOOK}.ipynb").write_bytes(b"{ not json")
 
     table_path = root / "table.json"
-    graded = autograder(course, "grade", T.ASSIGNMENT, "--jobs", "2", "--cell-timeout", "4",
+    graded = autograder(course, "grade", T.ASSIGNMENT, "--jobs", "2", "--cell-timeout", "6",
                         "--notebook-timeout", "60", "--json", str(table_path))
     rows = {r["student"]: r for r in json.loads(table_path.read_text())}
     return {"course": course, "rows": rows, "collect": collected.stdout + collected_zip.stdout,

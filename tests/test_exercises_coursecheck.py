@@ -431,3 +431,11 @@ def test_kernel_imports_only_numpy_sympy_and_stdlib():
     shim = ast.parse((COURSECHECK / "emit_shim.py").read_text())
     modules = {(n.module, n.level) for n in ast.walk(shim) if isinstance(n, ast.ImportFrom)}
     assert modules == {("kernel", 1)}
+
+
+def test_docstring_examples():
+    import doctest
+
+    for module in (kernel, parts, scoring, seeding):
+        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0, module.__name__
