@@ -100,6 +100,11 @@ def build_jail(settings):
     for top in ("bin", "lib", "lib32", "lib64", "libx32", "sbin"):
         if os.path.islink("/" + top):
             os.symlink(os.readlink("/" + top), os.path.join(root, top))
+    # Fresh scratch file systems first, so that a bind below them (a checkout under /tmp,
+    # say) stays visible instead of being hidden by the tmpfs.
+    for name, mode in (("/tmp", 0o1777), ("/dev/shm", 0o1777), ("/var/tmp", 0o1777)):
+        os.makedirs(root + name, exist_ok=True)
+        _mount("tmpfs", root + name, "tmpfs", MS_NOSUID | MS_NODEV, f"size=64m,mode={mode:o}")
     for source in settings["binds"]:
         if os.path.exists(source):
             _bind_readonly(source, root + source)
@@ -108,9 +113,6 @@ def build_jail(settings):
         target = f"{root}/dev/{device}"
         open(target, "a").close()
         _mount(f"/dev/{device}", target, None, MS_BIND)
-    for name, mode in (("/tmp", 0o1777), ("/dev/shm", 0o1777), ("/var/tmp", 0o1777)):
-        os.makedirs(root + name, exist_ok=True)
-        _mount("tmpfs", root + name, "tmpfs", MS_NOSUID | MS_NODEV, f"size=64m,mode={mode:o}")
     os.makedirs(root + "/proc", exist_ok=True)
     _mount("proc", root + "/proc", "proc", MS_NOSUID | MS_NODEV)
     os.chroot(root)

@@ -126,15 +126,25 @@ def main(argv=None) -> int:
 
 
 def _grade(course, args, progress) -> int:
+    from .sandbox import SandboxSettings, Zygote, sandbox_available
+
+    # Start the sandbox zygote before the heavy imports below: it loads its own modules on
+    # the other core meanwhile.
+    zygote = Zygote() if sandbox_available() is None else None
     from .grade import Grader, format_table, rows_json, shim_files
-    from .sandbox import SandboxSettings
 
     jobs = args.jobs or len(os.sched_getaffinity(0))
     settings = SandboxSettings(shim=shim_files(), preimport=["numpy", "sympy"],
                                cell_timeout=args.cell_timeout,
                                notebook_timeout=args.notebook_timeout)
-    grader = Grader(course, args.assignment, settings)
-    rows = grader.run(jobs=jobs, force=args.force, students=args.student, progress=progress)
+    try:
+        grader = Grader(course, args.assignment, settings)
+    except BaseException:
+        if zygote is not None:
+            zygote.close()
+        raise
+    rows = grader.run(jobs=jobs, force=args.force, students=args.student, progress=progress,
+                      zygote=zygote)
     print(format_table(rows))
     graded = sum(r["result"] == "graded" for r in rows)
     failed = sum(r["result"] == "failed" for r in rows)

@@ -25,6 +25,7 @@ import hashlib
 import json
 import os
 import sys
+import threading
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,7 +46,7 @@ from .course import (
 )
 from .gradebook import GradebookWriter, backup
 from .results import collect_results, score_part
-from .sandbox import SandboxError, SandboxPool, SandboxSettings, sandbox_available
+from .sandbox import SandboxError, SandboxPool, SandboxSettings, Zygote, sandbox_available
 
 
 @dataclass
@@ -63,6 +64,31 @@ class SubmissionResult:
     seeds: dict = field(default_factory=dict)
     status: list = field(default_factory=list)
     failed: str | None = None  # grading itself failed: nothing is recorded, a rerun retries
+
+
+#: coursecheck and the reference library are called from the worker threads; they import
+#: lazily and cache, so calls into them are serialised (they are cheap next to a kernel).
+_SCORING = threading.Lock()
+
+
+def _import_reference():
+    """Import coursecheck and every module of the reference library, in this thread.
+
+    Lazy imports of a package with import cycles, racing in several threads, can see a
+    half-initialised module; importing everything up front avoids that.
+    """
+    import importlib
+    import pkgutil
+
+    import coursecheck.parts
+    import coursecheck.scoring  # noqa: F401
+
+    try:
+        import projective_camera
+    except ImportError:
+        return
+    for info in pkgutil.walk_packages(projective_camera.__path__, "projective_camera."):
+        importlib.import_module(info.name)
 
 
 def shim_files() -> dict:
@@ -132,6 +158,7 @@ class Grader:
 
         self.files = {name: base64.b64encode(data).decode() for name, data in files.items()}
         self.fingerprint = course.fingerprint(assignment)
+        _import_reference()
 
     # -- one submission (worker threads) -----------------------------------------------------
 
@@ -174,7 +201,8 @@ class Grader:
         for part in structure.tests:
             seeds[part] = seed_for(student, self.assignment, part)
             try:
-                cases[part] = cases_for(part, seeds[part])
+                with _SCORING:
+                    cases[part] = cases_for(part, seeds[part])
             except KeyError:
                 broken[part] = [f"{part} is not a coursecheck part; it cannot be scored"]
         result.seeds.update(seeds)
@@ -199,8 +227,9 @@ class Grader:
             index = test_cells[part]
             status = response["statuses"][index] if response else "not-run"
             missing = why or _why_missing(status, events)
-            outcome = score_part(part, points, seeds[part], chosen.get(part),
-                                 problems.get(part, ()), missing)
+            with _SCORING:
+                outcome = score_part(part, points, seeds[part], chosen.get(part),
+                                     problems.get(part, ()), missing)
             grades[part] = outcome.score
             result.score += outcome.score
             if problems.get(part):
@@ -226,7 +255,7 @@ class Grader:
     # -- the run (main thread) ---------------------------------------------------------------
 
     def run(self, jobs: int, force: bool = False, students=None, progress: bool = True,
-            sink=None):
+            sink=None, zygote=None):
         """Grade every submission not already graded; return one row per submission.
 
         Parameters
@@ -241,6 +270,8 @@ class Grader:
             Show a tqdm progress bar on stderr.
         sink : callable, optional
             Called with each row as it is recorded.
+        zygote : autograder.sandbox.Zygote, optional
+            A sandbox zygote started earlier (closed by this run).
 
         Returns
         -------
@@ -252,6 +283,15 @@ class Grader:
         problem = sandbox_available()
         if problem:
             raise CourseError(problem)
+        if zygote is None:
+            # Started first: it imports the executor's modules while we read the course.
+            zygote = Zygote()
+        try:
+            return self._locked_run(jobs, force, students, progress, sink, zygote)
+        finally:
+            zygote.close()
+
+    def _locked_run(self, jobs, force, students, progress, sink, zygote):
         course = self.course
         course.state.mkdir(parents=True, exist_ok=True)
         lock = open(course.state / "grade.lock", "w")  # noqa: SIM115 - held for the run
@@ -265,12 +305,12 @@ class Grader:
                 raise CourseError(f"{self.assignment} is not in the gradebook: run "
                                   f"`autograder release {self.assignment}` first")
             backup(course.db_path, course.state / "backups")
-            return self._run(writer, jobs, force, students, progress, sink)
+            return self._run(writer, jobs, force, students, progress, sink, zygote)
         finally:
             writer.close()
             lock.close()
 
-    def _run(self, writer, jobs, force, students, progress, sink):
+    def _run(self, writer, jobs, force, students, progress, sink, zygote):
         journal = writer.journal(self.assignment)
         wanted = set(students) if students else None
         rows, todo = [], []
@@ -287,7 +327,8 @@ class Grader:
         run_id = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ-") + uuid.uuid4().hex[:6]
         if not todo:
             return rows
-        pool = SandboxPool(self.settings, warm=jobs, total=len(todo) * len(self.structures))
+        pool = SandboxPool(self.settings, warm=jobs, total=len(todo) * len(self.structures),
+                           zygote=zygote)
         bar = _progress(len(todo), progress)
         try:
             with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as executor:

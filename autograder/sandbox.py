@@ -177,7 +177,12 @@ class Zygote:
     run instead of once per submission is most of what makes the sandbox cheap.
     """
 
-    def __init__(self, log_path: Path):
+    def __init__(self, log_path: Path | None = None):
+        self.own_log = None
+        if log_path is None:
+            fd, name = tempfile.mkstemp(prefix="autograder-zygote-", suffix=".log")
+            os.close(fd)
+            log_path = self.own_log = Path(name)
         self.sock, child = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         self.lock = threading.Lock()
         with open(log_path, "ab") as log:
@@ -207,6 +212,8 @@ class Zygote:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
+        if self.own_log is not None:
+            self.own_log.unlink(missing_ok=True)
 
 
 class Sandbox:
@@ -363,13 +370,17 @@ class SandboxPool:
         How many jails to keep booting or ready while jobs run.
     total : int
         How many jobs will be run in all (no jail is booted beyond that).
+    zygote : Zygote, optional
+        One started earlier (it then imports while the caller does other work); the pool
+        closes it.
 
     """
 
-    def __init__(self, settings: SandboxSettings, warm: int, total: int):
+    def __init__(self, settings: SandboxSettings, warm: int, total: int,
+                 zygote: Zygote | None = None):
         self.settings = settings
         self.log_dir = Path(tempfile.mkdtemp(prefix="autograder-logs-"))
-        self.zygote = Zygote(self.log_dir / "zygote.log")
+        self.zygote = zygote or Zygote(self.log_dir / "zygote.log")
         count = 2 * warm + 4
         # Concurrent runs (two courses graded at once) must not share uids either.
         base = settings.uid_base or 200_000 + (os.getpid() % 20_000) * max(100, count)
