@@ -120,7 +120,14 @@ class _Cgroup:
 
 
 def remove_stale_cgroups():
-    """Remove cgroups left by runs that were killed (their jails are gone, they are empty)."""
+    """Remove cgroups and logs left by runs that were killed (their jails are gone)."""
+    for path in Path(tempfile.gettempdir()).glob("autograder-[lz]*-*"):
+        pid = path.name.split("-")[2]
+        if pid.isdigit() and not Path(f"/proc/{pid}").exists():
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
     for parent in [CGROUP_ROOT / c for c in ("cpu", "pids", "memory")] + [CGROUP_ROOT]:
         for path in parent.glob("autograder-*") if parent.is_dir() else []:
             pid = path.name.split("-")[1]
@@ -180,7 +187,8 @@ class Zygote:
     def __init__(self, log_path: Path | None = None):
         self.own_log = None
         if log_path is None:
-            fd, name = tempfile.mkstemp(prefix="autograder-zygote-", suffix=".log")
+            fd, name = tempfile.mkstemp(prefix=f"autograder-zygote-{os.getpid()}-",
+                                        suffix=".log")
             os.close(fd)
             log_path = self.own_log = Path(name)
         self.sock, child = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
@@ -379,7 +387,7 @@ class SandboxPool:
     def __init__(self, settings: SandboxSettings, warm: int, total: int,
                  zygote: Zygote | None = None):
         self.settings = settings
-        self.log_dir = Path(tempfile.mkdtemp(prefix="autograder-logs-"))
+        self.log_dir = Path(tempfile.mkdtemp(prefix=f"autograder-logs-{os.getpid()}-"))
         self.zygote = zygote or Zygote(self.log_dir / "zygote.log")
         count = 2 * warm + 4
         # Concurrent runs (two courses graded at once) must not share uids either.
