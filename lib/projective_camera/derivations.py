@@ -2042,8 +2042,9 @@ def errata() -> tuple[Erratum, ...]:
             r"'it may indeed be at the center of the image, i.e. at position (*,*)'; "
             r"'a square grid of sensor elements'",
             r"The placeholder is $(1023.5, 767.5)$ (column, row) for the $2048 \times 1536$ "
-            r"sensor counted from 0, i.e. $((W-1)/2, (H-1)/2)$. The grid is rectangular, "
-            r"and its pixels need not be square ($m_x \ne m_y$ in general).",
+            r"sensor counted from 0, i.e. $((W-1)/2, (H-1)/2)$. The 'square grid' is a regular "
+            r"grid, not a square sensor, and its cells need not be square ($m_x \ne m_y$ "
+            r"in general).",
             right=Identity(
                 "erratum_sensor_centre",
                 sp.Tuple(sp.Rational(2048 - 1, 2), sp.Rational(1536 - 1, 2)),
