@@ -126,10 +126,19 @@ def rebuild(structure: NotebookStructure, student_nb):
     answers, extras, notes = {}, {}, []
     known = {gid for gid in (grade_id_of(c) for c in structure.release.cells) if gid}
     release_texts = {_normal(c.source) for c in structure.release.cells}
+    answer_by_cell_id = {
+        c.get("id"): grade_id_of(c)
+        for c in structure.release.cells
+        if c.get("id") and grade_id_of(c) in structure.solutions
+    }
     anchor = None
     if student_nb is not None:
         for cell in student_nb.cells:
             gid = grade_id_of(cell)
+            if gid is None and cell.get("id") in answer_by_cell_id:
+                # Some editors drop the nbgrader metadata but keep Jupyter's cell id, which
+                # still says which answer cell this is.
+                gid = answer_by_cell_id[cell["id"]]
             if gid in known:
                 anchor = gid
                 if gid in structure.solutions and gid not in answers:

@@ -69,6 +69,19 @@ def test_structure_attacks_change_nothing(structure):
     assert [c.metadata for c in rebuilt.cells] == [c.metadata for c in honest.cells]
 
 
+def test_answer_found_by_cell_id_when_nbgrader_metadata_was_stripped(structure):
+    def strip_metadata(nb):
+        for cell in nb.cells:
+            cell.metadata.pop("nbgrader", None)
+
+    student = T.student_notebook(structure.release, T.CORRECT, mutate=strip_metadata)
+    assert all(grade_id_of(c) is None for c in student.cells)
+    assert all(c.get("id") for c in student.cells), "the fixture must keep Jupyter cell ids"
+    stripped, _, _ = rebuild(structure, student)
+    honest, _, _ = rebuild(structure, T.student_notebook(structure.release, T.CORRECT))
+    assert [c.source for c in stripped.cells] == [c.source for c in honest.cells]
+
+
 def test_first_answer_wins_and_type_is_checked(structure):
     def mutate(nb):
         first = next(c for c in nb.cells if grade_id_of(c) == "to_homogeneous_answer")
