@@ -1,0 +1,448 @@
+"""The one wire format between a jailed kernel and the trusted grader, with one set of limits.
+
+A kernel answers each graded part with one JSON line ``{"part": str, "results": [...]}``; each
+result is ``{"value": finite float or regular nesting of them}`` or ``{"error": str}``. Both
+sides use this module: the jail encodes what the student's code returned with
+:func:`encode_value` and writes :func:`result_line`; the trusted side reads with
+:func:`parse_line` or re-validates a results list with :func:`check_results`, because whatever
+left the jail is data from a hostile process.
+
+The module is standard library only (it is copied into the jail, next to the course's evaluator,
+as ``autograder/protocol.py``), and it reads numpy values through ``memoryview`` of their raw
+buffer, so it needs no numpy import and a subclass cannot lie through ``__array__``, ``view``
+or ``tolist``.
+
+Examples
+--------
+>>> line = result_line("p1", [{"value": encode_value([1, 2.5])}, {"error": "ValueError: x"}])
+>>> parse_line(line)
+('p1', [{'value': [1.0, 2.5]}, {'error': 'ValueError: x'}])
+
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import struct
+
+__all__ = [
+    "MAX_NUMBERS", "MAX_DEPTH", "MAX_MESSAGE", "MAX_LINE", "MAX_RESULTS",
+    "Rejected", "Malformed", "encode_value", "result_line", "parse_line", "check_results",
+    "clean_text",
+]
+
+#: Largest number of numbers in one returned value (one case's result).
+MAX_NUMBERS = 100_000
+#: Deepest nesting of lists (or array dimensions) in one value.
+MAX_DEPTH = 8
+#: Longest error message kept in a result (longer ones are cut, ending in "...").
+MAX_MESSAGE = 300
+#: Largest number of results (cases) for one part.
+MAX_RESULTS = 1_000
+#: Longest result line, in characters: room for a part whose results hold 2 x MAX_NUMBERS
+#: numbers written with ``repr`` (at most 24 characters each, plus a separator).
+MAX_LINE = 2 * MAX_NUMBERS * 26 + 64 * 1024
+#: Largest total of numbers over one part's results.
+MAX_TOTAL_NUMBERS = 2 * MAX_NUMBERS
+# An int strictly beyond this cannot become a float (float(2**1024) overflows); the same bound
+# coursecheck's to_floats used.
+_MAX_INT = 2**1023
+# A JSON integer literal longer than this many digits is beyond _MAX_INT (309 digits) anyway,
+# and refusing it before int() keeps a huge literal from costing quadratic time.
+_MAX_INT_DIGITS = 310
+# struct codes of the buffer formats that hold real numbers (bool, integers, floats).
+_NUMERIC_CODES = frozenset("?bBhHiIlLqQnNefd")
+_SURROGATE = re.compile("[\ud800-\udfff]")
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+
+
+class Rejected(ValueError):
+    """A returned value that is not a finite real number or a regular array of them.
+
+    The message is meant for the student (it completes "the answer ...").
+    """
+
+
+class Malformed(ValueError):
+    """A result line or results list that is not exactly what :func:`result_line` writes."""
+
+
+def clean_text(text, limit: int | None = None) -> str:
+    r"""Make any text safe to record: valid UTF-8, no NUL, no other C0 control but tab/newline.
+
+    Parameters
+    ----------
+    text : object
+        Usually a str; anything else is passed through ``str`` (bytes are decoded as UTF-8 with
+        replacement).
+    limit : int, optional
+        Cut to this many characters, ending in "...".
+
+    Returns
+    -------
+    str
+        Lone surrogates and undecodable bytes become U+FFFD, NUL and control characters are
+        dropped.
+
+    Examples
+    --------
+    >>> clean_text("a\udc80b\x00c") == "a\ufffdbc"
+    True
+    >>> clean_text(b"caf\xe9") == "caf\ufffd"
+    True
+    >>> clean_text("x" * 10, limit=6)
+    'xxx...'
+
+    """
+    if isinstance(text, bytes | bytearray):
+        text = bytes(text).decode("utf-8", "replace")
+    elif not isinstance(text, str):
+        text = str(text)
+    # A lone surrogate cannot be encoded to UTF-8 (json, sqlite and every file writer fail on
+    # it): mark it the way a decoder marks a broken character.
+    text = _SURROGATE.sub("\ufffd", text)
+    text = _CONTROL.sub("", text)
+    if limit is not None and len(text) > limit:
+        text = text[: max(limit - 3, 0)] + "..."
+    return text
+
+
+def _short(text: str, limit: int = MAX_MESSAGE) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _type_name(value) -> str:
+    t = type(value)
+    module = getattr(t, "__module__", "") or ""
+    return t.__name__ if module in ("builtins", "") else f"{module}.{t.__name__}"
+
+
+def _from_python(value):
+    t = type(value)
+    if t is int and abs(value) > _MAX_INT:
+        raise Rejected("returned an integer too large for a float")
+    number = float(value)
+    if not math.isfinite(number):
+        raise Rejected("returned nan or inf; expected finite numbers")
+    return number
+
+
+def _buffer_is_honest(t) -> bool:
+    # From Python 3.12 a Python class may define __buffer__ (PEP 688) and so hand out any
+    # bytes it likes; only buffers exported by C code (slot wrappers) are read.
+    for cls in t.__mro__:
+        if "__buffer__" in cls.__dict__:
+            return type(cls.__dict__["__buffer__"]).__name__ == "wrapper_descriptor"
+    return True
+
+
+def _is_masked(t) -> bool:
+    return any(c.__name__ == "MaskedArray" and str(c.__module__).startswith("numpy")
+               for c in t.__mro__)
+
+
+def _dtype_text(value, fmt: str) -> str:
+    try:
+        return _short(str(value.dtype), 40)
+    except Exception:  # noqa: BLE001 - only for a message; the value may be anything
+        return fmt
+
+
+def _reshape(flat, shape):
+    if not shape:
+        return flat[0]
+    if len(shape) == 1:
+        return list(flat)
+    step = len(flat) // shape[0] if shape[0] else 0
+    return [_reshape(flat[i * step:(i + 1) * step], shape[1:]) for i in range(shape[0])]
+
+
+def _from_buffer(value):
+    """Read a numeric buffer (numpy array or scalar, array.array...) into nested floats."""
+    t = type(value)
+    if not _buffer_is_honest(t):
+        raise Rejected(f"returned an object of type {_type_name(value)} with its own buffer; "
+                       "return a plain numpy array")
+    if _is_masked(t):
+        raise Rejected("returned a masked array; return a plain numpy array")
+    try:
+        view = memoryview(value)
+    except (TypeError, ValueError, BufferError):
+        raise Rejected(f"returned an array of dtype {_dtype_text(value, '?')}; "
+                       "expected numbers") from None
+    with view:
+        fmt = view.format
+        order, code = ("@", fmt) if fmt[:1] not in "@=<>!" else (fmt[0], fmt[1:])
+        if code.startswith("Z"):
+            raise Rejected(f"returned complex numbers (dtype {_dtype_text(value, fmt)}); "
+                           "expected real numbers")
+        if code == "O":
+            raise Rejected("returned a numpy array of Python objects (dtype object); "
+                           "convert it with np.array(..., dtype=float)")
+        if code not in _NUMERIC_CODES or struct.calcsize(order + code) != view.itemsize:
+            raise Rejected(f"returned an array of dtype {_dtype_text(value, fmt)}; "
+                           "expected numbers")
+        if view.ndim > MAX_DEPTH:
+            raise Rejected("returned a value nested too deeply")
+        shape = tuple(view.shape)
+        size = math.prod(shape)
+        if size > MAX_NUMBERS:
+            raise Rejected(f"returned {size} numbers, more than the {MAX_NUMBERS} allowed")
+        # tobytes() is the C-order copy of the raw items whatever the strides.
+        flat = struct.unpack(f"{order}{size}{code}", view.tobytes())
+    floats = [float(x) for x in flat]
+    if not all(math.isfinite(x) for x in floats):
+        raise Rejected("returned nan or inf; expected finite numbers")
+    return shape, _reshape(floats, shape)
+
+
+def _encode(value, depth: int):
+    """Return (shape, encoded) for one value."""
+    if depth > MAX_DEPTH:
+        raise Rejected("returned a value nested too deeply")
+    t = type(value)
+    if t is bool or t is int or t is float:
+        return (), _from_python(value)
+    if t is list or t is tuple:
+        if len(value) > MAX_NUMBERS:
+            raise Rejected(f"returned more than {MAX_NUMBERS} numbers")
+        parts = [_encode(v, depth + 1) for v in value]
+        shapes = {s for s, _ in parts}
+        if len(shapes) > 1:
+            raise Rejected("returned a ragged sequence (items of shapes "
+                           + ", ".join(str(s) for s in sorted(shapes, key=str)) + ")")
+        inner = shapes.pop() if shapes else ()
+        shape = (len(parts),) + inner
+        if math.prod(shape) > MAX_NUMBERS:
+            raise Rejected(f"returned more than {MAX_NUMBERS} numbers")
+        if len(shape) > MAX_DEPTH + 1:
+            raise Rejected("returned a value nested too deeply")
+        return shape, [p for _, p in parts]
+    if isinstance(value, str | bytes | bytearray):
+        raise Rejected(f"returned a string ({_short(repr(value), 60)}); expected numbers")
+    if value is None:
+        raise Rejected("returned None; did you forget a return statement?")
+    if str(getattr(t, "__module__", "")).split(".")[0] == "sympy":
+        raise Rejected(
+            "returned a sympy object; return numbers (for example np.array(M, dtype=float))")
+    try:
+        memoryview(value).release()
+        has_buffer = True
+    except TypeError:
+        has_buffer = False
+    except (ValueError, BufferError):
+        has_buffer = True  # a buffer of a kind we cannot read: _from_buffer says which
+    if has_buffer:
+        return _from_buffer(value)
+    raise Rejected(
+        f"returned an object of type {_type_name(value)}; expected a numpy array, "
+        "a list of numbers or a float")
+
+
+def encode_value(obj):
+    """Convert a returned value strictly to finite floats.
+
+    Parameters
+    ----------
+    obj : object
+        What the student's code returned. Accepted: Python ``bool``/``int``/``float``, objects
+        exposing a numeric buffer (numpy arrays and scalars of boolean, integer or floating
+        dtype, read through ``memoryview`` of their raw buffer), and lists or tuples of those
+        with a regular shape.
+
+    Returns
+    -------
+    float or nested list of float
+
+    Raises
+    ------
+    Rejected
+        For anything else (``None``, strings, complex, object or string dtype, ragged
+        sequences, sympy objects, non-finite numbers, more than ``MAX_NUMBERS`` numbers,
+        nesting deeper than ``MAX_DEPTH``, integers beyond float range), with a reason the
+        student can read.
+
+    Examples
+    --------
+    >>> encode_value([[1, 2], (3.5, True)])
+    [[1.0, 2.0], [3.5, 1.0]]
+    >>> import array
+    >>> encode_value(array.array("i", [4, 5]))
+    [4.0, 5.0]
+    >>> encode_value(None)
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Rejected: returned None; did you forget a return statement?
+    >>> encode_value([1, [2]])
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Rejected: returned a ragged sequence (items of shapes (), (1,))
+    >>> encode_value(10**400)
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Rejected: returned an integer too large for a float
+    >>> encode_value(float("nan"))
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Rejected: returned nan or inf; expected finite numbers
+
+    """
+    try:
+        return _encode(obj, 0)[1]
+    except RecursionError:
+        raise Rejected("returned a value nested too deeply") from None
+
+
+def result_line(part: str, results) -> str:
+    """Return the JSON line that carries one part's results (no NaN, no newline inside).
+
+    Examples
+    --------
+    >>> result_line("p", [{"value": 1.0}])
+    '{"part": "p", "results": [{"value": 1.0}]}'
+
+    """
+    return json.dumps({"part": str(part), "results": results}, allow_nan=False)
+
+
+def _reject_constant(name):
+    raise Malformed(f"non-finite constant {name}")
+
+
+def _parse_int(text: str):
+    if len(text.lstrip("-")) > _MAX_INT_DIGITS:
+        raise Malformed("integer too large for a float")
+    return int(text)
+
+
+def _check_value(value, depth: int, budget: list):
+    """Return the value as floats, counting numbers against budget[0]."""
+    if depth > MAX_DEPTH:
+        raise Malformed("value nested too deeply")
+    t = type(value)
+    if t is int or t is float:
+        if t is int and abs(value) > _MAX_INT:
+            raise Malformed("integer too large for a float")
+        number = float(value)
+        if not math.isfinite(number):
+            raise Malformed("non-finite number")
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise Malformed("too many numbers")
+        return number
+    if t is list:
+        if len(value) > MAX_NUMBERS:
+            raise Malformed("too many numbers")
+        return [_check_value(v, depth + 1, budget) for v in value]
+    raise Malformed(f"not a number: {t.__name__}")
+
+
+def check_results(results):
+    r"""Validate a results list from a hostile process; return a clean copy.
+
+    Parameters
+    ----------
+    results : object
+        Should be a list of ``{"value": number or nested list of numbers}`` or
+        ``{"error": str}``, at most ``MAX_RESULTS`` entries.
+
+    Returns
+    -------
+    list of dict
+        Numbers as Python floats (range-checked before conversion), error messages cleaned
+        with :func:`clean_text` and cut to ``MAX_MESSAGE``.
+
+    Raises
+    ------
+    Malformed
+        For anything else: other types (bool is not a number), extra keys, non-finite numbers,
+        integers beyond float range, more than ``MAX_NUMBERS`` numbers in one value or
+        ``MAX_TOTAL_NUMBERS`` in all, nesting deeper than ``MAX_DEPTH``.
+
+    Examples
+    --------
+    >>> check_results([{"value": [1, 2]}, {"error": "bad\x00"}])
+    [{'value': [1.0, 2.0]}, {'error': 'bad'}]
+    >>> check_results([{"value": 10**401}])
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Malformed: integer too large for a float
+    >>> check_results([{"value": True}])
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Malformed: not a number: bool
+
+    """
+    if type(results) is not list:
+        raise Malformed("results are not a list")
+    if len(results) > MAX_RESULTS:
+        raise Malformed(f"more than {MAX_RESULTS} results")
+    total = [MAX_TOTAL_NUMBERS]
+    clean = []
+    try:
+        for item in results:
+            if type(item) is not dict or len(item) != 1:
+                raise Malformed("bad result entry")
+            if "value" in item:
+                before = total[0]
+                value = _check_value(item["value"], 0, total)
+                if before - total[0] > MAX_NUMBERS:
+                    raise Malformed("too many numbers")
+                clean.append({"value": value})
+            elif "error" in item and type(item["error"]) is str:
+                clean.append({"error": clean_text(item["error"], MAX_MESSAGE)})
+            else:
+                raise Malformed("bad result entry")
+    except RecursionError:
+        raise Malformed("value nested too deeply") from None
+    return clean
+
+
+def parse_line(line):
+    """Parse one result line strictly.
+
+    Parameters
+    ----------
+    line : str or bytes
+        One line as :func:`result_line` writes it.
+
+    Returns
+    -------
+    part : str
+    results : list of dict
+        As :func:`check_results` returns them.
+
+    Raises
+    ------
+    Malformed
+        For anything but that exact shape, or a line longer than ``MAX_LINE``.
+
+    Examples
+    --------
+    >>> parse_line('{"part": "a", "results": [{"value": NaN}]}')
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Malformed: non-finite constant NaN
+
+    """
+    if isinstance(line, bytes | bytearray):
+        if len(line) > MAX_LINE:
+            raise Malformed("line too long")
+        line = bytes(line).decode("utf-8", "replace")
+    if type(line) is not str:
+        raise Malformed("not text")
+    if len(line) > MAX_LINE:
+        raise Malformed("line too long")
+    try:
+        doc = json.loads(line, parse_constant=_reject_constant, parse_int=_parse_int)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise Malformed(f"not JSON: {_short(exc, 80)}") from None
+    if type(doc) is not dict or set(doc) != {"part", "results"}:
+        raise Malformed("not a {part, results} object")
+    part, results = doc["part"], doc["results"]
+    if type(part) is not str or type(results) is not list:
+        raise Malformed("bad part or results")
+    return clean_text(part, 200), check_results(results)
