@@ -132,7 +132,7 @@ __all__ = [
     "MISTAKES",
 ]
 
-from . import (  # noqa: E402 -- the modules themselves, after their functions
+from . import (  # the modules themselves, after their functions
     camera,
     canonical,
     extrinsics,

@@ -83,6 +83,22 @@ def check_finite(a: np.ndarray, name: str, rows: bool = False) -> None:
     raise ValueError(f"{name} must be finite, got NaN or inf at entries {describe_indices(bad)}")
 
 
+def check_not_zero(x: np.ndarray, name: str) -> np.ndarray:
+    """Raise for all-zero rows of homogeneous coordinates; return the mask of rows with w == 0.
+
+    The all-zero vector represents no projective point (second note, section Homogeneous
+    Coordinates), so every function taking homogeneous rows refuses it the same way.
+    """
+    zero = ~np.any(x != 0, axis=-1)
+    if np.any(zero):
+        what = "is the all-zero vector" if zero.ndim == 0 else "contains the all-zero vector"
+        raise ValueError(
+            f"{name} {what}{where_rows(zero)}, which is not a valid vector of homogeneous "
+            "coordinates"
+        )
+    return x[..., -1] == 0
+
+
 def _shape_text(dims: tuple[int, ...], single: bool) -> str:
     if single:
         return " or ".join(f"({d},)" for d in dims)

@@ -19,9 +19,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from ._validation import as_matrix, as_points, as_vector, check_finite, where_rows
+from ._validation import (
+    as_matrix,
+    as_points,
+    as_vector,
+    check_finite,
+    check_not_zero,
+    where_rows,
+)
 from .extrinsics import check_rigid_transform
-from .homogeneous import _check_not_zero
 from .intrinsics import check_calibration_matrix
 from .rotations import check_rotation
 
@@ -264,7 +270,7 @@ def _project_blocks(p, rows, batch, pixels):
     if not finite:
         check_finite(rows.reshape(batch + (k,)), "X", rows=True)
     if not euclidean:
-        _check_not_zero(rows.reshape(batch + (k,)), "X")
+        check_not_zero(rows.reshape(batch + (k,)), "X")
     zero_w = np.zeros(n, dtype=bool)
     if candidates:
         _flag_degenerate_rows(p, rows, batch, np.concatenate(candidates), zero_w)
@@ -489,7 +495,7 @@ def point_depth(P, X):
         w = x @ m[2] + p[2, 3]
         t = 1.0
     else:
-        at_infinity = _check_not_zero(x, "X")
+        at_infinity = check_not_zero(x, "X")
         if np.any(at_infinity):
             what = "is a point" if at_infinity.ndim == 0 else "has points"
             raise ValueError(

@@ -15,23 +15,19 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from ._validation import as_points, where_rows
-from .homogeneous import _check_not_zero
+from ._validation import as_points, check_not_zero
 from .intrinsics import check_calibration_matrix
+from .transforms import apply_transform
 
 __all__ = ["canonical_image_coordinates", "pixels_from_canonical"]
 
 
 def _apply_rows(A: np.ndarray, x: np.ndarray, name: str) -> np.ndarray:
+    # Name the caller's argument in the all-zero error; apply_transform does the rest (an
+    # invertible upper-triangular A never sends a point to infinity or to zero).
     if x.shape[-1] == 3:
-        _check_not_zero(x, name)
-        return x @ A.T
-    out = x @ A[:2, :2].T + A[:2, 2]
-    w = x @ A[2, :2] + A[2, 2]
-    bad = w == 0
-    if np.any(bad):
-        raise ValueError(f"{name} is mapped to infinity{where_rows(bad)}")
-    return out / w[..., None]
+        check_not_zero(x, name)
+    return apply_transform(A, x)
 
 
 def canonical_image_coordinates(K, pixels):

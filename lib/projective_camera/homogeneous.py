@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import as_points, where_rows
+from ._validation import as_points, check_not_zero, where_rows
 
 __all__ = [
     "to_homogeneous",
@@ -19,18 +19,6 @@ __all__ = [
     "projectively_equal",
     "normalize_homogeneous",
 ]
-
-
-def _check_not_zero(x: np.ndarray, name: str) -> np.ndarray:
-    """Raise for all-zero rows; return the boolean mask of rows with w == 0."""
-    zero = ~np.any(x != 0, axis=-1)
-    if np.any(zero):
-        what = "is the all-zero vector" if zero.ndim == 0 else "contains the all-zero vector"
-        raise ValueError(
-            f"{name} {what}{where_rows(zero)}, which is not a valid vector of homogeneous "
-            "coordinates"
-        )
-    return x[..., -1] == 0
 
 
 def _unit_rows(x: np.ndarray) -> np.ndarray:
@@ -124,7 +112,7 @@ def from_homogeneous(points):
 
     """  # noqa: E501
     x = as_points(points, "points", min_dim=2)
-    at_infinity = _check_not_zero(x, "points")
+    at_infinity = check_not_zero(x, "points")
     if np.any(at_infinity):
         what = "is a point at infinity" if at_infinity.ndim == 0 else "has points at infinity"
         raise ValueError(
@@ -179,7 +167,7 @@ def is_at_infinity(points, atol=0.0):
 
     """
     x = as_points(points, "points", min_dim=2)
-    exact = _check_not_zero(x, "points")
+    exact = check_not_zero(x, "points")
     if atol:
         result = np.abs(x[..., -1]) <= atol * np.linalg.norm(x, axis=-1)
     else:
@@ -247,8 +235,8 @@ def projectively_equal(a, b, rtol=1e-9, atol=1e-12, axis=None):
         x, y = x.reshape(-1), y.reshape(-1)
     else:
         x, y = np.moveaxis(x, axis, -1), np.moveaxis(y, axis, -1)
-    _check_not_zero(x, "a")
-    _check_not_zero(y, "b")
+    check_not_zero(x, "a")
+    check_not_zero(y, "b")
     xn, yn = _unit_rows(x), _unit_rows(y)
     sign = np.where(np.sum(xn * yn, axis=-1, keepdims=True) < 0, -1.0, 1.0)
     yn = sign * yn
@@ -292,7 +280,7 @@ def normalize_homogeneous(points):
 
     """
     x = as_points(points, "points", min_dim=2)
-    at_infinity = _check_not_zero(x, "points")
+    at_infinity = check_not_zero(x, "points")
     w = x[..., -1:]
     safe_w = np.where(w == 0, 1.0, w)
     with np.errstate(over="ignore"):

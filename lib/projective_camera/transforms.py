@@ -15,9 +15,9 @@ from ._validation import (
     as_points,
     as_square_matrices,
     check_finite,
+    check_not_zero,
     where_rows,
 )
-from .homogeneous import _check_not_zero
 
 __all__ = [
     "translation_matrix",
@@ -350,7 +350,7 @@ def apply_transform(M, points):
     n = m.shape[0] - 1
     x = as_points(points, "points", dims=(n, n + 1))
     if x.shape[-1] == n + 1:
-        _check_not_zero(x, "points")
+        check_not_zero(x, "points")
         out = x @ m.T
         zero = ~np.any(out != 0, axis=-1)
         if np.any(zero):
