@@ -2,8 +2,9 @@
 
 jupyter-cache re-executes a chapter only when the chapter's own code cells change,
 and Sphinx re-reads a chapter only when its file changes. The chapters also depend on
-the reference library, so this script keeps a hash of ``lib/projective_camera/*.py``
-in ``_build/.lib-hash``; when the library changed since the last build it clears the
+the reference library, so this script keeps a hash of every ``.py`` file under
+``lib/projective_camera`` (subpackages such as ``derivations/`` included) in
+``_build/.lib-hash``; when the library changed since the last build it clears the
 execution cache ``_build/.jupyter_cache`` *and* Sphinx's saved environment
 ``_build/.doctrees`` (without the latter Sphinx would not re-read, hence not
 re-execute, the unchanged chapters).
@@ -37,10 +38,10 @@ LIB = ROOT / "lib" / "projective_camera"
 
 
 def library_hash() -> str:
-    """Return a SHA-256 over the names and contents of lib/projective_camera/*.py."""
+    """Return a SHA-256 over the paths and contents of lib/projective_camera/**/*.py."""
     digest = hashlib.sha256()
-    for path in sorted(LIB.glob("*.py")):
-        digest.update(path.name.encode())
+    for path in sorted(LIB.rglob("*.py")):
+        digest.update(path.relative_to(LIB).as_posix().encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
         digest.update(b"\0")

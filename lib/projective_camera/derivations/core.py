@@ -1,0 +1,357 @@
+"""The ``Identity`` and ``Erratum`` types, the symbolic building blocks and the display helpers.
+
+Points are column vectors here (sympy's natural layout); ``h`` appends a 1 and ``e``
+divides by the last coordinate, as in the numerical library.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+
+def vector(*entries) -> sp.Matrix:
+    """Return a sympy column vector.
+
+    Parameters
+    ----------
+    *entries : sympy expressions or str
+        The entries; strings are turned into symbols.
+
+    Returns
+    -------
+    v : sympy.Matrix, shape (len(entries), 1)
+
+    Examples
+    --------
+    >>> vector("X", "Y", 1).T
+    Matrix([[X, Y, 1]])
+
+    """
+    return sp.Matrix([sp.Symbol(x) if isinstance(x, str) else sp.sympify(x) for x in entries])
+
+
+def h(v: sp.Matrix) -> sp.Matrix:
+    """Return homogeneous coordinates of a Euclidean column vector (the notes' h).
+
+    Parameters
+    ----------
+    v : sympy.Matrix, shape (n, 1)
+        Euclidean coordinates.
+
+    Returns
+    -------
+    hv : sympy.Matrix, shape (n + 1, 1)
+        ``v`` with a 1 appended.
+
+    Examples
+    --------
+    >>> h(vector("x", "y")).T
+    Matrix([[x, y, 1]])
+
+    """
+    v = sp.Matrix(v)
+    if v.shape[1] != 1:
+        raise ValueError(f"h expects a column vector, got shape {v.shape}")
+    return v.col_join(sp.Matrix([1]))
+
+
+def e(v: sp.Matrix) -> sp.Matrix:
+    """Return Euclidean coordinates of a homogeneous column vector (the notes' e).
+
+    Parameters
+    ----------
+    v : sympy.Matrix, shape (n + 1, 1)
+        Homogeneous coordinates whose last entry is not identically zero.
+
+    Returns
+    -------
+    ev : sympy.Matrix, shape (n, 1)
+        The first n entries divided by the last.
+
+    Raises
+    ------
+    ValueError
+        If the last entry is identically zero (a point at infinity has no
+        Euclidean coordinates).
+
+    Examples
+    --------
+    >>> e(vector("a", "b", "c")).T
+    Matrix([[a/c, b/c]])
+
+    """
+    v = sp.Matrix(v)
+    if v.shape[1] != 1 or v.shape[0] < 2:
+        raise ValueError(f"e expects a column vector of length >= 2, got shape {v.shape}")
+    last = v[-1]
+    if sp.simplify(last) == 0:
+        raise ValueError("e is undefined for a point at infinity (last coordinate 0)")
+    return sp.Matrix([sp.cancel(x / last) for x in v[:-1]])
+
+
+def general_matrix(name: str, rows: int, cols: int) -> sp.Matrix:
+    """Return a matrix of independent symbols ``name_ij`` (1-based indices).
+
+    Examples
+    --------
+    >>> general_matrix("m", 2, 2)
+    Matrix([
+    [m_11, m_12],
+    [m_21, m_22]])
+
+    """
+    return sp.Matrix(rows, cols, lambda i, j: sp.Symbol(f"{name}_{i + 1}{j + 1}"))
+
+
+def rotation_from_quaternion(a, b, c, d) -> sp.Matrix:
+    """Return the rotation matrix of the (not necessarily unit) quaternion a + bi + cj + dk.
+
+    Every rotation of 3D space arises this way, so an identity proved for this
+    matrix with symbolic ``a, b, c, d`` holds for every rotation.  Dividing by
+    ``a**2 + b**2 + c**2 + d**2`` makes the matrix orthonormal for every
+    nonzero quaternion, which keeps the algebra rational (no trigonometry).
+
+    Returns
+    -------
+    R : sympy.Matrix, shape (3, 3)
+
+    Examples
+    --------
+    >>> rotation_from_quaternion(1, 0, 0, 0)
+    Matrix([
+    [1, 0, 0],
+    [0, 1, 0],
+    [0, 0, 1]])
+
+    """
+    q2 = a**2 + b**2 + c**2 + d**2
+    m = sp.Matrix(
+        [
+            [a**2 + b**2 - c**2 - d**2, 2 * (b * c - a * d), 2 * (b * d + a * c)],
+            [2 * (b * c + a * d), a**2 - b**2 + c**2 - d**2, 2 * (c * d - a * b)],
+            [2 * (b * d - a * c), 2 * (c * d + a * b), a**2 - b**2 - c**2 + d**2],
+        ]
+    )
+    return m / q2
+
+
+def product(*factors) -> sp.MatMul:
+    """Return the unevaluated matrix product of ``factors`` (displayed as the notes write it).
+
+    :meth:`Identity.holds` evaluates it with ``doit()``.
+
+    Examples
+    --------
+    >>> product(sp.eye(2), vector("x", "y")).doit()
+    Matrix([
+    [x],
+    [y]])
+
+    """
+    return sp.MatMul(
+        *[sp.ImmutableMatrix(f) if isinstance(f, sp.MatrixBase) else f for f in factors],
+        evaluate=False,
+    )
+
+
+def _evaluate(side):
+    if isinstance(side, sp.MatrixExpr):
+        return sp.Matrix(side.doit())
+    return side
+
+
+def _is_zero(expr) -> bool:
+    expr = sp.sympify(expr)
+    if expr == 0:
+        return True
+    if sp.cancel(sp.together(sp.expand(expr))) == 0:
+        return True
+    return sp.simplify(expr) == 0
+
+
+def projectively_equal(a: sp.Matrix, b: sp.Matrix) -> bool:
+    """Decide ``a ~ b``: both nonzero and ``a = alpha b`` for some ``alpha != 0``.
+
+    Two column vectors are proportional exactly when every 2x2 minor of the
+    matrix ``[a | b]`` vanishes; neither may be the zero vector.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> projectively_equal(vector(x, y, 1), vector(2 * x, 2 * y, 2))
+    True
+    >>> projectively_equal(vector(1, 0, 0), vector(0, 1, 0))
+    False
+
+    """
+    a, b = sp.Matrix(a), sp.Matrix(b)
+    if a.shape != b.shape or a.shape[1] != 1:
+        return False
+    if all(_is_zero(x) for x in a) or all(_is_zero(x) for x in b):
+        return False
+    n = a.shape[0]
+    return all(_is_zero(a[i] * b[j] - a[j] * b[i]) for i in range(n) for j in range(i + 1, n))
+
+
+def _latex(x) -> str:
+    if isinstance(x, str):
+        return x
+    if isinstance(x, tuple):
+        return r",\ ".join(_latex(v) for v in x)
+    if isinstance(x, sp.MatMul):
+        return " ".join(_latex(f) for f in x.args)
+    return sp.latex(x, mat_delim="", mat_str="bmatrix")
+
+
+@dataclass(frozen=True)
+class Identity:
+    """One displayed equation (or claim) of a note, both sides in sympy.
+
+    Parameters
+    ----------
+    name : str
+        Unique identifier, ``n1_...`` for note 1 and ``n2_...`` for note 2.
+    lhs, rhs : sympy expression, sympy.Matrix or sympy.Tuple
+        The two sides.
+    note : str
+        Where the equation comes from and what it says.
+    relation : {"=", "~"}, optional (default: "=")
+        ``"="`` asks for equality (entrywise for matrices); ``"~"`` for
+        projective equality of two column vectors (see
+        :func:`projectively_equal`).
+    assumptions : str, optional (default: "")
+        Conditions under which the identity is claimed, for the reader.
+    statement : str, optional (default: "")
+        The identity as the note writes it, in LaTeX, shown by :func:`show` when the
+        two computed sides are too long to be read (the sides are still what
+        ``holds()`` compares).
+
+    """
+
+    name: str
+    lhs: object
+    rhs: object
+    note: str
+    relation: str = "="
+    assumptions: str = field(default="")
+    statement: str = field(default="")
+
+    def holds(self) -> bool:
+        """Return True when the identity holds symbolically.
+
+        Examples
+        --------
+        >>> x = sp.Symbol("x")
+        >>> Identity("square", (x + 1) ** 2, x**2 + 2 * x + 1, "binomial").holds()
+        True
+
+        """
+        lhs, rhs = _evaluate(self.lhs), _evaluate(self.rhs)
+        if self.relation == "~":
+            return projectively_equal(lhs, rhs)
+        if self.relation != "=":
+            raise ValueError(f"relation must be '=' or '~', got {self.relation!r}")
+        if isinstance(lhs, sp.MatrixBase) or isinstance(rhs, sp.MatrixBase):
+            if not (isinstance(lhs, sp.MatrixBase) and isinstance(rhs, sp.MatrixBase)):
+                return False
+            if lhs.shape != rhs.shape:
+                return False
+            return all(_is_zero(x) for x in (lhs - rhs))
+        if isinstance(lhs, sp.Tuple) or isinstance(rhs, sp.Tuple):
+            return sp.Tuple(*lhs) == sp.Tuple(*rhs)
+        return _is_zero(sp.sympify(lhs) - sp.sympify(rhs))
+
+    def latex(self) -> str:
+        r"""Return LaTeX for ``lhs relation rhs``.
+
+        Examples
+        --------
+        >>> x = sp.Symbol("x")
+        >>> Identity("t", x, x, "trivial").latex()
+        'x = x'
+
+        """
+        rel = r"\sim" if self.relation == "~" else "="
+        return f"{_latex(self.lhs)} {rel} {_latex(self.rhs)}"
+
+    def _repr_latex_(self) -> str:
+        return f"$\\displaystyle {self.latex()}$"
+
+
+@dataclass(frozen=True)
+class Erratum:
+    """A place where a note is wrong, inconsistent or ambiguous.
+
+    Parameters
+    ----------
+    name : str
+        Unique identifier.
+    where : str
+        Note and section.
+    stated : str
+        What the note says (LaTeX allowed between ``$``).
+    correction : str
+        What is true.
+    right : Identity
+        The corrected statement; ``right.holds()`` is True.
+    wrong : Identity or None, optional (default: None)
+        The statement as printed, where it can be written as an identity;
+        ``wrong.holds()`` is False.
+
+    """
+
+    name: str
+    where: str
+    stated: str
+    correction: str
+    right: Identity
+    wrong: Identity | None = None
+
+
+#: Computed sides longer than this (characters of LaTeX) are not displayed by show().
+DISPLAY_LIMIT = 700
+
+
+def display_latex(ident: Identity) -> str:
+    r"""Return the LaTeX that :func:`show` displays for one identity.
+
+    The two computed sides when there is no ``statement``; otherwise the note's
+    form (``statement``) followed by the computed sides when they are short, or
+    by a remark that SymPy compared the expanded sides.
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> display_latex(Identity("t", x, x, "trivial", statement="x = x"))
+    'x = x \\\\ \\text{SymPy: }\\ x = x'
+
+    """
+    computed = ident.latex()
+    if not ident.statement:
+        return computed
+    if len(computed) <= DISPLAY_LIMIT:
+        return ident.statement + r" \\ \text{SymPy: }\ " + computed
+    return ident.statement + r" \\ \small\text{(both sides expanded and compared by SymPy)}"
+
+
+def show(*identities: Identity):
+    """Assert that every identity holds and return them for display in a notebook.
+
+    Returns an IPython ``Math`` object (imported lazily, so this module does
+    not depend on IPython) showing the identities one per line, as given by
+    :func:`display_latex`.
+
+    Raises
+    ------
+    AssertionError
+        If an identity does not hold; the message names it.
+
+    """
+    from IPython.display import Math
+
+    for ident in identities:
+        assert ident.holds(), f"identity {ident.name!r} does not hold: {ident.latex()}"
+    lines = r" \\[8pt] ".join(display_latex(i) for i in identities)
+    return Math(r"\begin{gathered} " + lines + r" \end{gathered}")
