@@ -83,7 +83,8 @@ def make_course(root) -> Path:
     root = Path(root)
     (root / "source" / ASSIGNMENT).mkdir(parents=True, exist_ok=True)
     (root / "nbgrader_config.py").write_text(
-        "c = get_config()\nc.CourseDirectory.course_id = 'testcourse'\n", encoding="utf-8")
+        "c = get_config()\nc.CourseDirectory.course_id = 'testcourse'\n"
+        "c.Autograder.checker = 'coursecheck.grading:CHECKER'\n", encoding="utf-8")
     nbformat.write(source_notebook(), root / "source" / ASSIGNMENT / f"{NOTEBOOK}.ipynb")
     (root / "source" / ASSIGNMENT / "data.txt").write_text("1 2 3\n", encoding="utf-8")
     return root

@@ -20,3 +20,10 @@ c.ExecutePreprocessor.timeout = 120
 c.ExecutePreprocessor.startup_timeout = 120
 c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
 c.ClearSolutions.text_stub = "YOUR ANSWER HERE"
+
+# The hardened autograder (autograder/): the course's checker, and its limits (each can be
+# overridden on the command line of `autograder grade`, see `autograder grade --help`).
+c.Autograder.checker = "coursecheck.grading:CHECKER"
+c.Autograder.cell_timeout = 30.0
+c.Autograder.notebook_timeout = 180.0
+c.Autograder.output_limit = 1024**2

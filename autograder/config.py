@@ -1,0 +1,105 @@
+"""The autograder's options: traitlets, read from the course's ``nbgrader_config.py``.
+
+A course sets them next to nbgrader's own options::
+
+    c.Autograder.checker = "coursecheck.grading:CHECKER"
+    c.Autograder.cell_timeout = 30.0
+
+and every option can be overridden on the command line of ``autograder grade``
+(``--cell-timeout 10``); :func:`add_arguments` builds those flags from the traits, so the help
+strings shown by ``autograder grade --help`` are the ones below.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from traitlets import Float, Int, Unicode
+from traitlets.config import Configurable
+
+
+class Autograder(Configurable):
+    """Limits, timeouts and the course's checker for a grading run."""
+
+    checker = Unicode(
+        "", help="Import string 'module:attribute' of the course's checker (the object that "
+                 "lists an assignment's parts, draws their cases, scores the results and names "
+                 "the files the kernel may see); see autograder.checker.Checker.",
+    ).tag(config=True)
+    jobs = Int(0, help="Submissions graded at once (0: one per CPU core).").tag(config=True)
+    cell_timeout = Float(30.0, help="Seconds of wall time one cell may run.").tag(config=True)
+    notebook_timeout = Float(180.0, help="Seconds of wall time one notebook may run in all."
+                             ).tag(config=True)
+    output_limit = Int(1024**2, help="Bytes of cell output kept per notebook (the rest is cut "
+                                     "and the cut says so).").tag(config=True)
+    max_restarts = Int(2, help="Kernel restarts allowed per notebook after it dies.").tag(
+        config=True)
+    memory_limit = Int(2 * 1024**3, help="Bytes of memory one kernel may use.").tag(config=True)
+    cpu_limit = Int(120, help="Seconds of CPU time one kernel may use.").tag(config=True)
+    process_limit = Int(64, help="Processes one kernel may have at once.").tag(config=True)
+    metadata_limit = Int(64 * 1024, help="Bytes of metadata kept per cell of a student's "
+                                         "notebook.").tag(config=True)
+    stop_timeout = Float(10.0, help="Seconds an interrupted run may take to end its jails."
+                         ).tag(config=True)
+
+
+#: The traits offered as ``autograder grade`` flags (the checker is the course's choice).
+CLI_TRAITS = ("jobs", "cell_timeout", "notebook_timeout", "output_limit", "max_restarts",
+              "memory_limit", "cpu_limit", "process_limit")
+
+
+def _positive(kind):
+    def parse(text):
+        value = kind(text)
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        return value
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def add_arguments(parser: argparse.ArgumentParser):
+    """Add one ``--option`` per trait of :data:`CLI_TRAITS`, with the trait's help."""
+    traits = Autograder.class_traits()
+    for name in CLI_TRAITS:
+        trait = traits[name]
+        kind = int if isinstance(trait, Int) else float
+        flag = "--" + name.replace("_", "-")
+        aliases = [flag, "-j"] if name == "jobs" else [flag]
+        parser.add_argument(*aliases, dest=name, type=_positive(kind), default=None,
+                            metavar=kind.__name__.upper(),
+                            help=f"{trait.help} Default: c.Autograder.{name} in "
+                                 f"nbgrader_config.py, else {trait.default_value!r}.")
+
+
+def load(course_config, args=None) -> Autograder:
+    """Return the run's options: the course's config, then the command line's overrides.
+
+    Parameters
+    ----------
+    course_config : traitlets.config.Config
+        The whole config loaded from the course's ``nbgrader_config.py``.
+    args : argparse.Namespace, optional
+        Parsed flags; an option left at None keeps the config's value.
+
+    Returns
+    -------
+    Autograder
+
+    Examples
+    --------
+    >>> from traitlets.config import Config
+    >>> c = Config()
+    >>> c.Autograder.cell_timeout = 5.0
+    >>> opts = load(c, argparse.Namespace(cell_timeout=None, jobs=3))
+    >>> opts.cell_timeout, opts.jobs
+    (5.0, 3)
+
+    """
+    options = Autograder(config=course_config)
+    for name in CLI_TRAITS:
+        value = getattr(args, name, None) if args is not None else None
+        if value is not None:
+            setattr(options, name, value)
+    return options
