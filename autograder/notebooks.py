@@ -9,12 +9,16 @@ re-ordering test cells or their metadata therefore changes nothing.
 
 from __future__ import annotations
 
+import base64
 import copy
+import html
 import json
+import re
 
 import nbformat
 
 from .course import NotebookStructure, grade_id_of, is_solution, is_test, nb_meta
+from .protocol import clean_text
 
 #: Largest notebook accepted from a student.
 MAX_NOTEBOOK_BYTES = 8 * 1024**2
@@ -102,6 +106,13 @@ def _clean(cell, source=None):
     return new
 
 
+def _student_text(cell) -> str:
+    """Return a student's cell source, safe to record (markdown also made inert)."""
+    if cell.cell_type == "markdown":
+        return clean_markdown(cell.source)
+    return clean_text(cell.source)
+
+
 def rebuild(structure: NotebookStructure, student_nb):
     """Build the notebook to execute from the trusted structure and a student's notebook.
 
@@ -112,6 +123,13 @@ def rebuild(structure: NotebookStructure, student_nb):
     student_nb : nbformat.NotebookNode or None
         The student's notebook from :func:`read_student_notebook`; None if not submitted
         (the release's blank cells are used).
+
+    Notes
+    -----
+    Nothing of the student's notebook but cell sources is kept: its cell and notebook
+    metadata, attachments and outputs are not carried over (the release's are), so they cannot
+    be large or active. Sources are cleaned (lone surrogates, NUL) and markdown is made inert
+    (:func:`clean_markdown`).
 
     Returns
     -------
@@ -143,15 +161,16 @@ def rebuild(structure: NotebookStructure, student_nb):
                 anchor = gid
                 if gid in structure.solutions and gid not in answers:
                     if cell.cell_type == structure.solutions[gid]:
-                        answers[gid] = cell.source
+                        answers[gid] = _student_text(cell)
                     else:
                         notes.append(f"answer cell {gid} changed type; the blank was used")
                         answers[gid] = None
                 continue
             if not cell.source.strip() or _normal(cell.source) in release_texts:
                 continue  # a copy of a cell of the release (its metadata lost): not the student's
-            extra = nbformat.v4.new_code_cell(cell.source) if cell.cell_type == "code" else (
-                nbformat.v4.new_markdown_cell(cell.source))
+            maker = (nbformat.v4.new_code_cell if cell.cell_type == "code"
+                     else nbformat.v4.new_markdown_cell)
+            extra = maker(_student_text(cell))
             extras.setdefault(anchor, []).append(extra)
     missing = [gid for gid in structure.solutions if answers.get(gid) is None]
     if student_nb is not None and missing and len(missing) == len(structure.solutions):
@@ -187,3 +206,211 @@ def feedback_cell(cell, text: str, release_cell):
 def cell_points(cell) -> float:
     """Return the points of a graded cell (from its trusted metadata)."""
     return float(nb_meta(cell).get("points", 0) or 0)
+
+
+# -- making what a student wrote safe to record and to open ------------------------------------
+
+#: Bytes of one cell's outputs kept when rebuilding or recording (the sandbox caps new
+#: outputs; this bounds anything that reaches a page whatever the sandbox did).
+MAX_OUTPUT_BYTES = 2 * 1024**2
+#: Output types a page may show: everything else (scripts, widgets, unknown types) is dropped.
+_SAFE_IMAGES = ("image/png", "image/jpeg", "image/gif")
+_BASE64 = re.compile(r"^[A-Za-z0-9+/=\s]*$")
+_TAG_LIKE = re.compile(r"<[A-Za-z!/?]")
+_MD_LINK = re.compile(r"(!?)(\[[^\]\n]*\]\(\s*)(<[^>\n]*>|(?:[^\s()]|\([^\s()]*\))*)")
+_MD_REFDEF = re.compile(r"(?m)^( {0,3}\[[^\]\n]+\]:[ \t]*)(<[^>\n]*>|\S+)")
+_SCRIPT_SCHEME = re.compile(r"(?i)(java|vb|live)(\s|&#?\w+;?)*script(\s|&#?\w+;?)*:")
+# MathJax commands that make links, load extensions or set CSS (an external url()).
+_MATHJAX_ACTIVE = re.compile(r"\\(href|url|style|class|cssId|require|unicode)(?![A-Za-z])")
+
+
+def _plain_target(target: str) -> str:
+    target = html.unescape(target.strip().strip("<>"))
+    return "".join(c for c in target if c > " ").lower()
+
+
+def _safe_link(target: str, image: bool) -> bool:
+    plain = _plain_target(target)
+    if image:
+        return plain.startswith(("data:image/png", "data:image/jpeg", "data:image/gif",
+                                 "attachment:"))
+    if plain.startswith(("http://", "https://", "mailto:", "#")):
+        return True
+    return ":" not in plain.split("/", 1)[0]  # relative, with no scheme
+
+
+def _attribute_filter(element, attribute, value):
+    if attribute == "src":
+        return value if _safe_link(value, image=True) else None
+    if attribute == "href":
+        return value if _safe_link(value, image=False) else None
+    return value
+
+
+def clean_html(text: str) -> str:
+    """Sanitize an HTML fragment: no script, handler, frame, form, style or remote resource.
+
+    Uses nh3 (Ammonia): only its list of harmless tags and attributes survives; ``src`` only
+    as an inline ``data:image/...`` (or a notebook ``attachment:``), ``href`` only to http(s),
+    mailto, a fragment or a relative path.
+
+    Examples
+    --------
+    >>> clean_html('<b onclick="x()">hi</b><script>alert(1)</script>')
+    '<b>hi</b>'
+    >>> clean_html('<img src="http://evil.example/t.png" alt="t">')
+    '<img alt="t">'
+
+    """
+    import nh3
+
+    return nh3.clean(clean_text(text), url_schemes={"http", "https", "mailto", "data",
+                                                    "attachment"},
+                     attribute_filter=_attribute_filter, link_rel="noopener noreferrer")
+
+
+def _neutralize(text: str) -> str:
+    text = _SCRIPT_SCHEME.sub("blocked:", text)
+    return _MATHJAX_ACTIVE.sub(r"\\mathrm", text)
+
+
+def clean_markdown(text: str) -> str:
+    r"""Make a student's markdown inert but keep it readable.
+
+    Embedded HTML goes through :func:`clean_html` (only when the text has something that
+    looks like a tag, so plain markdown and math are left as written); link and image targets
+    that are not safe become ``#blocked``; ``javascript:`` and MathJax's active commands
+    (``\href``, ``\style``...) are neutralized.
+
+    Examples
+    --------
+    >>> clean_markdown("$a < b$ and **bold**")
+    '$a < b$ and **bold**'
+    >>> clean_markdown('x <img src=x onerror=alert(1)> [a](javascript:alert(1))')
+    'x <img> [a](#blocked)'
+    >>> clean_markdown("![t](https://evil.example/t.png)")
+    '![t](#blocked)'
+
+    """
+    text = clean_text(text)
+    if _TAG_LIKE.search(text):
+        text = clean_html(text)
+        # Ammonia escapes text; ">" and "&" cannot open a tag, and markdown needs ">" for
+        # quotes: undo those two escapes ("<" stays escaped).
+        text = text.replace("&gt;", ">").replace("&amp;", "&")
+
+    def link(match):
+        image, head, target = match.groups()
+        return match.group(0) if _safe_link(target, bool(image)) else f"{image}{head}#blocked"
+
+    def refdef(match):
+        head, target = match.groups()
+        return match.group(0) if _safe_link(target, image=True) else f"{head}#blocked"
+
+    text = _MD_LINK.sub(link, text)
+    text = _MD_REFDEF.sub(refdef, text)
+    return _neutralize(text)
+
+
+def _svg_as_image(svg: str) -> str:
+    # An SVG shown through <img> runs no script and loads nothing.
+    data = base64.b64encode(clean_text(svg).encode("utf-8")).decode("ascii")
+    return f'<img src="data:image/svg+xml;base64,{data}" alt="SVG image">'
+
+
+def clean_data(data) -> tuple[dict, list]:
+    """Return a display output's data with only inert representations, and what was dropped."""
+    kept, dropped = {}, []
+    if not isinstance(data, dict):
+        return {"text/plain": "[output removed: malformed]"}, ["malformed output"]
+    for mime, value in data.items():
+        if isinstance(value, list) and all(isinstance(v, str) for v in value):
+            value = "".join(value)
+        if not isinstance(value, str):
+            dropped.append(clean_text(mime, 80))
+            continue
+        if mime == "text/plain":
+            kept[mime] = clean_text(value)
+        elif mime == "text/html":
+            kept[mime] = clean_html(value)
+        elif mime == "text/markdown":
+            kept[mime] = clean_markdown(value)
+        elif mime == "text/latex":
+            kept[mime] = _neutralize(clean_text(value))
+        elif mime in _SAFE_IMAGES and _BASE64.match(value):
+            kept[mime] = value
+        elif mime == "image/svg+xml":
+            kept.setdefault("text/html", _svg_as_image(value))
+        else:
+            dropped.append(clean_text(mime, 80))
+    if "image/svg+xml" in data and "text/html" in data and isinstance(data["text/html"], str):
+        kept["text/html"] = clean_html(data["text/html"])
+    if not kept:
+        kept["text/plain"] = "[output removed: " + (", ".join(dropped) or "empty") + "]"
+    return kept, dropped
+
+
+def clean_outputs(outputs, limit: int = MAX_OUTPUT_BYTES) -> tuple[list, list]:
+    """Return a code cell's outputs made inert and capped, and notes on what was cut.
+
+    Stream and error text is cleaned (:func:`autograder.protocol.clean_text`); display data
+    keeps only plain text, sanitized HTML/markdown/LaTeX, base64 PNG/JPEG/GIF and SVG shown as
+    an image; output metadata is dropped; outputs beyond ``limit`` bytes are cut with a note.
+    """
+    kept, notes, used = [], [], 0
+    for out in outputs if isinstance(outputs, list) else []:
+        if not isinstance(out, dict):
+            continue
+        kind = out.get("output_type")
+        if kind == "stream":
+            new = nbformat.v4.new_output(
+                "stream", name="stderr" if out.get("name") == "stderr" else "stdout",
+                text=clean_text(out.get("text") if isinstance(out.get("text"), str)
+                                else "".join(t for t in out.get("text") or []
+                                             if isinstance(t, str))))
+        elif kind == "error":
+            trace = out.get("traceback")
+            new = nbformat.v4.new_output(
+                "error", ename=clean_text(out.get("ename", ""), 200),
+                evalue=clean_text(out.get("evalue", ""), 2000),
+                traceback=[clean_text(t) for t in trace if isinstance(t, str)][:200]
+                if isinstance(trace, list) else [])
+        elif kind in ("display_data", "execute_result"):
+            data, dropped = clean_data(out.get("data"))
+            if dropped:
+                notes.append("removed output types: " + ", ".join(sorted(set(dropped))))
+            new = nbformat.v4.new_output(kind, data=data)
+            if kind == "execute_result":
+                count = out.get("execution_count")
+                new.execution_count = count if type(count) is int else None
+        else:
+            notes.append(f"removed an output of type {clean_text(kind, 40)!r}")
+            continue
+        size = len(json.dumps(new))
+        if used + size > limit:
+            kept.append(nbformat.v4.new_output(
+                "stream", name="stdout",
+                text=f"[output cut: over {limit // 1024} KiB of output in this cell]\n"))
+            notes.append(f"output cut at {limit // 1024} KiB in a cell")
+            break
+        used += size
+        kept.append(new)
+    return kept, notes
+
+
+def clean_strings(obj):
+    r"""Return a copy of a JSON-like value with every string made safe to record.
+
+    Examples
+    --------
+    >>> clean_strings({"a\x00": ["x\udc80"]}) == {"a": ["x\ufffd"]}
+    True
+
+    """
+    if isinstance(obj, str):
+        return clean_text(obj)
+    if isinstance(obj, dict):
+        return type(obj)((clean_text(k), clean_strings(v)) for k, v in obj.items())
+    if isinstance(obj, list | tuple):
+        return [clean_strings(v) for v in obj]
+    return obj
