@@ -5,15 +5,16 @@
 
 * ``correct``: the release with every solution cell replaced by the source's solution;
 * ``blank``: the release notebook, unchanged;
-* ``mistake-<name>``: the correct submission with the solution cell of one function replaced by a
-  catalogued wrong variant (``MISTAKE_VARIANTS``; ``<name>`` is a key of
-  ``projective_camera.mistakes.MISTAKES``),
+* ``mistake-<name>``: the correct submission with the solution cell of each function the
+  mistake corrupts replaced by the catalogued wrong variant (``MISTAKE_VARIANTS``, derived from
+  ``coursecheck.mistakes.MISTAKES``: ``<name>`` is one of its keys),
 * ``partial-<name>``: a variant right on only some hidden cases (``PARTIAL_VARIANTS``), which
   must get partial credit,
 
 and returns, per student, the expected points of every autograded part. The expectation is
 computed from the parts registry, not hard-coded: a mistake in function ``F`` loses exactly the
-points of the parts whose ``Part.uses`` contain ``F``.
+points of the parts whose ``Part.uses`` contain ``F`` (checked here by scoring the mistake on
+the student's own hidden cases).
 
 The course directory must hold ``source/<assignment>/`` and ``release/<assignment>/`` (run
 ``nbgrader generate_assignment`` first). Reused by the autograder's tests.
@@ -26,98 +27,29 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import nbformat
-from coursecheck.parts import PARTS, parts_of
+from coursecheck.mistakes import MISTAKES, variant_source
+from coursecheck.parts import ASSIGNMENTS, PARTS, notebook_of, parts_of
 
 __all__ = ["MISTAKE_VARIANTS", "PARTIAL_VARIANTS", "Expected", "make_class", "part_points",
            "solution_cells"]
 
 _SOLUTION_MARK = re.compile(r"^\s*### (BEGIN|END) SOLUTION\s*$")
 
-#: assignment -> mistake name -> (function whose solution cell is replaced, the wrong cell).
-MISTAKE_VARIANTS: dict[str, dict[str, tuple[str, str]]] = {
-    "ps1_homogeneous": {
-        "drop_w_without_dividing": ("from_homogeneous", '''
-def from_homogeneous(points):
-    points = np.asarray(points, dtype=float)
-    return points[:, :-1]
-'''),
-    },
-    "ps2_transformations": {
-        "row_vs_column": ("apply_transform", '''
-def apply_transform(M, points):
-    points = np.asarray(points, dtype=float)
-    X = np.hstack([points, np.ones((points.shape[0], 1))])
-    Y = X @ np.asarray(M, dtype=float)
-    return Y[:, :-1] / Y[:, -1:]
-'''),
-        "drop_w_without_dividing": ("apply_transform", '''
-def apply_transform(M, points):
-    points = np.asarray(points, dtype=float)
-    X = np.hstack([points, np.ones((points.shape[0], 1))])
-    return (X @ np.asarray(M, dtype=float).T)[:, :-1]
-'''),
-    },
-    "ps3_rotations_extrinsics": {
-        "axes_as_columns": ("rotation_from_axes", '''
-def rotation_from_axes(u, v, n):
-    return np.column_stack([u, v, n])
-'''),
-        "plus_RC": ("world_to_camera", '''
-def world_to_camera(R, C):
-    E = np.eye(4)
-    E[:3, :3] = R
-    E[:3, 3] = R @ C
-    return E
-'''),
-        "translate_then_rotate_wrong_order": ("world_to_camera", '''
-def world_to_camera(R, C):
-    E = np.eye(4)
-    E[:3, :3] = R
-    E[:3, 3] = -C
-    return E
-'''),
-        "R_instead_of_R_transpose": ("camera_to_world", '''
-def camera_to_world(R, C):
-    d = -R @ C                  # the translation of world_to_camera
-    G = np.eye(4)
-    G[:3, :3] = R               # should be R.T ...
-    G[:3, 3] = -R @ d           # ... and -R.T @ d
-    return G
-'''),
-    },
-    "ps4_projection_matrix": {
-        "no_perspective_divide": ("project", '''
-def project(P, X):
-    X = np.asarray(X, dtype=float)
-    x = np.hstack([X, np.ones((X.shape[0], 1))]) @ np.asarray(P, dtype=float).T
-    return x[:, :2]
-'''),
-    },
-    "ps5_camera": {
-        "swapped_principal_point": ("calibration_matrix", '''
-def calibration_matrix(f, m_x, m_y, p_x, p_y, s):
-    return np.array([[f * m_x, s, p_y], [0.0, f * m_y, p_x], [0.0, 0.0, 1.0]], dtype=float)
-'''),
-        "skew_wrong_entry": ("calibration_matrix", '''
-def calibration_matrix(f, m_x, m_y, p_x, p_y, s):
-    return np.array([[f * m_x, 0.0, p_x], [s, f * m_y, p_y], [0.0, 0.0, 1.0]], dtype=float)
-'''),
-        "plus_RC": ("projection_matrix", '''
-def projection_matrix(K, R, C):
-    return K @ R @ np.hstack([np.eye(3), np.reshape(C, (3, 1))])
-'''),
-        "minus_C_not_rotated": ("projection_matrix", '''
-def projection_matrix(K, R, C):
-    return K @ np.hstack([R, -np.reshape(C, (3, 1))])
-'''),
-        "K_instead_of_K_inverse": ("canonical_coordinates", '''
-def canonical_coordinates(K, pixels):
-    xi = np.asarray(pixels, dtype=float)
-    x = np.hstack([xi, np.ones((len(xi), 1))]) @ np.asarray(K, dtype=float).T
-    return x[:, :2] / x[:, 2:]
-'''),
-    },
-}
+def _mistake_variants() -> dict:
+    """assignment -> mistake -> {function: the wrong solution cell}, from the catalogue."""
+    out = {}
+    for assignment in ASSIGNMENTS:
+        functions = notebook_of(assignment).functions
+        out[assignment] = {
+            m.name: {f: variant_source(m.name, f) for f in m.variants if f in functions}
+            for m in MISTAKES.values() if any(f in functions for f in m.variants)
+        }
+    return out
+
+
+#: assignment -> mistake name -> {function whose solution cell is replaced: the wrong cell},
+#: derived from ``coursecheck.mistakes`` (each variant's own source).
+MISTAKE_VARIANTS: dict[str, dict[str, dict[str, str]]] = _mistake_variants()
 
 
 #: assignment -> student -> (function, code) of a variant that is right on only some hidden
@@ -141,7 +73,7 @@ def _partial_points(student: str, assignment: str, function: str, code: str, poi
     from coursecheck.seeding import seed_for
 
     namespace = {"np": np}
-    exec(compile(code, f"<{student}>", "exec"), namespace)  # noqa: S102 - our own test code
+    exec(compile(code, f"<{student}>", "exec"), namespace)  # our own test code
     out = {}
     for pid, pts in points.items():
         if function in PARTS[pid].uses:
@@ -153,6 +85,20 @@ def _partial_points(student: str, assignment: str, function: str, code: str, poi
         else:
             out[pid] = pts
     return out
+
+
+def _check_broken(student: str, assignment: str, mistake: str, broken: list) -> None:
+    """Refuse a class whose expectation would be wrong: the mistake must fail every hidden case
+    of every part it breaks, for this student's seed."""
+    from coursecheck.kernel import evaluate
+    from coursecheck.scoring import cases_for, score
+    from coursecheck.seeding import seed_for
+
+    for pid in broken:
+        seed = seed_for(student, assignment, pid)
+        result = score(pid, seed, evaluate(PARTS[pid].mistakes[mistake], cases_for(pid, seed)))
+        if result.fraction != 0:
+            raise ValueError(f"{student}: {mistake} earns {result.fraction:.2f} of {pid}")
 
 
 @dataclass
@@ -255,14 +201,16 @@ def make_class(course_dir, assignment: str) -> dict:
     _write(course_dir, "blank", assignment, nbformat.from_dict(release))
     expected["blank"] = Expected(parts={pid: 0.0 for pid in points})
 
-    for mistake, (function, code) in MISTAKE_VARIANTS.get(assignment, {}).items():
-        cell_id = f"{function}_code"
-        if cell_id not in solutions:
-            raise KeyError(f"{assignment}: no solution cell {cell_id}")
-        nb = _fill(release, solutions, {cell_id: code.strip("\n")})
+    for mistake, cells in MISTAKE_VARIANTS.get(assignment, {}).items():
+        replace = {}
+        for function, code in cells.items():
+            if f"{function}_code" not in solutions:
+                raise KeyError(f"{assignment}: no solution cell {function}_code")
+            replace[f"{function}_code"] = code
         student = f"mistake-{mistake}"
-        _write(course_dir, student, assignment, nb)
-        broken = [pid for pid in points if function in PARTS[pid].uses]
+        _write(course_dir, student, assignment, _fill(release, solutions, replace))
+        broken = [pid for pid in points if any(f in PARTS[pid].uses for f in cells)]
+        _check_broken(student, assignment, mistake, broken)
         expected[student] = Expected(
             parts={pid: (0.0 if pid in broken else pts) for pid, pts in points.items()},
             mistake=mistake, broken=broken,

@@ -1,6 +1,7 @@
 """The public API of projective_camera matches ARCHITECTURE.md and is documented as promised."""
 
 import importlib
+import importlib.util
 import inspect
 import re
 import subprocess
@@ -37,7 +38,7 @@ def test_every_function_of_the_architecture_table_exists(module):
 
 
 def test_package_reexports_everything_in_module_all():
-    for module in [*MODULES, "mistakes"]:
+    for module in MODULES:
         mod = importlib.import_module(f"projective_camera.{module}")
         for name in mod.__all__:
             assert name in pc.__all__ and getattr(pc, name) is getattr(mod, name)
@@ -61,6 +62,12 @@ def test_numpydoc_sections_and_note_reference(qualname, func):
     if inspect.signature(func).parameters:
         assert "Parameters\n----------" in doc
     assert re.search(r"(?i)(first|second) note|Hartley", doc), f"{qualname} names no equation"
+
+
+def test_the_library_holds_mathematics_only():
+    # Course material (the catalogue of mistakes) lives with the course, in coursecheck.
+    assert not hasattr(pc, "mistakes") and not hasattr(pc, "MISTAKES")
+    assert importlib.util.find_spec("projective_camera.mistakes") is None
 
 
 def test_importing_the_package_does_not_import_derivations_or_sympy():

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import sympy as sp
 from coursecheck import kernel, parts, scoring, seeding
+from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import PARTS
-from projective_camera.mistakes import MISTAKES
 
 ROOT = Path(__file__).resolve().parents[1]
 COURSECHECK = ROOT / "exercises" / "coursecheck"
@@ -280,7 +280,8 @@ def test_feedback_says_what_was_called_and_expected():
     pid = "ps5_calibration_matrix"
     seed = 5
     cases = scoring.cases_for(pid, seed)
-    res = kernel.evaluate(MISTAKES["swapped_principal_point"].function, cases)
+    res = kernel.evaluate(MISTAKES["swapped_principal_point"].variants["calibration_matrix"],
+                          cases)
     text = scoring.format_feedback(scoring.score(pid, seed, res), 2)
     assert text.startswith(f"{pid}: 0 of {len(cases)} hidden test cases passed.")
     assert "calibration_matrix(f=" in text and "p_x=" in text
@@ -377,12 +378,16 @@ def test_emit_mode_needs_its_files(monkeypatch):
 
 
 def test_emit_shim_alone(tmp_path):
-    """The sandbox layout: coursecheck/ = emit_shim.py as __init__.py + kernel.py, nothing else;
+    """The sandbox layout: coursecheck/ = emit_shim.py as __init__.py + kernel.py, and the
+    grader's autograder/protocol.py beside an empty autograder/__init__.py, nothing else;
     projective_camera must not be importable and is not needed."""
     sandbox = tmp_path / "sandbox"
     (sandbox / "coursecheck").mkdir(parents=True)
     shutil.copy(COURSECHECK / "emit_shim.py", sandbox / "coursecheck" / "__init__.py")
     shutil.copy(COURSECHECK / "kernel.py", sandbox / "coursecheck" / "kernel.py")
+    (sandbox / "autograder").mkdir()
+    (sandbox / "autograder" / "__init__.py").write_text("")
+    shutil.copy(ROOT / "autograder" / "protocol.py", sandbox / "autograder" / "protocol.py")
     cases_file, results_file = tmp_path / "cases.json", tmp_path / "results.jsonl"
     table = _write_cases(cases_file, student="gina")
     script = """
@@ -427,7 +432,13 @@ def test_kernel_imports_only_numpy_sympy_and_stdlib():
             names |= {a.name.split(".")[0] for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             names.add((node.module or "").split(".")[0] if node.level == 0 else ".")
-    assert names - set(sys.stdlib_module_names) <= {"numpy", "sympy", "__future__"}
+    assert names - set(sys.stdlib_module_names) <= {"numpy", "sympy", "__future__", "autograder"}
+    modules = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert {m for m in modules if m and m.startswith("autograder")} == {"autograder.protocol"}
+    protocol = ast.parse((ROOT / "autograder" / "protocol.py").read_text())
+    imported = {a.name.split(".")[0] for n in ast.walk(protocol) if isinstance(n, ast.Import)
+                for a in n.names}
+    assert imported <= set(sys.stdlib_module_names)
     shim = ast.parse((COURSECHECK / "emit_shim.py").read_text())
     modules = {(n.module, n.level) for n in ast.walk(shim) if isinstance(n, ast.ImportFrom)}
     assert modules == {("kernel", 1)}
@@ -436,6 +447,8 @@ def test_kernel_imports_only_numpy_sympy_and_stdlib():
 def test_docstring_examples():
     import doctest
 
-    for module in (kernel, parts, scoring, seeding):
+    from coursecheck import compare, generators, mistakes
+
+    for module in (kernel, parts, scoring, seeding, compare, generators, mistakes):
         result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0, module.__name__

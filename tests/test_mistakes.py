@@ -1,10 +1,16 @@
+"""The catalogue of classic mistakes (coursecheck.mistakes): every variant is a real, visible
+mistake of the notebook function it replaces, and can stand in a student's solution cell."""
+
+import builtins
 import inspect
 import zlib
 
 import numpy as np
 import projective_camera as pc
 import pytest
-from projective_camera.mistakes import MISTAKES, Mistake
+from coursecheck.mistakes import MISTAKES, Mistake, variant_source
+from coursecheck.parts import ASSIGNMENTS, PARTS, notebook_of
+from coursecheck.parts._notebook import _names
 from strategies import seeded_camera, seeded_points_in_front
 
 REQUIRED = {
@@ -16,30 +22,45 @@ REQUIRED = {
     "skew_wrong_entry",
 }
 
+VARIANTS = sorted((m.name, f) for m in MISTAKES.values() for f in m.variants)
 
-def generic_arguments(reference, rng):
-    """Arguments in general position for each reference function."""
+
+def reference_of(function):
+    """The notebook model's reference function of that name (each name in one notebook)."""
+    found = [notebook_of(a).namespace()[function] for a in ASSIGNMENTS
+             if function in notebook_of(a).functions]
+    assert len(found) == 1, f"{function} is defined in {len(found)} notebooks"
+    return found[0]
+
+
+def generic_arguments(function, rng):
+    """Arguments in general position for each notebook function a mistake replaces."""
     K, R, C = seeded_camera(rng)
-    if reference is pc.project:
-        return (pc.projection_matrix(K, R, C), seeded_points_in_front(rng, R, C, 10))
-    if reference in (pc.world_to_camera, pc.rigid_transform):
+    X = seeded_points_in_front(rng, R, C, 10)
+    if function in ("project",):
+        return (pc.projection_matrix(K, R, C), X)
+    if function == "pixels":
+        return (K, R, C, X)
+    if function in ("world_to_camera", "camera_to_world"):
         return (R, C)
-    if reference is pc.invert_rigid_transform:
-        return (pc.world_to_camera(R, C),)
-    if reference is pc.rotation_from_axes:
+    if function == "to_camera_coordinates":
+        return (R, C, rng.normal(size=(10, 3)))
+    if function == "rotation_from_axes":
         return tuple(R)
-    if reference is pc.apply_transform:
+    if function == "apply_transform":
+        # projective, not affine: with w = 1 everywhere, forgetting to divide shows nothing
         M = pc.compose(pc.translation_matrix(C), pc.homogeneous_from_linear(R))
+        M[3, :3] = rng.uniform(-0.05, 0.05, 3)
         return (M, rng.normal(size=(10, 3)))
-    if reference is pc.calibration_matrix:
+    if function == "calibration_matrix":
         return (2.0, 400.0, 390.0, 310.0, 250.0, 1.5)
-    if reference is pc.projection_matrix:
+    if function == "projection_matrix":
         return (K, R, C)
-    if reference is pc.canonical_image_coordinates:
+    if function == "canonical_coordinates":
         return (K, rng.uniform(0, 1000, (10, 2)))
-    if reference is pc.from_homogeneous:
+    if function == "from_homogeneous":
         return (rng.normal(size=(10, 4)),)
-    raise AssertionError(f"no generic arguments for {reference.__name__}")
+    raise AssertionError(f"no generic arguments for {function}")
 
 
 def test_required_mistakes_are_catalogued():
@@ -52,59 +73,103 @@ def test_mistake_record(name):
     m = MISTAKES[name]
     assert isinstance(m, Mistake)
     assert m.name == name
-    assert callable(m.function) and callable(m.reference)
+    assert m.variants, f"{name} corrupts no function"
     assert len(m.description.split()) >= 5
-    assert inspect.signature(m.function).parameters.keys() == (
-        inspect.signature(m.reference).parameters.keys()
+    # every mistake reaches a part, so that it can be named in feedback
+    assert any(name in part.mistakes for part in PARTS.values())
+
+
+@pytest.mark.parametrize("name, function", VARIANTS)
+def test_variant_has_the_notebook_signature(name, function):
+    wrong = MISTAKES[name].variants[function]
+    assert callable(wrong)
+    assert inspect.signature(wrong).parameters.keys() == (
+        inspect.signature(reference_of(function)).parameters.keys()
     )
 
 
-@pytest.mark.parametrize("name", sorted(MISTAKES))
-def test_mistake_differs_from_reference_on_generic_input(name):
-    m = MISTAKES[name]
-    rng = np.random.default_rng(zlib.crc32(name.encode()))
+@pytest.mark.parametrize("name, function", VARIANTS)
+def test_variant_is_a_solution_cell(name, function):
+    """What a student would write: needs nothing but np, and defines the notebook's name."""
+    wrong = MISTAKES[name].variants[function]
+    used = set(_names(wrong.__code__)) - set(dir(builtins))
+    assert used <= {"np"}, used
+    namespace = {"np": np}
+    exec(compile(variant_source(name, function), f"<{name}>", "exec"), namespace)
+    args = generic_arguments(function, np.random.default_rng(0))
+    np.testing.assert_array_equal(namespace[function](*args), wrong(*args))
+
+
+@pytest.mark.parametrize("name, function", VARIANTS)
+def test_mistake_differs_from_reference_on_generic_input(name, function):
+    wrong = MISTAKES[name].variants[function]
+    reference = reference_of(function)
+    rng = np.random.default_rng(zlib.crc32(f"{name}/{function}".encode()))
     for _ in range(5):
-        args = generic_arguments(m.reference, rng)
-        expected = np.asarray(m.reference(*args))
-        wrong = np.asarray(m.function(*args))
-        differs = wrong.shape != expected.shape or not np.allclose(wrong, expected, rtol=1e-6)
-        assert differs, f"{name} agrees with {m.reference.__name__} on generic input"
+        args = generic_arguments(function, rng)
+        expected = np.asarray(reference(*args))
+        got = np.asarray(wrong(*args))
+        differs = got.shape != expected.shape or not np.allclose(got, expected, rtol=1e-6)
+        assert differs, f"{name} agrees with {function} on generic input"
 
 
 def test_specific_wrong_values_by_hand():
     R = pc.rotation_z(0.5)
     C = np.array([1.0, 2.0, 3.0])
-    np.testing.assert_allclose(MISTAKES["plus_RC"].function(R, C)[:3, 3], R @ C)
+    np.testing.assert_allclose(MISTAKES["plus_RC"].variants["world_to_camera"](R, C)[:3, 3],
+                               R @ C)
     np.testing.assert_allclose(
-        MISTAKES["translate_then_rotate_wrong_order"].function(R, C)[:3, 3], -C
-    )
-    K = MISTAKES["swapped_principal_point"].function(1.0, 100.0, 100.0, 10.0, 20.0)
+        MISTAKES["translate_then_rotate_wrong_order"].variants["world_to_camera"](R, C)[:3, 3],
+        -C)
+    K = MISTAKES["swapped_principal_point"].variants["calibration_matrix"](
+        1.0, 100.0, 100.0, 10.0, 20.0, 0.0)
     assert (K[0, 2], K[1, 2]) == (20.0, 10.0)
-    K = MISTAKES["skew_wrong_entry"].function(1.0, 100.0, 100.0, 10.0, 20.0, 3.0)
+    K = MISTAKES["skew_wrong_entry"].variants["calibration_matrix"](
+        1.0, 100.0, 100.0, 10.0, 20.0, 3.0)
     assert (K[0, 1], K[1, 0]) == (0.0, 3.0)
-    np.testing.assert_array_equal(MISTAKES["axes_as_columns"].function(*R), R.T)
+    np.testing.assert_array_equal(MISTAKES["axes_as_columns"].variants["rotation_from_axes"](*R),
+                                  R.T)
     np.testing.assert_array_equal(
-        MISTAKES["drop_w_without_dividing"].function([2.0, 4.0, 2.0]), [2.0, 4.0]
-    )
+        MISTAKES["drop_w_without_dividing"].variants["from_homogeneous"]([[2.0, 4.0, 2.0]]),
+        [[2.0, 4.0]])
+    P = pc.projection_matrix(np.eye(3), np.eye(3), C)
+    np.testing.assert_allclose(MISTAKES["plus_RC"].variants["projection_matrix"](
+        np.eye(3), np.eye(3), C)[:, 3], C)
+    np.testing.assert_allclose(P[:, 3], -C)
 
 
 def test_no_perspective_divide_returns_undivided_coordinates():
     P = pc.projection_matrix(np.eye(3), np.eye(3), [0.0, 0.0, 0.0])
     X = np.array([[2.0, 4.0, 2.0]])
-    np.testing.assert_array_equal(MISTAKES["no_perspective_divide"].function(P, X), [[2.0, 4.0]])
+    wrong = MISTAKES["no_perspective_divide"].variants
+    np.testing.assert_array_equal(wrong["project"](P, X), [[2.0, 4.0]])
+    np.testing.assert_array_equal(wrong["pixels"](np.eye(3), np.eye(3), np.zeros(3), X),
+                                  [[2.0, 4.0]])
     np.testing.assert_array_equal(pc.project(P, X), [[1.0, 2.0]])
 
 
 def test_row_vs_column_uses_the_transpose():
     M = pc.translation_matrix([1.0, 2.0, 3.0])
-    X = np.array([[1.0, 1.0, 1.0, 1.0]])
-    np.testing.assert_array_equal(MISTAKES["row_vs_column"].function(M, X), X @ M)
-    np.testing.assert_array_equal(pc.apply_transform(M, X), [[2.0, 3.0, 4.0, 1.0]])
+    X = np.array([[1.0, 1.0, 1.0]])
+    expected = pc.from_homogeneous(pc.to_homogeneous(X) @ M)
+    np.testing.assert_array_equal(MISTAKES["row_vs_column"].variants["apply_transform"](M, X),
+                                  expected)
+    np.testing.assert_array_equal(pc.apply_transform(M, X), [[2.0, 3.0, 4.0]])
 
 
 def test_skew_mistake_is_invisible_without_skew():
     # Documented: it only shows when s != 0, so checkers must use skewed cases for it.
     args = (2.0, 400.0, 390.0, 310.0, 250.0, 0.0)
     np.testing.assert_array_equal(
-        MISTAKES["skew_wrong_entry"].function(*args), pc.calibration_matrix(*args)
+        MISTAKES["skew_wrong_entry"].variants["calibration_matrix"](*args),
+        pc.calibration_matrix(*args)
     )
+
+
+def test_a_mistake_reaches_every_part_that_uses_its_function():
+    """The one definition feeds every part: each part that uses a corrupted function names
+    the mistake, with the variant substituted in the part's reference."""
+    for name in MISTAKES:
+        for pid, part in PARTS.items():
+            assert (name in part.mistakes) == any(
+                f in part.uses for f in MISTAKES[name].variants), (name, pid)

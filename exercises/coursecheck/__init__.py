@@ -6,8 +6,8 @@ nbgrader points.
 
 * Stock nbgrader (``COURSECHECK_MODE`` unset): ``check`` draws the hidden cases for this
   student, evaluates the answer, scores it against the reference library, prints the feedback to
-  stdout, raises ``AssertionError`` when no case passes, returns the partial points (as the
-  cell's value) when some pass and ``None`` when all pass.
+  stdout, raises ``AssertionError`` when the answer earns nothing, returns the partial points
+  (as the cell's value) when it earns some and ``None`` when all cases pass.
 * Hardened grader (``COURSECHECK_MODE=emit``): ``check`` only evaluates the answer on the cases
   in ``$COURSECHECK_CASES`` and appends the results to ``$COURSECHECK_RESULTS``
   (see :func:`coursecheck.kernel.emit`); the kernel then sees only ``emit_shim.py`` and
@@ -78,13 +78,14 @@ def check(part_id: str, answer, points: float):
     -------
     partial : float or None
         Stock mode: ``None`` when every case passes (nbgrader then gives full points), else the
-        partial points ``points * passed / total`` as a Python float, which nbgrader reads from
+        partial points ``points * fraction`` as a Python float, which nbgrader reads from
         the cell's value, so the call must be the cell's last expression. Emit mode: ``None``.
 
     Raises
     ------
     AssertionError
-        Stock mode, when no case passes; the message is the feedback.
+        Stock mode, when the answer earns no credit (no case passes, or a yes/no answer does no
+        better than a constant); the message is the feedback.
 
     Notes
     -----
@@ -109,8 +110,8 @@ def check(part_id: str, answer, points: float):
         result = score(part_id, seed, results)
     text = format_feedback(result, points)
     print(text, flush=True)
-    if result.passed == 0:
+    if result.fraction == 0:
         raise AssertionError(text)
-    if result.passed < result.total:
+    if result.fraction < 1:
         return float(round(float(points) * result.fraction, 4))
     return None

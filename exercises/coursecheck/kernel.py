@@ -2,9 +2,11 @@
 
 This module is the only part of coursecheck that runs next to the student's code in the
 hardened grader, where it is copied into the sandbox as ``coursecheck/kernel.py`` beside the
-emit shim (``emit_shim.py`` copied as ``coursecheck/__init__.py``). It therefore imports
-numpy, sympy and the standard library only, never the reference library, and it never sees an
-expected answer: it only calls, converts and (in emit mode) writes results.
+emit shim (``emit_shim.py`` copied as ``coursecheck/__init__.py``) and the grader's wire format
+``autograder/protocol.py``. It therefore imports numpy, sympy, the standard library and that
+protocol module only, never the reference library, and it never sees an expected answer: it
+only calls, converts (with ``protocol.encode_value``, the same validation the grader applies
+to what comes back) and, in emit mode, writes results.
 """
 
 from __future__ import annotations
@@ -19,17 +21,16 @@ import warnings
 import numpy as np
 import sympy
 
+from autograder.protocol import MAX_MESSAGE, MAX_NUMBERS, Rejected, encode_value, result_line
+
 __all__ = ["evaluate", "emit", "to_floats", "Rejected"]
 
-#: Largest number of entries accepted in one returned value.
-MAX_ENTRIES = 100_000
-#: Longest error message kept in a result.
-MAX_MESSAGE = 300
-_MAX_DEPTH = 8
+#: Largest number of entries accepted in one returned value (the protocol's one limit).
+MAX_ENTRIES = MAX_NUMBERS
 
-
-class Rejected(ValueError):
-    """A returned value that is not a finite real number or a regular array of them."""
+#: Convert a returned value strictly to finite floats: the protocol's encoder, the one
+#: validation of output on both sides of the jail.
+to_floats = encode_value
 
 
 def _short(text: str, limit: int = MAX_MESSAGE) -> str:
@@ -41,100 +42,6 @@ def _type_name(value) -> str:
     t = type(value)
     module = getattr(t, "__module__", "")
     return t.__name__ if module in ("builtins", "") else f"{module}.{t.__name__}"
-
-
-def _from_ndarray(value) -> np.ndarray:
-    # Look at the raw buffer: an ndarray subclass cannot lie through __array__ or view().
-    arr = np.ndarray.view(value, np.ndarray)
-    if isinstance(value, np.ma.MaskedArray):
-        raise Rejected("returned a masked array; return a plain numpy array")
-    kind = arr.dtype.kind
-    if kind == "c":
-        raise Rejected(f"returned complex numbers (dtype {arr.dtype}); expected real numbers")
-    if kind == "O":
-        raise Rejected(
-            "returned a numpy array of Python objects (dtype object); "
-            "convert it with np.array(..., dtype=float)"
-        )
-    if kind not in "biuf":
-        raise Rejected(f"returned an array of dtype {arr.dtype}; expected numbers")
-    if arr.size > MAX_ENTRIES:
-        raise Rejected(f"returned {arr.size} numbers, more than the {MAX_ENTRIES} allowed")
-    return arr.astype(float)
-
-
-def _to_array(value, depth: int = 0) -> np.ndarray:
-    if depth > _MAX_DEPTH:
-        raise Rejected("returned a value nested too deeply")
-    t = type(value)
-    if t is bool or t is int or t is float:
-        if t is int and abs(value) > 2**1023:
-            raise Rejected("returned an integer too large for a float")
-        return np.array(float(value))
-    if isinstance(value, np.generic):
-        return _from_ndarray(np.asarray(value))
-    if isinstance(value, np.ndarray):
-        return _from_ndarray(value)
-    if t is list or t is tuple:
-        if len(value) > MAX_ENTRIES:
-            raise Rejected(f"returned more than {MAX_ENTRIES} numbers")
-        parts = [_to_array(v, depth + 1) for v in value]
-        shapes = {p.shape for p in parts}
-        if len(shapes) > 1:
-            raise Rejected(
-                "returned a ragged sequence (items of shapes "
-                + ", ".join(str(s) for s in sorted(shapes, key=str)) + ")"
-            )
-        arr = np.stack(parts) if parts else np.zeros((0,))
-        if arr.size > MAX_ENTRIES:
-            raise Rejected(f"returned more than {MAX_ENTRIES} numbers")
-        return arr
-    if isinstance(value, str | bytes):
-        raise Rejected(f"returned a string ({_short(repr(value), 60)}); expected numbers")
-    if isinstance(value, sympy.Basic | sympy.MatrixBase):
-        raise Rejected(
-            "returned a sympy object; return numbers (for example np.array(M, dtype=float))"
-        )
-    if value is None:
-        raise Rejected("returned None; did you forget a return statement?")
-    raise Rejected(
-        f"returned an object of type {_type_name(value)}; expected a numpy array, "
-        "a list of numbers or a float"
-    )
-
-
-def to_floats(value):
-    """Convert a returned value strictly to finite floats.
-
-    Parameters
-    ----------
-    value : object
-        What the student's code returned. Accepted: Python ``int``/``float``/``bool``, numpy
-        scalars and arrays of boolean, integer or floating dtype (subclasses are read through
-        their raw buffer), and lists or tuples of those with a regular shape.
-
-    Returns
-    -------
-    floats : float or nested list of float
-        ``np.asarray(value, dtype=float).tolist()`` for an accepted value.
-
-    Raises
-    ------
-    Rejected
-        For anything else: objects with their own ``__array__``, object, complex or string
-        arrays, ragged sequences, sympy objects, ``None``, non-finite numbers.
-
-    Examples
-    --------
-    >>> to_floats(np.arange(3))
-    [0.0, 1.0, 2.0]
-    >>> to_floats([[1, 2], (3.5, True)])
-    [[1.0, 2.0], [3.5, 1.0]]
-    """
-    arr = _to_array(value)
-    if not np.all(np.isfinite(arr)):
-        raise Rejected("returned nan or inf; expected finite numbers")
-    return arr.tolist()
 
 
 def _sympy_scalar(expr, where: str) -> float:
@@ -200,7 +107,7 @@ def _evaluate_one(answer, case) -> dict:
         return {"error": _short(exc)}
     except RecursionError:
         return {"error": "RecursionError: maximum recursion depth exceeded"}
-    except (Exception, SystemExit) as exc:  # noqa: BLE001 - the student's code may raise anything
+    except (Exception, SystemExit) as exc:  # the student's code may raise anything
         return {"error": _short(f"{type(exc).__name__}: {exc}")}
 
 
@@ -285,7 +192,7 @@ def emit(part_id: str, answer, points=None) -> None:
         table = json.load(fh)
     cases = table.get(str(part_id), []) if isinstance(table, dict) else []
     results = evaluate(answer, cases)
-    line = json.dumps({"part": str(part_id), "results": results}, allow_nan=False)
+    line = result_line(str(part_id), results)
     with open(results_path, "a", encoding="utf-8") as fh:
         fh.write(line + "\n")
     print(f"{part_id}: answer recorded for grading.")

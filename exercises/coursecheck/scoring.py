@@ -1,6 +1,11 @@
 """Score a part in the trusted process: draw the cases, compute the reference, compare, and
 write feedback that says what was called, what came back, what was expected and, when the
 answer matches a catalogued mistake, which mistake it is.
+
+Credit is the fraction of cases passed, except for yes/no parts (``Part.credit ==
+"balanced"``): their hidden cases hold as many true as false answers, and the credit
+``max(0, TPR + TNR - 1)`` (the share of true cases right plus the share of false cases right,
+minus one) gives 0 to any constant answer and to one that knows only the visible cases.
 """
 
 from __future__ import annotations
@@ -11,10 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .kernel import Rejected, evaluate, to_floats
-from .parts import PARTS, Part, mistake_description
+from .mistakes import mistake_description
+from .parts import PARTS, Part
 from .seeding import rng_for
 
-__all__ = ["PartResult", "cases_for", "expected_for", "score", "format_feedback"]
+__all__ = ["PartResult", "cases_for", "expected_for", "format_feedback", "score",
+           "score_cases"]
 
 #: How many failing cases are described in detail.
 MAX_DETAILED = 2
@@ -27,7 +34,8 @@ class PartResult:
     Attributes
     ----------
     fraction : float
-        ``passed / total`` (0.0 when there are no cases).
+        The credit in [0, 1]: ``passed / total`` (0.0 when there are no cases), or for a yes/no
+        part the chance-corrected ``max(0, TPR + TNR - 1)``.
     passed : int
         Number of cases passed.
     total : int
@@ -146,54 +154,66 @@ def _clean(res) -> dict:
     return {"error": str(error)[:300] if error is not None else "no result"}
 
 
-def score(part_id: str, seed: int, results: list) -> PartResult:
-    """Score the kernel's results for one part against the reference library.
+def _balanced_credit(expected: list, ok: list) -> tuple[float, str]:
+    """Chance-corrected credit of a yes/no part, and the sentence that explains it."""
+    truth = [bool(np.asarray(e["value"]).any()) for e in expected]
+    n_true, n_false = truth.count(True), truth.count(False)
+    if not n_true or not n_false:  # cannot tell knowledge from guessing: plain fraction
+        return (sum(ok) / len(ok) if ok else 0.0), ""
+    right_true = sum(o for o, v in zip(ok, truth, strict=True) if v)
+    right_false = sum(o for o, v in zip(ok, truth, strict=True) if not v)
+    credit = max(0.0, right_true / n_true + right_false / n_false - 1.0)
+    return credit, (f"A yes/no part: {right_true} of the {n_true} cases whose answer is True "
+                    f"and {right_false} of the {n_false} whose answer is False are right; the "
+                    f"credit, {right_true}/{n_true} + {right_false}/{n_false} - 1 = "
+                    f"{credit:.3g}, is 0 for any answer that does not tell them apart.")
+
+
+def score_cases(part_id: str, cases: list, results: list) -> PartResult:
+    """Score the kernel's results for one part on the cases that were sent.
 
     Parameters
     ----------
     part_id : str
         A key of ``coursecheck.parts.PARTS``.
-    seed : int
-        The seed the cases were drawn with (see :func:`cases_for`).
+    cases : list of dict
+        The cases the answer was evaluated on (from :func:`cases_for`); the reference is
+        recomputed on them here.
     results : list of dict
-        What :func:`coursecheck.kernel.evaluate` returned on ``cases_for(part_id, seed)``,
-        possibly read back from the emit file. Missing, extra or malformed entries count as
-        failed cases.
+        What :func:`coursecheck.kernel.evaluate` returned on ``cases``, possibly read back from
+        the emit file. Missing, extra or malformed entries count as failed cases.
 
     Returns
     -------
     result : PartResult
-        Fraction and counts of cases passed, and feedback messages naming any catalogued
-        mistake the answer matches.
+        Credit and counts of cases passed, and feedback messages naming any catalogued mistake
+        the answer matches.
 
     Examples
     --------
     >>> from coursecheck.kernel import evaluate
-    >>> seed = 1234
-    >>> cases = cases_for("ps1_to_homogeneous", seed)
-    >>> good = evaluate(lambda X: 3 * np.hstack([X, np.ones((len(X), 1))]), cases)
-    >>> score("ps1_to_homogeneous", seed, good).fraction
-    1.0
+    >>> cases = cases_for("ps3_is_rotation", 1234)
+    >>> guess = evaluate(lambda R: bool(np.allclose(R, np.eye(3))), cases)
+    >>> score_cases("ps3_is_rotation", cases, guess).fraction
+    0.0
     """
     part = _part(part_id)
-    cases = cases_for(part_id, seed)
+    if not isinstance(cases, list):
+        raise TypeError(f"cases must be a list, got {type(cases).__name__}")
     expected = expected_for(part_id, cases)
     if not isinstance(results, list):
         results = []
-    passed = 0
-    details, found = [], []
+    ok, details, found = [], [], []
     for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
         res = _clean(results[i] if i < len(results) else {"error": "no result for this case"})
-        ok = False
+        passed = False
         if "value" in res:
             try:
-                ok = part.compare(res["value"], exp["value"])
+                passed = part.compare(res["value"], exp["value"])
             except (TypeError, ValueError):
-                ok = False
-        if ok:
-            passed += 1
-            continue
-        if len(details) >= MAX_DETAILED:
+                passed = False
+        ok.append(bool(passed))
+        if passed or len(details) >= MAX_DETAILED:
             continue
         call = _describe_call(part, case)
         if "value" in res:
@@ -209,14 +229,46 @@ def score(part_id: str, seed: int, results: list) -> PartResult:
             error = res["error"]
             text = f"{call} failed: {error}. Expected {_fmt(exp['value'])}."
         details.append(text)
-    total = len(cases)
+    passed, total = sum(ok), len(cases)
+    fraction, why = passed / total if total else 0.0, ""
+    if part.credit == "balanced" and total:
+        fraction, why = _balanced_credit(expected, ok)
     messages = [f"{part_id}: {passed} of {total} hidden test cases passed."]
+    messages += [why] if why and passed < total else []
     messages += details
     for name in found:
         text = mistake_description(name).rstrip(".")
         messages.append(f"This matches a classic mistake ({name}): {text}.")
-    return PartResult(fraction=passed / total if total else 0.0, passed=passed, total=total,
-                      messages=messages, mistakes=found)
+    return PartResult(fraction=fraction, passed=passed, total=total, messages=messages,
+                      mistakes=found)
+
+
+def score(part_id: str, seed: int, results: list) -> PartResult:
+    """Score the kernel's results on the cases drawn for a seed: ``score_cases`` on them.
+
+    Parameters
+    ----------
+    part_id : str
+        A key of ``coursecheck.parts.PARTS``.
+    seed : int
+        The seed the cases were drawn with (see :func:`cases_for`).
+    results : list of dict
+        What :func:`coursecheck.kernel.evaluate` returned on ``cases_for(part_id, seed)``.
+
+    Returns
+    -------
+    result : PartResult
+
+    Examples
+    --------
+    >>> from coursecheck.kernel import evaluate
+    >>> seed = 1234
+    >>> cases = cases_for("ps1_to_homogeneous", seed)
+    >>> good = evaluate(lambda X: 3 * np.hstack([X, np.ones((len(X), 1))]), cases)
+    >>> score("ps1_to_homogeneous", seed, good).fraction
+    1.0
+    """
+    return score_cases(part_id, cases_for(part_id, seed), results)
 
 
 def format_feedback(result: PartResult, points: float | None = None) -> str:

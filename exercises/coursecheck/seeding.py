@@ -1,4 +1,4 @@
-"""Stable seeds for the hidden test cases: one integer per (student, assignment, part)."""
+"""Stable seeds for the hidden test cases: one integer per (student, assignment, part, attempt)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,14 @@ import numpy as np
 __all__ = ["seed_for", "rng_for"]
 
 
-def seed_for(student_id: str, assignment_id: str, part_id: str) -> int:
-    """Return the seed of the hidden cases of one part for one student.
+def seed_for(student_id: str, assignment_id: str, part_id: str, attempt: int = 0) -> int:
+    """Return the seed of the hidden cases of one part for one student and attempt.
 
     The seed is the first 8 bytes (big-endian) of the SHA-256 digest of the three ids joined by
-    the ASCII unit separator, so it is the same on every machine and in every Python process
-    (unlike ``hash``), and two students practically never share hidden inputs.
+    the ASCII unit separator (and, for ``attempt > 0``, the attempt number after one more
+    separator), so it is the same on every machine and in every Python process (unlike
+    ``hash``), two students practically never share hidden inputs, and every attempt draws a
+    fresh variant while attempt 0 keeps the seed the course has always used.
 
     Parameters
     ----------
@@ -24,6 +26,8 @@ def seed_for(student_id: str, assignment_id: str, part_id: str) -> int:
         The nbgrader assignment id, for example ``"ps3_rotations_extrinsics"``.
     part_id : str
         The part id, equal to the test cell's nbgrader ``grade_id``.
+    attempt : int, optional (default: 0)
+        The attempt number, ``>= 0``.
 
     Returns
     -------
@@ -37,12 +41,18 @@ def seed_for(student_id: str, assignment_id: str, part_id: str) -> int:
     True
     >>> seed_for("alice", "ps1_homogeneous", "p") != seed_for("bob", "ps1_homogeneous", "p")
     True
+    >>> seed_for("alice", "ps1_homogeneous", "p", attempt=1) != seed_for("alice",
+    ...     "ps1_homogeneous", "p")
+    True
     """
     for name, value in (("student_id", student_id), ("assignment_id", assignment_id),
                         ("part_id", part_id)):
         if not isinstance(value, str):
             raise TypeError(f"{name} must be a str, got {type(value).__name__}")
-    text = "\x1f".join((student_id, assignment_id, part_id))
+    if type(attempt) is not int or attempt < 0:
+        raise ValueError(f"attempt must be an int >= 0, got {attempt!r}")
+    ids = (student_id, assignment_id, part_id) + ((str(attempt),) if attempt else ())
+    text = "\x1f".join(ids)
     digest = hashlib.sha256(text.encode("utf-8")).digest()
     return int.from_bytes(digest[:8], "big")
 

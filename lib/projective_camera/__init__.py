@@ -1,7 +1,7 @@
 """Reference mathematics of the course: homogeneous coordinates and the projective camera.
 
 One module per concept (``homogeneous``, ``transforms``, ``rotations``, ``extrinsics``,
-``intrinsics``, ``camera``, ``canonical``, ``mistakes``); their public functions are
+``intrinsics``, ``camera``, ``canonical``); their public functions are
 re-exported here. ``projective_camera.derivations`` (sympy) is not imported by this package so
 that importing the numerical library stays fast: import it explicitly.
 """
@@ -49,10 +49,6 @@ from .intrinsics import (
     principal_point_matrix,
     sensor_matrix,
 )
-from .mistakes import (
-    MISTAKES,
-    Mistake,
-)
 from .rotations import (
     check_rotation,
     is_reflection,
@@ -81,7 +77,6 @@ __all__ = [
     "intrinsics",
     "camera",
     "canonical",
-    "mistakes",
     "to_homogeneous",
     "from_homogeneous",
     "is_at_infinity",
@@ -128,8 +123,6 @@ __all__ = [
     "PRINCIPAL_PLANE_RTOL",
     "canonical_image_coordinates",
     "pixels_from_canonical",
-    "Mistake",
-    "MISTAKES",
 ]
 
 from . import (  # the modules themselves, after their functions
@@ -138,7 +131,6 @@ from . import (  # the modules themselves, after their functions
     extrinsics,
     homogeneous,
     intrinsics,
-    mistakes,
     rotations,
     transforms,
 )

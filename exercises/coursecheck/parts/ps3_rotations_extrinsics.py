@@ -1,0 +1,106 @@
+"""ps3_rotations_extrinsics: rotations, the extrinsic matrix and its inverse."""
+
+import numpy as np
+import projective_camera as pc
+import sympy as sp
+
+from .. import generators as gen
+from ..compare import Allclose, Projective
+from ._notebook import Notebook
+
+NOTEBOOK = Notebook(__name__)
+
+
+@NOTEBOOK.function
+def rotation_z(theta):
+    return pc.rotation_z(theta)
+
+
+@NOTEBOOK.function
+def rotation_from_axes(u, v, n):
+    return pc.rotation_from_axes(u, v, n)
+
+
+@NOTEBOOK.function
+def is_rotation(R):
+    return pc.is_rotation(R, atol=1e-6)
+
+
+@NOTEBOOK.function
+def world_to_camera(R, C):
+    return pc.world_to_camera(R, C)
+
+
+@NOTEBOOK.function
+def camera_to_world(R, C):
+    # The notebook's solution builds [R^T C; 0 1] itself: it does not call world_to_camera.
+    return pc.invert_rigid_transform(pc.world_to_camera(R, C))
+
+
+@NOTEBOOK.function
+def to_camera_coordinates(R, C, X):
+    return pc.apply_transform(world_to_camera(R, C), X)
+
+
+def _cases_theta(rng):
+    return [{"args": [gen.angle(rng)]} for _ in range(4)]
+
+
+def _cases_axes(rng):
+    return [{"args": [row.tolist() for row in gen.rotation(rng)]} for _ in range(4)]
+
+
+def _cases_is_rotation(rng):
+    """Four rotations and four matrices that are not (balanced: guessing scores 0), shuffled.
+
+    The non-rotations are the near misses a test of orthogonality alone or of the determinant
+    alone lets through: a reflection, minus a rotation (det -1), a scaled and a sheared rotation.
+    """
+    rotations = [gen.rotation(rng) for _ in range(4)]
+    shear = np.eye(3)
+    shear[0, 1] = float(np.round(rng.uniform(0.3, 1.0), 2))
+    reflect = np.diag([1.0, 1.0, -1.0])
+    others = [gen.rotation(rng) @ reflect, -gen.rotation(rng),
+              float(np.round(rng.uniform(1.5, 3.0), 2)) * gen.rotation(rng),
+              gen.rotation(rng) @ shear]
+    mats = rotations + others
+    return [{"args": [mats[i].tolist()]} for i in rng.permutation(len(mats))]
+
+
+def _cases_RC(rng):
+    return [{"args": [gen.rotation(rng).tolist(), gen.center(rng).tolist()]} for _ in range(4)]
+
+
+def _cases_to_camera(rng):
+    return [{"args": [gen.rotation(rng).tolist(), gen.center(rng).tolist(),
+                      gen.rounded(rng.uniform(-10, 10, (m, 3)), 2)]}
+            for m in (3, 5, 4, 2)]
+
+
+theta = sp.Symbol("theta")
+t = sp.Matrix(sp.symbols("t1:4"))
+
+
+def rotation_z_symbolic(angle):
+    """The rotation about Z by ``angle``, as a sympy matrix."""
+    c, s = sp.cos(angle), sp.sin(angle)
+    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def _cases_symbolic(rng):
+    return gen.subs_cases(rng, {"theta": (-3.0, 3.0), "t1": (-5.0, 5.0), "t2": (-5.0, 5.0),
+                                "t3": (-5.0, 5.0)})
+
+
+NOTEBOOK.part("ps3_rotation_z", "rotation_z", _cases_theta, Allclose())
+NOTEBOOK.part("ps3_rotation_from_axes", "rotation_from_axes", _cases_axes, Allclose())
+NOTEBOOK.part("ps3_is_rotation", "is_rotation", _cases_is_rotation, Allclose(),
+              credit="balanced")
+NOTEBOOK.part("ps3_world_to_camera", "world_to_camera", _cases_RC, Projective())
+NOTEBOOK.part("ps3_camera_to_world", "camera_to_world", _cases_RC, Projective())
+NOTEBOOK.part("ps3_to_camera_coordinates", "to_camera_coordinates", _cases_to_camera,
+              Allclose())
+NOTEBOOK.sympy_part("ps3_inverse_symbolic", "G_inverse",
+                    sp.Matrix(sp.BlockMatrix([[rotation_z_symbolic(theta).T, t],
+                                              [sp.zeros(1, 3), sp.ones(1, 1)]])),
+                    _cases_symbolic)

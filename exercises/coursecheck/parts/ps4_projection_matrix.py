@@ -1,0 +1,108 @@
+"""ps4_projection_matrix: the perspective projection, the camera centre, vanishing points."""
+
+import numpy as np
+import projective_camera as pc
+import sympy as sp
+
+from .. import generators as gen
+from ..compare import Allclose, Projective
+from ._notebook import Notebook
+
+NOTEBOOK = Notebook(__name__)
+
+
+@NOTEBOOK.function
+def perspective_projection_matrix(f):
+    return pc.perspective_projection_matrix(f)
+
+
+@NOTEBOOK.function
+def project_homogeneous(P, X):
+    return pc.project_homogeneous(P, X)
+
+
+@NOTEBOOK.function
+def project(P, X):
+    return pc.project(P, X)
+
+
+@NOTEBOOK.function
+def camera_center(P):
+    return pc.camera_center(P)
+
+
+@NOTEBOOK.function
+def null_vector(P):
+    return pc.camera_center_homogeneous(P)
+
+
+@NOTEBOOK.function
+def vanishing_point(P, d):
+    return pc.project_homogeneous(P, np.append(d, 0.0))
+
+
+def _cases_focal(rng):
+    return [{"args": [float(np.round(rng.uniform(0.5, 50.0), 2))]} for _ in range(3)]
+
+
+def _points(rng, R, C, m):
+    return np.round(gen.points_in_front(rng, R, C, m), 3)
+
+
+def _cases_project_homogeneous(rng):
+    cases = []
+    for m in (4, 5, 2):
+        _, R, C, P = gen.camera(rng)
+        X = pc.to_homogeneous(_points(rng, R, C, m))
+        X = X * np.round(rng.uniform(0.5, 3.0, size=(m, 1)), 2)
+        cases.append({"args": [P.tolist(), X.tolist()]})
+    return cases
+
+
+def _cases_project(rng):
+    cases = []
+    for m in (4, 5, 2, 6):
+        _, R, C, P = gen.camera(rng)
+        cases.append({"args": [P.tolist(), _points(rng, R, C, m).tolist()]})
+    return cases
+
+
+def _cases_P(rng):
+    return [{"args": [gen.camera(rng)[3].tolist()]} for _ in range(4)]
+
+
+def _cases_null_vector(rng):
+    cases = _cases_P(rng)[:3]
+    for _ in range(2):  # affine cameras: the centre is a point at infinity
+        A = np.zeros((3, 4))
+        A[:2] = np.round(rng.uniform(-3, 3, size=(2, 4)), 2)
+        A[2, 3] = 1.0
+        cases.append({"args": [A.tolist()]})
+    return cases
+
+
+def _cases_vanishing(rng):
+    return [{"args": [gen.camera(rng)[3].tolist(), gen.rounded(rng.uniform(-1, 1, 3))]}
+            for _ in range(4)]
+
+
+f = sp.Symbol("f")
+X = sp.Matrix(sp.symbols("X1:5"))
+
+
+def _cases_symbolic(rng):
+    return gen.subs_cases(rng, {"f": (0.5, 5.0), "X1": (-3.0, 3.0), "X2": (-3.0, 3.0),
+                                "X3": (1.0, 5.0), "X4": (0.5, 2.0, True)})
+
+
+NOTEBOOK.part("ps4_perspective_matrix", "perspective_projection_matrix", _cases_focal,
+              Projective())
+NOTEBOOK.part("ps4_project_homogeneous", "project_homogeneous", _cases_project_homogeneous,
+              Projective(axis=-1))
+NOTEBOOK.part("ps4_project", "project", _cases_project, Allclose())
+NOTEBOOK.part("ps4_camera_center", "camera_center", _cases_P, Allclose(rtol=1e-5))
+NOTEBOOK.part("ps4_null_vector", "null_vector", _cases_null_vector,
+              Projective(rtol=1e-5, atol=1e-8))
+NOTEBOOK.part("ps4_vanishing_point", "vanishing_point", _cases_vanishing, Projective())
+NOTEBOOK.sympy_part("ps4_canonical_symbolic", "image_point",
+                    sp.Matrix([f * X[0] / X[2], f * X[1] / X[2]]), _cases_symbolic)

@@ -1,0 +1,105 @@
+"""ps5_camera: the calibration matrix, the finite camera P = K R [I | -C] and its decomposition."""
+
+import numpy as np
+import projective_camera as pc
+import sympy as sp
+
+from .. import generators as gen
+from ..compare import Allclose, Projective
+from ._notebook import Notebook
+from .ps3_rotations_extrinsics import rotation_z_symbolic, t, theta
+
+NOTEBOOK = Notebook(__name__)
+
+
+@NOTEBOOK.function
+def calibration_matrix(f, m_x, m_y, p_x, p_y, s):
+    return pc.calibration_matrix(f, m_x, m_y, p_x, p_y, s)
+
+
+@NOTEBOOK.function
+def projection_matrix(K, R, C):
+    return pc.projection_matrix(K, R, C)
+
+
+@NOTEBOOK.function
+def pixels(K, R, C, X):
+    return pc.project(projection_matrix(K, R, C), X)
+
+
+@NOTEBOOK.function
+def canonical_coordinates(K, pixels):
+    return pc.canonical_image_coordinates(K, pixels)
+
+
+@NOTEBOOK.function
+def decompose_projection(P):
+    return pc.decompose_projection(P)
+
+
+def _cases_calibration(rng):
+    keys = ("f", "m_x", "m_y", "p_x", "p_y", "s")
+    return [{"args": [k[name] for name in keys]}
+            for k in (gen.intrinsics(rng) for _ in range(4))]
+
+
+def _cases_KRC(rng):
+    return [{"args": [gen.calibration(rng).tolist(), gen.rotation(rng).tolist(),
+                      gen.center(rng).tolist()]} for _ in range(4)]
+
+
+def _cases_pixels(rng):
+    cases = []
+    for m in (4, 3, 5, 2):
+        K, R, C, _ = gen.camera(rng, scale=False)
+        X = np.round(gen.points_in_front(rng, R, C, m), 3)
+        cases.append({"args": [K.tolist(), R.tolist(), C.tolist(), X.tolist()]})
+    return cases
+
+
+def _cases_canonical(rng):
+    cases = []
+    for m in (3, 4, 2, 5):
+        pix = np.column_stack([rng.uniform(0, 640, m), rng.uniform(0, 480, m)])
+        cases.append({"args": [gen.calibration(rng).tolist(), gen.rounded(pix, 1)]})
+    return cases
+
+
+def _cases_decompose(rng):
+    cases = []
+    for sign in (1.0, -1.0, 1.0, -1.0):
+        P = gen.camera(rng, scale=False)[3]
+        cases.append({"args": [(sign * float(rng.uniform(0.001, 0.01)) * P).tolist()]})
+    return cases
+
+
+X3 = sp.Matrix(sp.symbols("X1:4"))
+
+
+def _pixel_formula():
+    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2")
+    Rz = rotation_z_symbolic(theta)
+    i, j, k = Rz.row(0), Rz.row(1), Rz.row(2)
+    d = X3 - t
+    den = (k * d)[0]
+    return sp.Matrix([s1 * f * (i * d)[0] / den + c1, s2 * f * (j * d)[0] / den + c2])
+
+
+def _cases_symbolic(rng):
+    return gen.subs_cases(rng, {
+        "f": (0.5, 5.5), "s1": (50.0, 150.0), "s2": (50.0, 150.0), "c1": (200.0, 400.0),
+        "c2": (100.0, 300.0), "theta": (-3.0, 3.0), "t1": (-2.0, 2.0), "t2": (-2.0, 2.0),
+        "t3": (-2.0, 0.0), "X1": (-3.0, 3.0), "X2": (-3.0, 3.0), "X3": (1.0, 5.0)})
+
+
+NOTEBOOK.part("ps5_calibration_matrix", "calibration_matrix", _cases_calibration, Projective())
+NOTEBOOK.part("ps5_projection_matrix", "projection_matrix", _cases_KRC, Projective())
+NOTEBOOK.part("ps5_pixels", "pixels", _cases_pixels, Allclose())
+NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose())
+NOTEBOOK.part("ps5_decompose_K", "lambda P: decompose_projection(P)[0]", _cases_decompose,
+              Projective(rtol=1e-5))
+NOTEBOOK.part("ps5_decompose_R", "lambda P: decompose_projection(P)[1]", _cases_decompose,
+              Allclose(rtol=1e-5, atol=1e-7))
+NOTEBOOK.part("ps5_decompose_C", "lambda P: decompose_projection(P)[2]", _cases_decompose,
+              Allclose(rtol=1e-5, atol=1e-7))
+NOTEBOOK.sympy_part("ps5_pixel_formula", "eta", _pixel_formula(), _cases_symbolic)
