@@ -91,3 +91,36 @@ def test_display_latex_has_statement_or_sides():
     for ident in IDENTITIES:
         text = d.display_latex(ident)
         assert text and (not ident.statement or text.startswith(ident.statement))
+
+
+def test_erratum_kinds_and_lines():
+    for err in ERRATA:
+        assert err.kind in ("error", "remark"), err.name
+        assert err.lines.startswith(("note 1", "note 2")), err.name
+    assert len({err.name for err in ERRATA}) == len(ERRATA)
+
+
+def test_erratum_kind_is_checked():
+    with pytest.raises(ValueError, match="kind"):
+        d.Erratum("bad", "Note 1", "", "", IDENTITIES[0], kind="typo")
+
+
+def test_registry_is_built_once():
+    first = d.find_identity("n2_canonical_Pi_h_e")
+    assert d.find_identity("n2_canonical_Pi_h_e") is first
+    assert d.identities_by_name()["n2_canonical_Pi_h_e"] is first
+    # callers get their own containers, so mutating one cannot corrupt the registry
+    d.all_identities().clear()
+    assert len(d.all_identities()) == len(IDENTITIES)
+
+
+def test_find_identity_knows_false_statements_and_rejects_unknown():
+    assert not d.find_identity("n1_reflection_det_as_rotation").holds()
+    with pytest.raises(KeyError):
+        d.find_identity("no_such_identity")
+
+
+def test_statements_live_with_their_identities():
+    # every long identity carries the note's form itself (no side table)
+    long = [i for i in IDENTITIES if len(i.latex()) > d.DISPLAY_LIMIT]
+    assert all(i.statement for i in long), [i.name for i in long if not i.statement]

@@ -297,8 +297,15 @@ class Erratum:
     right : Identity
         The corrected statement; ``right.holds()`` is True.
     wrong : Identity or None, optional (default: None)
-        The statement as printed, where it can be written as an identity;
-        ``wrong.holds()`` is False.
+        The claim the note makes, where it can be written as an identity;
+        ``wrong.holds()`` is False.  None when the note's words cannot be written
+        as one (an identity the note never states is not put in its mouth).
+    kind : {"error", "remark"}, optional (default: "error")
+        ``"error"``: the note says something false or inconsistent.
+        ``"remark"``: the mathematics is right and only the wording or the notation
+        can mislead (an overloaded symbol, words in an unusual order).
+    lines : str, optional (default: "")
+        Where ``stated`` is in the note's text, e.g. ``"note 1, line 107"``.
 
     """
 
@@ -308,6 +315,12 @@ class Erratum:
     correction: str
     right: Identity
     wrong: Identity | None = None
+    kind: str = "error"
+    lines: str = ""
+
+    def __post_init__(self):
+        if self.kind not in ("error", "remark"):
+            raise ValueError(f"kind must be 'error' or 'remark', got {self.kind!r}")
 
 
 #: Computed sides longer than this (characters of LaTeX) are not displayed by show().

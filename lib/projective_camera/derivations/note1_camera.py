@@ -163,19 +163,24 @@ def n1_reflection_det_as_rotation() -> Identity:
 
 
 def camera_axes_handedness() -> tuple[Identity, ...]:
-    """X1 right, X3 forward in a right-handed frame force X2 to point down (note 2)."""
-    right = vector(1, 0, 0)
-    up = vector(0, 1, 0)
-    forward = vector(0, 0, -1)  # a right-handed viewer frame: right x up = backward
-    x1_axis, x3_axis = right, forward
+    """X1 right, X3 forward in a right-handed frame force X2 to point down (note 2).
+
+    A proof for every orientation: the viewer's right-handed frame (right, up, back) is
+    the rows of an arbitrary rotation V; the camera's X1 is right and X3 is forward =
+    -back; in a right-handed frame X2 = X3 x X1, and that is -up.
+    """
+    V = rotation_from_quaternion(q_a, q_b, q_c, q_d)
+    right, up, back = (V.row(i).T for i in range(3))
+    x1_axis, x3_axis = right, -back
     return (
         Identity(
             "n2_x2_axis_points_down",
             x3_axis.cross(x1_axis),
             -up,
             f"{N2_PROJ}: right-handed, X1 right and X3 forward imply X2 = X3 x X1 = down",
+            assumptions="(right, up, back) the rows of any rotation (a right-handed frame)",
             statement=(
-                r"X_2 = X_3 \times X_1 = \text{forward} \times \text{right} = "
+                r"X_2 = X_3 \times X_1 = (-\text{back}) \times \text{right} = "
                 r"-\,\text{up}"
             ),
         ),

@@ -308,9 +308,10 @@ def canonical_projection() -> tuple[Identity, ...]:
             "n2_canonical_ray",
             PI * h(w * vector(X1, X2, X3)),
             w * vector(X1, X2, X3),
-            f"{N2_CANON}: all points w (X_1, X_2, X_3) of the ray through the centre project "
-            "to the same image point",
+            f"{N2_CANON}: all points w (X_1, X_2, X_3), w != 0, of the line through the centre "
+            "project to the same image point; the centre itself (w = 0) has none",
             relation="=",
+            assumptions="w != 0, (X_1, X_2, X_3) != 0",
             statement=(r"\Pi\, h\big(w\,(X_1, X_2, X_3)^T\big) = w\,(X_1, X_2, X_3)^T"),
         ),
         Identity(
@@ -350,7 +351,9 @@ def canonical_projection() -> tuple[Identity, ...]:
             product(PI, vector(X1, X2, 0, X4)),
             vector(X1, X2, 0),
             f"{N2_CANON}: X_3 = 0 (plane through the centre parallel to the image plane) "
-            "maps to the image point at infinity (X_1, X_2, 0)",
+            "maps to the image point at infinity (X_1, X_2, 0), except the centre itself",
+            assumptions="(X_1, X_2) != (0, 0): the centre (0, 0, 0, X_4) maps to the zero "
+            "vector, no point",
         ),
     )
 

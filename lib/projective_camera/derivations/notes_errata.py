@@ -22,20 +22,31 @@ from .common import (
     N1_ROT,
     N2_CANON,
     N2_HOMOG,
+    N2_INTRO,
     N2_PROJ,
     PI,
     X1,
     X2,
     X3,
     X4,
+    ZERO3,
     C_w,
-    X,
-    Y,
-    Z,
     block,
+    c01p,
+    c02p,
     embed,
-    eps,
     f,
+    f2,
+    m_x,
+    m_y,
+    p_x,
+    p_y,
+    q_a,
+    q_b,
+    q_c,
+    q_d,
+    s1p,
+    s2p,
     sigma_X,
     sigma_x,
     sigma_Y,
@@ -44,7 +55,7 @@ from .common import (
     x,
     y,
 )
-from .core import Erratum, Identity, e, general_matrix, h, vector
+from .core import Erratum, Identity, e, general_matrix, h, rotation_from_quaternion, vector
 from .registry import find_identity
 
 
@@ -54,7 +65,8 @@ def _n2_x_sim_h_e_X() -> Erratum:
     return Erratum(
         "n2_x_sim_h_e_X",
         N2_CANON,
-        r"$\mathbf{x} \sim h(e(\mathbf{X}))$ (check this!)",
+        r"'the equation $\mathbf{x} \sim \Pi\mathbf{X}$ can also be written as follows for "
+        r"Euclidean points: $\mathbf{x} \sim h(e(\mathbf{X}))$ (check this!)'",
         r"The sides do not even have the same size: $h(e(\mathbf{X}))$ is a 4-vector, "
         r"$\mathbf{x}$ a 3-vector. What is true for $X_4 \neq 0$ is "
         r"$\mathbf{x} \sim \Pi\mathbf{X} \sim e(\mathbf{X})$, with the Euclidean 3-vector "
@@ -75,6 +87,7 @@ def _n2_x_sim_h_e_X() -> Erratum:
             f"{N2_CANON}: as printed: x ~ h(e(X)) (3-vector vs 4-vector)",
             relation="~",
         ),
+        lines="note 2, lines 141-145",
     )
 
 
@@ -84,7 +97,7 @@ def _n2_shapes() -> Erratum:
     return Erratum(
         "n2_shapes",
         N2_PROJ,
-        r"The matrices $P, P', \Pi, K, K'$ are all $3 \times 4$.",
+        r"'The matrices $P, P', \Pi, K, K'$ are all $3 \times 4$.'",
         r"$P$, $P'$ and $\Pi$ are $3\times 4$; $K = K_s K_f$ and $K' = K'_s K'_f$ "
         r"(never defined in the note) are $3 \times 3$, like $K_s, K_f, K'_s, K'_f$.",
         right=Identity(
@@ -99,6 +112,7 @@ def _n2_shapes() -> Erratum:
             sp.Tuple(3, 4),
             f"{N2_PROJ}: as printed: K is 3x4",
         ),
+        lines="note 2, line 113",
     )
 
 
@@ -127,6 +141,7 @@ def _n2_xi_equals_PX() -> Erratum:
             K * PI * h(vector(X1, X2, X3n)),
             f"{N2_PROJ}: as printed: xi = P X",
         ),
+        lines="note 2, line 111",
     )
 
 
@@ -151,6 +166,7 @@ def _n1_scaling_2d_symbols() -> Erratum:
             embed(sp.diag(sigma_X, sigma_Y)) * h(p),
             f"{N1_2D}: as printed, with independent symbols sigma_X, sigma_Y",
         ),
+        lines="note 1, line 63",
     )
 
 
@@ -173,12 +189,9 @@ def _direction_sign() -> Erratum:
             f"{N2_HOMOG}: corrected: (a, b, 0) ~ (-a, -b, 0)",
             relation="~",
         ),
-        wrong=Identity(
-            "erratum_direction_as_vector",
-            vector(a, b, 0),
-            vector(-a, -b, 0),
-            f"{N2_HOMOG}: the vector reading: (a, b, 0) and (-a, -b, 0) differ",
-        ),
+        # No `wrong`: neither note writes an identity that could be checked false; the
+        # slip is in the words 'direction' and 'half-line'.
+        lines="note 1, line 41; note 2, lines 57-59",
     )
 
 
@@ -188,24 +201,86 @@ def _n1_extrinsic_order() -> Erratum:
     return Erratum(
         "n1_extrinsic_order",
         N1_EXT,
-        r"'the transformation from world to camera coordinates is the product of a $4\times4$ "
-        r"translation matrix and a $4\times4$ rotation matrix'",
-        r"The order matters: rotation times translation, "
-        r"$[R\ {-RC};\ 0\ 1] = [R\ 0;\ 0\ 1]\,[I\ {-C};\ 0\ 1]$ (translate by $-C$ first, "
-        r"then rotate); the other order gives $[R\ {-C};\ 0\ 1]$. Also, $C$ is the camera "
-        r"centre, not 'the translation vector': the translation in the matrix is $-RC$.",
+        r"'so the transformation from world to camera coordinates is the product of a "
+        r"$4\times4$ translation matrix and a $4\times4$ rotation matrix', followed by "
+        r"$[R\ {-RC};\ 0\ 1] = [R\ 0;\ 0\ 1]\,[I\ {-C};\ 0\ 1]$",
+        r"Not an error: the displayed product is in the right order, rotation times "
+        r"translation, so that the translation by $-C$ acts first. The sentence names the "
+        r"factors in the order in which they act, which is the reverse of the order in "
+        r"which they are written; multiplying them in the sentence's order would give "
+        r"$[R\ {-C};\ 0\ 1]$, a different matrix.",
         right=Identity(
             "erratum_extrinsic_order_right",
             block(A, -A * C),
             embed(A) * block(I3, -C),
             f"{N1_EXT}: rotation after translation",
         ),
-        wrong=Identity(
-            "erratum_extrinsic_order_wrong",
-            block(A, -A * C),
-            block(I3, -C) * embed(A),
-            f"{N1_EXT}: translation after rotation (the other order)",
+        kind="remark",
+        lines="note 1, lines 107-109",
+    )
+
+
+def _n1_extrinsic_words() -> Erratum:
+    R = rotation_from_quaternion(q_a, q_b, q_c, q_d)
+    t = -R * C_w
+    return Erratum(
+        "n1_extrinsic_words",
+        N1_EXT,
+        r"'The rotation matrix $\mathbf{R}$ and the translation vector $\mathbf{C}$ define "
+        r"the camera's extrinsic coordinates, namely its orientation and position'",
+        r"$\mathbf{C}$ is the camera's *position* (its centre), not the translation of the "
+        r"world-to-camera map: written as $[R\ \mathbf{t};\ \mathbf{0}^T\ 1]$ that map "
+        r"translates by $\mathbf{t} = -R\mathbf{C}$, and the centre is recovered as "
+        r"$\mathbf{C} = -R^T\mathbf{t}$. This $\mathbf{t}$ is what OpenCV calls `tvec`. "
+        r"And $R$, $\mathbf{C}$ are the extrinsic *parameters*, not coordinates.",
+        right=Identity(
+            "erratum_centre_from_translation",
+            -R.T * t,
+            C_w,
+            f"{N1_EXT}: with t = -R C, the centre is C = -R^T t (R any rotation)",
+            statement=r"\mathbf{t} = -R\mathbf{C} \implies -R^T\mathbf{t} = \mathbf{C}",
         ),
+        lines="note 1, line 113",
+    )
+
+
+def _n1_grid_origin() -> Erratum:
+    # x: millimetres from the principal point (what the projection f X / Z gives);
+    # d: the principal point's offset from the grid centre, in millimetres;
+    # g: the grid centre's pixel position; p: the principal point's pixel position.
+    xv = vector(x, y)
+    d_ = vector(*sp.symbols("d_x d_y"))
+    g = vector(*sp.symbols("g_x g_y"))
+    p = vector(p_x, p_y)
+    M = sp.diag(m_x, m_y)
+    pixel = M * xv + p
+    return Erratum(
+        "n1_grid_origin",
+        N1_INT,
+        r"'We define the coordinate system such that the origin is at center of the grid', "
+        r"then, to get pixels, 'add a translation component which is the pixel position of "
+        r"the principal point'",
+        r"The projection $(fX/Z, fY/Z)$ is measured from the *principal point*, where the "
+        r"optical axis meets the sensor, so that is where the millimetre origin must be for "
+        r"$\xi = \operatorname{diag}(m_x, m_y)\,\mathbf{x} + (p_x, p_y)$ to hold. With the "
+        r"origin at the grid centre, a point at $\mathbf{x} + \mathbf{d}$ ($\mathbf{d}$ the "
+        r"principal point's offset from the centre) would have to be shifted by the grid "
+        r"centre's pixel position $\mathbf{g}$, and then $\mathbf{p} = \mathbf{g} + "
+        r"\operatorname{diag}(m_x, m_y)\,\mathbf{d}$. The two origins agree only when the "
+        r"principal point is the grid centre, which the note itself says need not be so.",
+        right=Identity(
+            "erratum_grid_origin_right",
+            M * (xv + d_) + g,
+            pixel.subs({p_x: g[0] + m_x * d_[0], p_y: g[1] + m_y * d_[1]}),
+            f"{N1_INT}: grid-centre coordinates need the grid centre's pixel position",
+        ),
+        wrong=Identity(
+            "erratum_grid_origin_as_printed",
+            M * (xv + d_) + p,
+            pixel,
+            f"{N1_INT}: as printed: grid-centre millimetres plus the principal point's pixels",
+        ),
+        lines="note 1, lines 143 and 153",
     )
 
 
@@ -226,12 +301,8 @@ def _n1_equiv_symbol() -> Erratum:
             general_matrix("m", 4, 4) * (w * vector(X1, X2, X3, X4)),
             f"{N1_HOMOG}: an equality of vectors",
         ),
-        wrong=Identity(
-            "erratum_epsilon_point_not_equal",
-            vector(X, Y, Z, eps),
-            h(vector(X, Y, Z) / eps),
-            f"{N1_INF}: (X, Y, Z, eps) and (X/eps, ..., 1) are not equal as vectors",
-        ),
+        kind="remark",
+        lines="note 1, lines 31, 39, 127 and 165",
     )
 
 
@@ -247,6 +318,7 @@ def _n1_reflections() -> Erratum:
         r"with $\mathbf{n} = -\mathbf{u}\times\mathbf{v}$ it is a reflection.",
         right=find_identity("n1_det_is_triple_product"),
         wrong=find_identity("n1_reflection_det_as_rotation"),
+        lines="note 1, lines 77-81",
     )
 
 
@@ -266,6 +338,7 @@ def _n1_sensor_centre() -> Erratum:
             sp.Tuple(sp.Rational(2047, 2), sp.Rational(1535, 2)),
             f"{N1_INT}: centre of a 2048 x 1536 grid counted from 0",
         ),
+        lines="note 1, lines 141 and 153",
     )
 
 
@@ -280,6 +353,107 @@ def _notation_clashes() -> Erratum:
         r"Harmless once noticed; the book uses distinct names. The skew really is a shear "
         r"of the pixel grid, with factor $s/(f m_y)$.",
         right=find_identity("n1_K_skew_is_shear"),
+        kind="remark",
+        lines="note 1, lines 67, 79, 143, 159; note 2, lines 57, 137",
+    )
+
+
+def _n2_y_prime_two_meanings() -> Erratum:
+    u = vector(*sp.symbols("u_1 u_2"))  # canonical (unitless) coordinates e(Pi X')
+    S_p = sp.diag(s1p, s2p)
+    c0p = vector(c01p, c02p)
+    Ks_p = block(S_p, c0p)
+    Kf_p = sp.diag(f2, f2, 1)
+    return Erratum(
+        "n2_y_prime_two_meanings",
+        f"{N2_INTRO}; {N2_PROJ}",
+        r"In the introduction $\mathbf{y}'$ is the projected point with the focal length in "
+        r"it, and $\boldsymbol{\eta}' = S'\mathbf{y}' + \mathbf{c}'_0$; in the key "
+        r"relations $\mathbf{y}' \sim \Pi\mathbf{X}'$ and "
+        r"$\boldsymbol{\eta}' \sim K'_s K'_f \mathbf{y}'$; and 'world and image "
+        r"coordinates $\mathbf{X}, \mathbf{X}', \mathbf{x}, \mathbf{y}'$ are, say, in "
+        r"millimeters'.",
+        r"Two different vectors share the name. The key relations' $\mathbf{y}' \sim "
+        r"\Pi\mathbf{X}'$ is *canonical* (focal length 1, no unit: a ratio "
+        r"$X'_1/X'_3$); the introduction's $\mathbf{y}'$ is $f'$ times its Euclidean "
+        r"form, in millimetres. With $\mathbf{u} = e(\Pi\mathbf{X}')$ the canonical point, "
+        r"$e(K'_s K'_f\, h(\mathbf{u})) = S'(f'\mathbf{u}) + \mathbf{c}'_0$. The units line "
+        r"is right for $\mathbf{X}, \mathbf{X}'$ and for the introduction's $\mathbf{y}'$; "
+        r"canonical $\mathbf{x}, \mathbf{y}'$ have no unit.",
+        right=Identity(
+            "erratum_y_prime_right",
+            e(Ks_p * Kf_p * h(u)),
+            S_p * (f2 * u) + c0p,
+            f"{N2_PROJ}: the introduction's y' is f' times the canonical point",
+        ),
+        wrong=Identity(
+            "erratum_y_prime_as_printed",
+            e(Ks_p * Kf_p * h(u)),
+            S_p * u + c0p,
+            f"{N2_PROJ}: as printed, one y' in both eta' = S' y' + c'_0 and eta' ~ K'_s K'_f y'",
+        ),
+        lines="note 2, lines 15-17, 89 and 99",
+    )
+
+
+def _n2_centre_excluded() -> Erratum:
+    X4n = sp.Symbol("X_4", nonzero=True)
+    centre = vector(0, 0, 0, X4n)
+    return Erratum(
+        "n2_centre_excluded",
+        N2_CANON,
+        r"'all points in $\mathcal{P}^3$ on the line through the origin and the point with "
+        r"Euclidean coordinates $[X_1, X_2, X_3]^T$ project onto the same image point'; "
+        r"'A point in $\mathcal{P}^3$ with $X_3 = 0$ [...] projects to point at infinity "
+        r"$[X_1, X_2, 0]^T$'",
+        r"Both need the centre of projection excluded. The centre $[0, 0, 0, X_4]^T$ lies on "
+        r"every such line and on the plane $X_3 = 0$, and $\Pi$ maps it to the zero vector, "
+        r"which is no point of $\mathcal{P}^2$: the centre has no image. Every *other* point "
+        r"of the plane $X_3 = 0$ has $(X_1, X_2) \neq (0, 0)$ and does project to the point "
+        r"at infinity $[X_1, X_2, 0]^T$.",
+        right=Identity(
+            "erratum_centre_has_no_image",
+            PI * centre,
+            ZERO3,
+            f"{N2_CANON}: Pi maps the centre (0, 0, 0, X_4) to the zero vector",
+        ),
+        wrong=Identity(
+            "erratum_centre_projects_as_printed",
+            PI * centre,
+            vector(0, 0, 0),
+            f"{N2_CANON}: as printed, the centre (X_3 = 0) would project to [X_1, X_2, 0] "
+            "= [0, 0, 0], taken for a point",
+            relation="~",
+        ),
+        lines="note 2, lines 121 and 133",
+    )
+
+
+def _camera_y_axis() -> Erratum:
+    R = rotation_from_quaternion(q_a, q_b, q_c, q_d)
+    flipped = sp.Matrix.vstack(R.row(0), -R.row(1), R.row(2))
+    return Erratum(
+        "camera_y_axis",
+        f"{N1_ROT}; {N2_PROJ}",
+        r"Note 1: the rows $\mathbf{u}, \mathbf{v}$ of $R$ 'define the \"left-right\" and "
+        r"\"up-down\" directions of the camera'; note 2: 'As a consequence, the positive "
+        r"$X_2$ axis points downwards along the columns of the sensor.'",
+        r"Not an error, but 'up-down' leaves the sign open, and the sign is forced. With "
+        r"$X_1$ and $X_3$ fixed, reversing $X_2$ reverses the handedness of the frame (the "
+        r"determinant changes sign), so a right-handed frame with $X_1$ to the right and $X_3$ "
+        r"forward has $X_2$ pointing down. The intrinsics force the same: pixel rows are "
+        r"counted from the top of the image, and $\eta_2 = f m_y Y/Z + p_y$ grows with $Y$ "
+        r"when $f m_y > 0$, so camera $+Y$ must point down.",
+        right=Identity(
+            "erratum_flipping_y_flips_handedness",
+            flipped.det(),
+            -1,
+            f"{N1_ROT}: a rotation with its second row negated has determinant -1",
+            statement=r"\det \begin{bmatrix} \mathbf{u}^T \\ -\mathbf{v}^T \\ "
+            r"\mathbf{n}^T \end{bmatrix} = -1",
+        ),
+        kind="remark",
+        lines="note 1, line 79; note 2, line 73",
     )
 
 
@@ -290,9 +464,14 @@ ERRATA: tuple[Callable[[], Erratum], ...] = (
     _n1_scaling_2d_symbols,
     _direction_sign,
     _n1_extrinsic_order,
+    _n1_extrinsic_words,
     _n1_equiv_symbol,
     _n1_reflections,
+    _camera_y_axis,
     _n1_sensor_centre,
+    _n1_grid_origin,
+    _n2_y_prime_two_meanings,
+    _n2_centre_excluded,
     _notation_clashes,
 )
 """Every erratum, in the order the appendix lists them."""
