@@ -1,24 +1,27 @@
-"""The sandbox executor: runs as root inside fresh mount, network and pid namespaces.
+"""The sandbox executor: one per jail, root only until it has set the jail up.
 
 The trusted parent starts one *zygote* per run (``python -m autograder._executor --zygote
-FD``), which imports nbclient and jupyter_client once and forks a jail per submission: the
-fork calls unshare(2) for new mount, network and pid namespaces and forks again, so the jail's
-init is pid 1 of its own pid namespace (like ``unshare --fork``) and dies, with everything it
-started, when the parent kills it. The jail talks to the parent over the pipes it was handed,
-one JSON document per line:
+FD``), which imports nbclient and jupyter_client once and forks an executor per submission.
+The fork, still root:
 
-1. reads the settings line, builds the jail (a tmpfs root holding read-only binds of the
-   Python installation and the virtualenv, fresh ``/tmp`` and ``/proc``, nothing of the
-   course), chroots into it, brings up the loopback interface (the namespace has no other)
-   and starts the kernel through ``_launcher.py``, which drops to an unprivileged uid;
-2. writes ``{"ready": true}``;
-3. reads one job line (notebook, cases, data files, timeouts), executes the notebook cell
-   by cell and writes the executed notebook and the result lines the kernel emitted, each
-   tagged with the index of the cell that was running when it appeared;
-4. exits, which ends the pid namespace and so every process the kernel started.
+1. joins the jail's cgroup, unshares a network namespace (only ``lo``, brought up: the
+   kernel's ZMQ sockets; nothing of the host is reachable) and a mount namespace in which a
+   fresh tmpfs covers ``/var/lib/autograder`` and shows the jail image and the run's boot
+   folder at a private *view* (so the unprivileged bwrap can bind them; their real parents
+   stay root-only);
+2. drops to the jail's own uid (``setgroups([])``, ``setresgid``, ``setresuid``,
+   no-new-privileges, not dumpable) *before* any kernel exists. From then on nothing of the
+   jail runs as root.
 
-Nothing here is secret: the job carries no expected answers. The executor only has to
-stay in control of the kernel (timeouts, hard kill, bounded output).
+As that uid it starts the IPython kernel through ``bwrap`` (:mod:`autograder.jail`): an
+unprivileged user namespace, every namespace unshared but the (empty) network one, no
+capability, a seccomp filter, its own pid namespace (the kernel cannot see or signal the
+executor). A restart is a new bwrap; the old one's pid namespace dies with it. It also
+pre-boots phase 2, a second bwrap with :mod:`autograder._harness`, in a network namespace of
+its own, and keeps it waiting on its stdin until phase 1 is over.
+
+The executor talks to the parent over the pipes it was handed, one JSON document per line:
+the settings line, ``{"ready": true}``, the job line, the response line.
 """
 
 import asyncio
@@ -27,9 +30,11 @@ import ctypes
 import fcntl
 import json
 import os
+import select
 import signal
 import socket
 import struct
+import subprocess
 import sys
 import threading
 import time
@@ -40,7 +45,9 @@ import jupyter_client.manager
 import nbclient
 import nbclient.exceptions
 import nbformat
-import zmq.asyncio  # noqa: F401 - imported before chroot: nothing can be imported after it
+import zmq.asyncio  # noqa: F401 - imported in the zygote, once per run
+
+from autograder import jail
 
 MS_RDONLY = 1
 MS_NOSUID = 2
@@ -49,13 +56,17 @@ MS_REMOUNT = 32
 MS_BIND = 4096
 MS_REC = 16384
 MS_PRIVATE = 1 << 18
+CLONE_NEWNS = 0x00020000
+CLONE_NEWNET = 0x40000000
+PR_SET_DUMPABLE = 4
+PR_SET_NO_NEW_PRIVS = 38
+O_PATH = getattr(os, "O_PATH", 0o10000000)
 
-JAIL_WORK = "/sandbox/work"
-JAIL_HOME = "/sandbox/home"
-JAIL_IO = "/sandbox/io"
-JAIL_SHIM = "/sandbox/shim"
-CASES_FILE = JAIL_IO + "/cases.json"
-RESULTS_FILE = JAIL_IO + "/results.jsonl"
+VIEW = str(jail.STATE / "view")  # inside the executor's mount namespace only
+PRIVATE = str(jail.STATE / "jail")  # the executor's own folder (its uid, 0700)
+SECCOMP_FD = 9
+CONNECTION = "/run/kernel/connection.json"
+IO_DIR = "/run/io"  # read-only in the kernel: the cases file of emit-mode shims
 
 _libc = ctypes.CDLL(None, use_errno=True)
 
@@ -70,77 +81,6 @@ def _mount(source, target, fstype=None, flags=0, data=None):
         raise OSError(err, f"mount {source} on {target}: {os.strerror(err)}")
 
 
-def _bind_readonly(source, target):
-    """Bind ``source`` at ``target`` read-only and without setuid bits."""
-    if os.path.isdir(source):
-        os.makedirs(target, exist_ok=True)
-    else:
-        os.makedirs(os.path.dirname(target), exist_ok=True)
-        open(target, "a").close()
-    _mount(source, target, None, MS_BIND | MS_REC)
-    _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID)
-
-
-def build_jail(settings):
-    """Build the jail's root file system and chroot into it.
-
-    Parameters
-    ----------
-    settings : dict
-        The settings line: ``mountpoint`` (an empty directory), ``binds`` (read-only
-        directories to show), ``uid``, ``jail_size_mb``, ``shim`` (file name -> text of
-        the kernel's ``coursecheck`` shim) and ``launcher`` (text of ``_launcher.py``).
-
-    """
-    root = settings["mountpoint"]
-    # Private propagation first: none of the mounts below may leak to the host.
-    _mount(None, "/", None, MS_REC | MS_PRIVATE)
-    size = settings.get("jail_size_mb", 256)
-    _mount("tmpfs", root, "tmpfs", MS_NOSUID | MS_NODEV, f"size={size}m,mode=755")
-    for top in ("bin", "lib", "lib32", "lib64", "libx32", "sbin"):
-        if os.path.islink("/" + top):
-            os.symlink(os.readlink("/" + top), os.path.join(root, top))
-    # Fresh scratch file systems first, so that a bind below them (a checkout under /tmp,
-    # say) stays visible instead of being hidden by the tmpfs.
-    for name, mode in (("/tmp", 0o1777), ("/dev/shm", 0o1777), ("/var/tmp", 0o1777)):
-        os.makedirs(root + name, exist_ok=True)
-        _mount("tmpfs", root + name, "tmpfs", MS_NOSUID | MS_NODEV, f"size=64m,mode={mode:o}")
-    for source in settings["binds"]:
-        if os.path.exists(source):
-            _bind_readonly(source, root + source)
-    os.makedirs(root + "/dev", exist_ok=True)
-    for device in ("null", "zero", "full", "random", "urandom"):
-        target = f"{root}/dev/{device}"
-        open(target, "a").close()
-        _mount(f"/dev/{device}", target, None, MS_BIND)
-    os.makedirs(root + "/proc", exist_ok=True)
-    _mount("proc", root + "/proc", "proc", MS_NOSUID | MS_NODEV)
-    os.chroot(root)
-    os.chdir("/")
-
-    uid = settings["uid"]
-    for path, owner, mode in (
-        ("/sandbox", 0, 0o755),
-        (JAIL_WORK, uid, 0o700),
-        (JAIL_HOME, uid, 0o700),
-        (JAIL_IO, 0, 0o755),
-        (JAIL_SHIM + "/coursecheck", 0, 0o755),
-        ("/sandbox/kernels/sandbox", 0, 0o755),
-        ("/sandbox/runtime", 0, 0o700),
-    ):
-        os.makedirs(path, exist_ok=True)
-        os.chown(path, owner, owner)
-        os.chmod(path, mode)
-    for name, text in settings["shim"].items():
-        with open(f"{JAIL_SHIM}/coursecheck/{name}", "w", encoding="utf-8") as handle:
-            handle.write(text)
-    with open("/sandbox/launcher.py", "w", encoding="utf-8") as handle:
-        handle.write(settings["launcher"])
-    results_fd = os.open(RESULTS_FILE, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    os.fchown(results_fd, uid, uid)
-    os.close(results_fd)
-
-
 def bring_up_loopback():
     """Set ``lo`` up: the kernel and this client talk over TCP on 127.0.0.1."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -152,180 +92,227 @@ def bring_up_loopback():
         sock.close()
 
 
-def kill_uid(uid, rounds=3):
-    """SIGKILL every process of ``uid`` in this pid namespace (fork bombs included)."""
-    for _ in range(rounds):
-        pid = os.fork()
-        if pid == 0:
-            try:
-                os.setresuid(uid, uid, uid)
-                os.kill(-1, signal.SIGKILL)
-            finally:
-                os._exit(0)
-        os.waitpid(pid, 0)
-        time.sleep(0.02)
-    # Reap what died: the executor is the namespace's init and inherits orphans.
-    with contextlib.suppress(ChildProcessError):
-        while os.waitpid(-1, os.WNOHANG)[0]:
-            pass
+def _blocked_ancestor(path):
+    """Return the first ancestor of ``path`` that others cannot traverse (``/root``, say), or None."""
+    current = "/"
+    for part in os.path.normpath(path).split("/")[1:]:
+        current = os.path.join(current, part)
+        if not os.stat(current).st_mode & 0o001:
+            return current
+    return None
+
+
+def expose_interpreter(paths):
+    """Make ``paths`` (this interpreter, the venv) reachable for the dropped executor.
+
+    The executor keeps importing lazily after it dropped root; a base interpreter under a
+    0700 folder (pyenv in ``/root``) would then be unreadable. In the executor's own mount
+    namespace, such a folder is covered by a tmpfs holding only binds of ``paths``.
+    """
+    blocked = {}
+    for path in paths:
+        ancestor = _blocked_ancestor(path)
+        if ancestor is not None:
+            fd = os.open(path, O_PATH | os.O_DIRECTORY)
+            blocked.setdefault(ancestor, []).append((path, fd))
+    for ancestor, binds in blocked.items():
+        _mount("tmpfs", ancestor, "tmpfs", MS_NOSUID | MS_NODEV, "size=1m,mode=755")
+        for path, fd in binds:
+            os.makedirs(path, 0o755, exist_ok=True)
+            _mount(f"/proc/self/fd/{fd}", path, None, MS_BIND | MS_REC)
+            _mount(None, path, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID)
+            os.close(fd)
+
+
+def setup_as_root(settings):
+    """Namespaces, the private view and the executor's folders; then drop to the jail uid."""
+    uid = settings["uid"]
+    if _libc.unshare(CLONE_NEWNS | CLONE_NEWNET) != 0:
+        raise OSError(ctypes.get_errno(), "unshare")
+    _mount(None, "/", None, MS_REC | MS_PRIVATE)
+    expose_interpreter(sorted({os.path.realpath(sys.base_prefix), os.path.realpath(sys.prefix),
+                               os.path.dirname(os.path.dirname(os.path.abspath(__file__)))}))
+    # Opened before the tmpfs hides their real (root-only) parents.
+    image_fd = os.open(settings["image"], O_PATH | os.O_DIRECTORY | os.O_NOFOLLOW)
+    boot_fd = os.open(settings["boot"], O_PATH | os.O_DIRECTORY | os.O_NOFOLLOW)
+    _mount("tmpfs", str(jail.STATE), "tmpfs", MS_NOSUID | MS_NODEV,
+           f"size={settings.get('scratch_mb', 512)}m,mode=755")
+    for name, fd in (("image", image_fd), ("boot", boot_fd)):
+        target = f"{VIEW}/{name}"
+        os.makedirs(target, 0o755)
+        _mount(f"/proc/self/fd/{fd}", target, None, MS_BIND | MS_REC)
+        _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+        os.close(fd)
+    os.chmod(VIEW, 0o755)
+    os.mkdir(PRIVATE, 0o700)
+    for sub in ("work1", "work2", "io", "runtime", "home"):
+        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub in ("work1", "work2", "io") else 0o700)
+        os.chown(f"{PRIVATE}/{sub}", uid, uid)
+    fd = os.open(f"{PRIVATE}/seccomp.bpf", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    os.write(fd, jail.seccomp_program())
+    os.fchown(fd, uid, uid)
+    os.close(fd)
+    os.chown(PRIVATE, uid, uid)
+    bring_up_loopback()
+    drop_privileges(uid)
+
+
+def drop_privileges(uid):
+    """Become ``uid`` for good: no groups, no capabilities, no way back, not dumpable."""
+    os.setgroups([])
+    os.setresgid(uid, uid, uid)
+    os.setresuid(uid, uid, uid)
+    if os.getresuid() != (uid, uid, uid) or os.getresgid() != (uid, uid, uid):
+        raise RuntimeError("could not drop privileges")
+    _libc.prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0)
+    _libc.prctl(PR_SET_DUMPABLE, 0, 0, 0, 0)
+    os.environ.clear()
+    os.environ.update({"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "HOME": f"{PRIVATE}/home",
+                       "JUPYTER_RUNTIME_DIR": f"{PRIVATE}/runtime",
+                       "JUPYTER_CONFIG_DIR": f"{PRIVATE}/home/.jupyter",
+                       "JUPYTER_DATA_DIR": f"{PRIVATE}/home/.jupyter-data",
+                       "JUPYTER_PLATFORM_DIRS": "1"})
+    os.chdir(PRIVATE)
+
+
+def jail_command(settings, work, share_net, env, extra=()):
+    """``/bin/sh`` opening the seccomp program on fd 9, then exec'ing bwrap."""
+    args = jail.bwrap_args(VIEW, work, share_net, env, SECCOMP_FD, extra)
+    return ["/bin/sh", "-c", f'exec "$@" {SECCOMP_FD}<"$0"', f"{PRIVATE}/seccomp.bpf", *args]
+
+
+def safe_write_files(root, files):
+    """Write ``files`` (relative path -> base64) under ``root``, read-only, no link follow."""
+    for name, data in files.items():
+        parts = [p for p in name.split("/") if p not in ("", ".")]
+        if not parts or any(p == ".." for p in parts):
+            continue
+        dir_fd = os.open(root, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW)
+        try:
+            for part in parts[:-1]:
+                with contextlib.suppress(FileExistsError):
+                    os.mkdir(part, 0o755, dir_fd=dir_fd)
+                next_fd = os.open(part, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW,
+                                  dir_fd=dir_fd)
+                os.close(dir_fd)
+                dir_fd = next_fd
+            fd = os.open(parts[-1], os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW,
+                         0o444, dir_fd=dir_fd)
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(b64decode(data))
+        finally:
+            os.close(dir_fd)
+
+
+def _size(obj):
+    return len(json.dumps(obj, default=str))
+
+
+class OutputBudget:
+    """Bytes of output kept per cell and per notebook, across kernel restarts."""
+
+    def __init__(self, notebook_limit, cell_limit):
+        self.notebook_limit = notebook_limit
+        self.cell_limit = cell_limit
+        self.used = 0
+        self.per_cell = {}
+        self.cut_cells = set()
+
+    def take(self, cell_index, size):
+        """Whether ``size`` more bytes fit; if so they are counted."""
+        cell_used = self.per_cell.get(cell_index, 0)
+        if self.used + size > self.notebook_limit or cell_used + size > self.cell_limit:
+            return False
+        self.used += size
+        self.per_cell[cell_index] = cell_used + size
+        return True
+
+
+def _cut_note(outs, cell_index, budget):
+    if cell_index in budget.cut_cells:
+        return
+    budget.cut_cells.add(cell_index)
+    outs.append(nbformat.v4.new_output(
+        "stream", name="stderr",
+        text=f"[autograder: output cut here: over the limit of {budget.cell_limit} bytes per "
+             f"cell or {budget.notebook_limit} bytes per notebook]\n"))
 
 
 class _Client(nbclient.NotebookClient):
-    """NotebookClient with bounded output and a record of timeouts."""
+    """NotebookClient whose every kind of output counts against one budget."""
 
-    def __init__(self, *args, output_limit, **kwargs):
+    def __init__(self, *args, budget, **kwargs):
         super().__init__(*args, **kwargs)
-        self.output_limit = output_limit
-        self.output_used = 0
-        self.truncated = False
+        self.budget = budget
         self.timed_out = False
 
     def output(self, outs, msg, display_id, cell_index):
-        size = len(json.dumps(msg.get("content", {}), default=str))
-        self.output_used += size
-        if self.output_used > self.output_limit:
-            if not self.truncated:
-                self.truncated = True
-                outs.append(
-                    nbformat.v4.new_output(
-                        "stream", name="stderr",
-                        text="[autograder: output limit reached, further output dropped]\n",
-                    )
-                )
+        if not self.budget.take(cell_index, _size(msg.get("content", {}))):
+            _cut_note(outs, cell_index, self.budget)
             return None
         return super().output(outs, msg, display_id, cell_index)
+
+    def _update_display_id(self, display_id, msg):
+        # An update replaces the data of every output shown with that id: count the growth.
+        targets = self._display_id_map.get(display_id, {})
+        content = msg.get("content", {})
+        new = _size(content.get("data", {})) + _size(content.get("metadata", {}))
+        for cell_idx, output_indices in targets.items():
+            outputs = self.nb["cells"][cell_idx]["outputs"]
+            for output_idx in output_indices:
+                old = outputs[output_idx]
+                grow = new - _size(old.get("data", {})) - _size(old.get("metadata", {}))
+                if grow > 0 and not self.budget.take(cell_idx, grow):
+                    _cut_note(outputs, cell_idx, self.budget)
+                    return None
+        return super()._update_display_id(display_id, msg)
 
     async def _async_handle_timeout(self, timeout, cell=None):
         self.timed_out = True
         return await super()._async_handle_timeout(timeout, cell)
 
 
-class ResultsTail:
-    """Reads the lines the kernel appends to the results file, safely.
-
-    The kernel owns the file and may replace it by a symlink, a FIFO or a huge file; the
-    reader never follows links, never blocks and reads a bounded number of bytes.
-    """
-
-    def __init__(self, path, limit):
-        self.path = path
-        self.offset = 0
-        self.pending = b""
-        self.limit = limit
-        self.overflow = False
-
-    def read(self):
-        """Return the complete new lines since the last call."""
-        try:
-            fd = os.open(self.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
-        except OSError:
-            return []
-        try:
-            if not _is_regular(fd):
-                return []
-            size = os.fstat(fd).st_size
-            if size < self.offset:  # truncated by the kernel: what it erased is gone
-                self.offset = size
-                self.pending = b""
-            budget = self.limit - self.offset
-            if budget <= 0:
-                self.overflow = self.overflow or size > self.offset
-                return []
-            os.lseek(fd, self.offset, os.SEEK_SET)
-            chunk = os.read(fd, min(size - self.offset, budget))
-        finally:
-            os.close(fd)
-        self.offset += len(chunk)
-        data = self.pending + chunk
-        *lines, self.pending = data.split(b"\n")
-        return [line.decode("utf-8", "replace") for line in lines if line.strip()]
-
-
-def _is_regular(fd):
-    import stat
-
-    return stat.S_ISREG(os.fstat(fd).st_mode)
-
-
 class Runner:
-    """Owns one kernel and executes one notebook in it."""
+    """Owns one kernel (restarted as a new jail when needed) and executes one notebook."""
 
     def __init__(self, settings):
         self.settings = settings
-        self.uid = settings["uid"]
-        spec = {
-            "argv": [
-                settings["python"], "/sandbox/launcher.py",
-                json.dumps({
-                    "uid": self.uid,
-                    "home": JAIL_HOME,
-                    "work": JAIL_WORK,
-                    "limits": settings["limits"],
-                    "preimport": settings.get("preimport", []),
-                }),
-                "{connection_file}",
-            ],
-            "display_name": "autograder sandbox",
-            "language": "python",
-            "env": self.kernel_env(),
-        }
-        with open("/sandbox/kernels/sandbox/kernel.json", "w", encoding="utf-8") as handle:
-            json.dump(spec, handle)
+        env = jail.jail_env({"COURSECHECK_MODE": "emit",
+                             "COURSECHECK_CASES": f"{IO_DIR}/cases.json",
+                             "COURSECHECK_RESULTS": "/tmp/.results.jsonl"})
+        boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
+                           "connection": CONNECTION})
+        argv = jail_command(settings, f"{PRIVATE}/work1", True, env, [
+            "--ro-bind", "{connection_file}", CONNECTION,
+            "--ro-bind", f"{PRIVATE}/io", IO_DIR,
+        ]) + [f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/kernel_boot.py", boot]
+        os.makedirs(f"{PRIVATE}/kernels/sandbox", exist_ok=True)
+        with open(f"{PRIVATE}/kernels/sandbox/kernel.json", "w", encoding="utf-8") as handle:
+            json.dump({"argv": argv, "display_name": "autograder jail", "language": "python",
+                       "interrupt_mode": "message", "env": {}}, handle)
         self.ksm = jupyter_client.kernelspec.KernelSpecManager(
-            kernel_dirs=["/sandbox/kernels"], ensure_native_kernel=False
-        )
+            kernel_dirs=[f"{PRIVATE}/kernels"], ensure_native_kernel=False)
+        self.budget = OutputBudget(settings["output_limit"], settings["cell_output_limit"])
         self.client = None
-
-    def kernel_env(self):
-        """Environment of the kernel: nothing inherited from the instructor."""
-        venv_bin = os.path.join(self.settings["venv"], "bin")
-        return {
-            "PATH": f"{venv_bin}:/usr/local/bin:/usr/bin:/bin",
-            "HOME": JAIL_HOME,
-            "USER": "student",
-            "IPYTHONDIR": JAIL_HOME + "/.ipython",
-            "JUPYTER_CONFIG_DIR": JAIL_HOME + "/.jupyter",
-            "JUPYTER_DATA_DIR": JAIL_HOME + "/.local/share/jupyter",
-            "JUPYTER_RUNTIME_DIR": JAIL_HOME + "/.runtime",
-            "MPLCONFIGDIR": JAIL_HOME + "/.matplotlib",
-            "MPLBACKEND": "module://matplotlib_inline.backend_inline",
-            "PYTHONPATH": JAIL_SHIM,
-            "PYTHONNOUSERSITE": "1",
-            "PYTHONHASHSEED": "0",
-            "PYTHONDONTWRITEBYTECODE": "1",
-            "OPENBLAS_NUM_THREADS": "1",
-            "OMP_NUM_THREADS": "1",
-            "MKL_NUM_THREADS": "1",
-            "TMPDIR": "/tmp",
-            "LANG": "C.UTF-8",
-            "COURSECHECK_MODE": "emit",
-            "COURSECHECK_CASES": CASES_FILE,
-            "COURSECHECK_RESULTS": RESULTS_FILE,
-        }
+        self.starts = 0
 
     async def start(self, nb):
-        """Start a fresh kernel and its client for notebook ``nb``."""
+        """Start a fresh kernel (a fresh jail) and its client for notebook ``nb``."""
         km = jupyter_client.manager.AsyncKernelManager(
-            kernel_name="sandbox", kernel_spec_manager=self.ksm
-        )
-        km.connection_file = "/sandbox/runtime/kernel.json"
+            kernel_name="sandbox", kernel_spec_manager=self.ksm)
+        self.starts += 1
+        km.connection_file = f"{PRIVATE}/runtime/kernel-{self.starts}.json"
         self.client = _Client(
-            nb,
-            km=km,
-            timeout=self.settings["cell_timeout"],
+            nb, km=km, timeout=self.settings["cell_timeout"],
             startup_timeout=self.settings.get("startup_timeout", 60),
             interrupt_on_timeout=True,
             error_on_timeout={"ename": "TimeoutError", "evalue": "cell timed out",
                               "traceback": []},
-            allow_errors=True,
-            record_timing=False,
-            iopub_timeout=2,
-            raise_on_iopub_timeout=False,
-            kernel_name="sandbox",
-            resources={"metadata": {"path": JAIL_WORK}},
-            output_limit=self.settings["output_limit"],
+            allow_errors=True, record_timing=False, iopub_timeout=2,
+            raise_on_iopub_timeout=False, kernel_name="sandbox",
+            resources={"metadata": {"path": PRIVATE}}, budget=self.budget,
         )
-        await self.client.async_start_new_kernel(cwd=JAIL_WORK)
+        await self.client.async_start_new_kernel(cwd=PRIVATE)
         await self.client.async_start_new_kernel_client()
 
     async def responsive(self, grace):
@@ -345,24 +332,23 @@ class Runner:
             return False
 
     async def hard_kill(self):
-        """SIGKILL the kernel's process group and every process of the sandbox uid."""
+        """SIGKILL the kernel's bwrap: its pid namespace, every process in it, dies."""
         km = self.client.km
         with contextlib.suppress(Exception):
             self.client.kc.stop_channels()
         with contextlib.suppress(Exception):
             await asyncio.wait_for(km.shutdown_kernel(now=True), 10)
-        kill_uid(self.uid)
+        with contextlib.suppress(Exception):
+            km.provisioner.process.kill()
 
     async def execute(self, job):
-        """Execute the job's notebook; return the response document."""
+        """Execute the job's notebook (phase 1); return statuses and events."""
         nb = nbformat.from_dict(job["notebook"])
         self.client.nb = nb
         test_cells = set(job["test_cells"])
-        tail = ResultsTail(RESULTS_FILE, self.settings["results_limit"])
         deadline = time.monotonic() + job["notebook_timeout"]
         cell_timeout = job["cell_timeout"]
         statuses = ["not-run"] * len(nb.cells)
-        results = []
         events = []
         executed = []  # indices of non-test cells that ran, replayed after a restart
         restarts = 0
@@ -390,20 +376,14 @@ class Runner:
             except Exception as exc:  # the client itself failed: treat as a dead kernel
                 status = "died"
                 events.append(f"cell {index}: executor error {type(exc).__name__}: {exc}"[:300])
-            for line in tail.read():
-                results.append([index, line])
             if client.timed_out:
                 status = "timeout"
                 if not await self.responsive(self.settings.get("interrupt_grace", 3)):
                     status = "timeout-killed"
-                    await self.hard_kill()
-                    for line in tail.read():
-                        results.append([index, line])
             statuses[index] = status
             if status in ("died", "timeout-killed"):
                 what = "died" if status == "died" else "ignored the interrupt and was killed"
-                if status == "died":
-                    await self.hard_kill()
+                await self.hard_kill()
                 if restarts >= job.get("max_restarts", 2):
                     events.append(f"kernel {what} in cell {index}; no restarts left")
                     break
@@ -413,22 +393,13 @@ class Runner:
             elif index not in test_cells:
                 executed.append(index)
             index += 1
-        if self.client.truncated:
-            events.append("output limit reached; later output dropped")
-        if tail.overflow:
-            events.append("results file over its size limit; later results dropped")
-        return {
-            "notebook": nb,
-            "statuses": statuses,
-            "results": results,
-            "events": events,
-        }
+        if self.budget.cut_cells:
+            events.append(f"output limit reached in {len(self.budget.cut_cells)} cell(s); "
+                          "the rest of their output was cut")
+        return nb, statuses, events
 
     async def restart(self, nb, executed, deadline):
-        """Start a new kernel and replay the cells that had run, outputs discarded.
-
-        Test cells are not replayed: their results were already taken.
-        """
+        """Start a new kernel and replay the cells that had run, outputs discarded."""
         await self.start(nb)
         for index in executed:
             if time.monotonic() > deadline:
@@ -445,6 +416,112 @@ class Runner:
             await self.hard_kill()
 
 
+class Phase2:
+    """The pre-booted phase-2 jail: a fresh interpreter running :mod:`autograder._harness`."""
+
+    def __init__(self, settings, log_fd):
+        self.settings = settings
+        env = jail.jail_env({"MPLBACKEND": "Agg"})
+        boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
+                           "evaluator": settings["evaluator"]})
+        argv = jail_command(settings, f"{PRIVATE}/work2", False, env) + [
+            f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/harness.py", boot]
+        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=log_fd, close_fds=True, cwd=PRIVATE)
+        self.fd = self.proc.stdout.fileno()
+        os.set_blocking(self.fd, False)
+        self.chunks = []
+        self.lines = []
+
+    def _lines(self, deadline, limit):
+        """Yield the harness's lines until EOF or ``deadline``; bounded in total size."""
+        total = 0
+        pending = bytearray()
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                yield None
+                return
+            ready, _, _ = select.select([self.fd], [], [], left)
+            if not ready:
+                continue
+            try:
+                chunk = os.read(self.fd, 1 << 16)
+            except BlockingIOError:
+                continue
+            if not chunk:
+                return
+            total += len(chunk)
+            if total > limit:
+                yield b"__overflow__"
+                return
+            start = len(pending)
+            pending += chunk
+            cut = pending.find(b"\n", start)
+            while cut >= 0:
+                yield bytes(pending[:cut])
+                del pending[:cut + 1]
+                cut = pending.find(b"\n")
+
+    def wait_ready(self, timeout):
+        for line in self._lines(time.monotonic() + timeout, 1 << 16):
+            if line is None:
+                return False
+            with contextlib.suppress(ValueError):
+                if json.loads(line).get("ready"):
+                    return True
+        return False
+
+    def run(self, job, cells, events):
+        """Send the script job; return ``{part: results}`` from the harness's result lines."""
+        results = {}
+        request = {"cells": cells, "answers": job["answers"],
+                   "cell_timeout": job["cell_timeout"],
+                   "notebook_timeout": job["notebook_timeout"]}
+        try:
+            self.proc.stdin.write(json.dumps(request).encode() + b"\n")
+            self.proc.stdin.close()
+        except OSError:
+            events.append("phase 2: the grader's interpreter was gone before it started")
+            return results
+        deadline = time.monotonic() + job["notebook_timeout"] + 10
+        done = False
+        for line in self._lines(deadline, self.settings["results_limit"]):
+            if line is None:
+                events.append("phase 2: time limit reached; the grader's interpreter was "
+                              "killed")
+                break
+            if line == b"__overflow__":
+                events.append("phase 2: results over their size limit; later ones dropped")
+                break
+            try:
+                document = json.loads(line)
+            except ValueError:
+                events.append("phase 2: a malformed line from the grader's interpreter")
+                continue
+            if not isinstance(document, dict):
+                continue
+            if "part" in document and isinstance(document.get("part"), str):
+                if document["part"] in results:
+                    events.append(f"phase 2: {document['part']} answered twice; first kept")
+                else:
+                    results[document["part"]] = document.get("results")
+            elif "event" in document:
+                events.append(f"phase 2: {str(document['event'])[:300]}")
+            elif document.get("done"):
+                done = True
+        if not done:
+            events.append("phase 2: the grader's interpreter ended before it finished")
+        self.kill()
+        return results
+
+    def kill(self):
+        with contextlib.suppress(OSError):
+            self.proc.kill()
+        with contextlib.suppress(Exception):
+            self.proc.wait(5)
+
+
 def _watch_parent():
     """Exit as soon as the parent closes our stdin (it died or gave up on us)."""
     while sys.stdin.buffer.read(65536):
@@ -452,10 +529,18 @@ def _watch_parent():
     os._exit(3)
 
 
-async def _main(settings, out):
+def _script_cells(nb, test_cells):
+    """Return the sources of the notebook's non-test code cells, in order."""
+    return [(i, c.get("source", "")) for i, c in enumerate(nb["cells"])
+            if c.get("cell_type") == "code" and i not in test_cells]
+
+
+async def _main(settings, out, log_fd):
     runner = Runner(settings)
-    placeholder = nbformat.v4.new_notebook()
-    await runner.start(placeholder)
+    phase2 = Phase2(settings, log_fd) if settings.get("phase2", True) else None
+    await runner.start(nbformat.v4.new_notebook())
+    if phase2 is not None and not phase2.wait_ready(settings.get("startup_timeout", 60)):
+        raise RuntimeError("the phase-2 interpreter did not start")
     out.write(json.dumps({"ready": True}) + "\n")
     out.flush()
     line = await asyncio.get_running_loop().run_in_executor(None, sys.stdin.readline)
@@ -464,49 +549,51 @@ async def _main(settings, out):
         return
     job = json.loads(line)
     threading.Thread(target=_watch_parent, daemon=True).start()
-    with open(CASES_FILE, "w", encoding="utf-8") as handle:
-        json.dump(job["cases"], handle)
-    os.chmod(CASES_FILE, 0o644)
-    for name, data in job.get("files", {}).items():
-        target = os.path.join(JAIL_WORK, name)
-        os.makedirs(os.path.dirname(target), exist_ok=True)
-        with open(target, "wb") as handle:
-            handle.write(b64decode(data))
-        os.chown(target, runner.uid, runner.uid)
+    files = job.get("files", {})
+    # Written before any student code ran: the kernel has only run the boot script.
+    safe_write_files(f"{PRIVATE}/work1", files)
+    safe_write_files(f"{PRIVATE}/work2", files)
+    cases = {part: spec.get("cases", []) for part, spec in job.get("answers", {}).items()}
+    fd = os.open(f"{PRIVATE}/io/cases.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
+    with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        json.dump(cases, handle)
     started = time.monotonic()
-    response = await runner.execute(job)
-    response["seconds"] = round(time.monotonic() - started, 3)
+    nb, statuses, events = await runner.execute(job)
     await runner.shutdown()
+    results = {}
+    callable_parts = {p: a for p, a in job.get("answers", {}).items() if a.get("answer")}
+    if phase2 is not None and callable_parts:
+        left = max(1.0, job["notebook_timeout"] - (time.monotonic() - started))
+        job = {**job, "answers": callable_parts, "notebook_timeout": left}
+        cells = _script_cells(job["notebook"], set(job["test_cells"]))
+        results = await asyncio.get_running_loop().run_in_executor(
+            None, phase2.run, job, cells, events)
+    elif phase2 is not None:
+        phase2.kill()
+    response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
+                "seconds": round(time.monotonic() - started, 3)}
     out.write(json.dumps(response) + "\n")
     out.flush()
 
 
 def serve(settings_line=None):
-    """Run one jail: this process is already pid 1 of fresh namespaces, stdin/stdout the pipes."""
+    """Run one jail's executor: stdin/stdout are the pipes to the parent, stderr the log."""
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)  # stray prints of libraries must not corrupt the protocol stream
     settings = json.loads(settings_line or sys.stdin.readline())
     try:
-        build_jail(settings)
-        bring_up_loopback()
-        asyncio.run(_main(settings, out))
+        setup_as_root(settings)
+        asyncio.run(_main(settings, out, 2))
     except BaseException as exc:
         with contextlib.suppress(Exception):
             out.write(json.dumps({"fatal": f"{type(exc).__name__}: {exc}"}) + "\n")
             out.flush()
     finally:
-        # As the namespace's init, leaving ends every process still in it.
         os._exit(0)
 
 
-CLONE_NEWNS = 0x00020000
-CLONE_NEWNET = 0x40000000
-CLONE_NEWPID = 0x20000000
-PR_SET_PDEATHSIG = 1
-
-
 def _spawn_child(request, fds):
-    """In a fresh fork of the zygote: enter the namespaces and become the jail's init."""
+    """In a fresh fork of the zygote: become the executor of one jail."""
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)
     os.setsid()
     for path in request.get("cgroups", []):
@@ -517,28 +604,16 @@ def _spawn_child(request, fds):
     os.dup2(stdin_fd, 0)
     os.dup2(stdout_fd, 1)
     os.closerange(3, 65536)
-    if _libc.unshare(CLONE_NEWNS | CLONE_NEWNET | CLONE_NEWPID) != 0:
-        err = ctypes.get_errno()
-        os.write(1, json.dumps({"fatal": f"unshare: {os.strerror(err)}"}).encode() + b"\n")
-        os._exit(1)
-    pid = os.fork()
-    if pid == 0:
-        # pid 1 of the new pid namespace; dies with the process the parent kills.
-        _libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        sys.stdin = open(0, encoding="utf-8", closefd=False)  # noqa: SIM115
-        serve()
-    os.close(0)
-    os.close(1)
-    os.waitpid(pid, 0)
-    os._exit(0)
+    sys.stdin = open(0, encoding="utf-8", closefd=False)  # noqa: SIM115
+    serve()
 
 
 def zygote(sock_fd):
-    """Fork a jail for each request on the socket; everything heavy is imported already.
+    """Fork an executor for each request on the socket; everything heavy is imported already.
 
     Each request is one SOCK_SEQPACKET message (JSON) carrying three file descriptors: the
-    jail's stdin, stdout and log. The answer is ``{"pid": ...}`` of the forked child, whose
-    process group the parent kills to end the jail.
+    executor's stdin, stdout and log. The answer is ``{"pid": ...}`` of the forked child,
+    whose process group the parent kills to end the jail.
     """
     sock = socket.socket(fileno=sock_fd)
 

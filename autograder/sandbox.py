@@ -1,18 +1,23 @@
-"""Trusted side of the sandbox: start jailed kernels, hand them one job each, kill them.
+"""Trusted side of the sandbox: start jails, hand them one job each, kill them.
 
-Every submission runs in its own jail (see :mod:`autograder._executor`): a process tree in
-fresh mount, network and pid namespaces whose root file system is a tmpfs showing only the
-Python installation and the virtualenv, read-only. Its kernel runs under an unprivileged
-uid of its own with resource limits. A :class:`SandboxPool` keeps jails booted ahead of
-need, so a submission does not wait for a kernel to start; each jail is used once.
+Every submission runs in jails of its own (see :mod:`autograder._executor` and
+:mod:`autograder.jail`): bubblewrap sandboxes started by an executor that has dropped from
+root to a uid of its own before any kernel exists, in an empty network namespace, under a
+seccomp filter, seeing only a read-only image of the Python installation (no global
+site-packages, nothing naming the checkout) and the course's kernel files. Phase 1 runs the
+notebook in a jailed IPython kernel (outputs, feedback, visible tests); phase 2 runs its
+non-test cells as a script in a fresh interpreter in a fresh jail and calls each part's name
+on its cases: only those results are returned. A :class:`SandboxPool` keeps jails booted
+ahead of need; each is used once.
 """
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import queue
-import selectors
+import select
 import shutil
 import signal
 import socket
@@ -24,16 +29,18 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-JAIL_MOUNTPOINT = "/tmp/autograder-jail"  # an empty directory each jail mounts its root on
+from . import jail
+
+HERE = Path(__file__).resolve().parent
 
 
 class SandboxError(RuntimeError):
-    """The sandbox could not be started or did not answer."""
+    """The sandbox could not be started, did not answer, or was closed."""
 
 
 @dataclass
 class Limits:
-    """Resource limits of one kernel (applied with setrlimit in the kernel process)."""
+    """Resource limits of every process in a jail (setrlimit) and of the jail (cgroup)."""
 
     cpu_seconds: int = 120
     memory_bytes: int = 2 * 1024**3
@@ -48,27 +55,41 @@ class SandboxSettings:
 
     Parameters
     ----------
-    shim : dict
-        File name -> text of the kernel's ``coursecheck`` package (emit mode only).
-    cell_timeout, notebook_timeout : float
-        Seconds of wall time per cell and per notebook.
-    output_limit : int
-        Bytes of cell output kept per notebook.
+    kernel_files : dict
+        Relative path -> text of the files put on the kernel's ``sys.path`` (e.g.
+        ``coursecheck/__init__.py``); ``autograder/protocol.py`` is added.
+    evaluator : str
+        ``"module:function"`` called in phase 2 as ``function(answer, cases)``.
     preimport : list of str
-        Modules the kernel imports before it is handed a notebook.
+        Modules imported before any student code (kernel and phase 2).
+    forbidden_modules : list of str
+        Modules that must not be importable in a jail (:meth:`SandboxPool.self_test`).
+    cell_timeout, notebook_timeout : float
+        Seconds of wall time per cell and per notebook (each phase).
+    output_limit, cell_output_limit : int
+        Bytes of output kept per notebook and per cell, across kernel restarts.
+    results_limit : int
+        Bytes of phase-2 result lines read per notebook.
+    response_limit : int
+        Largest response line accepted from a jail.
 
     """
 
-    shim: dict
+    kernel_files: dict
+    evaluator: str = "coursecheck.kernel:evaluate"
+    preimport: list = field(default_factory=lambda: ["numpy"])
+    forbidden_modules: list = field(default_factory=list)
     cell_timeout: float = 30.0
     notebook_timeout: float = 180.0
     output_limit: int = 1024**2
-    results_limit: int = 4 * 1024**2
+    cell_output_limit: int = 256 * 1024
+    results_limit: int = 16 * 1024**2
+    response_limit: int = 64 * 1024**2
     max_restarts: int = 2
-    preimport: list = field(default_factory=lambda: ["numpy"])
     limits: Limits = field(default_factory=Limits)
     startup_timeout: float = 60.0
     uid_base: int | None = None  # default: a block of uids of this run's own (see below)
+    hidden_paths: list = field(default_factory=list)  # more paths no jail may name
 
 
 CGROUP_ROOT = Path("/sys/fs/cgroup")
@@ -106,10 +127,23 @@ class _Cgroup:
                 except OSError:
                     pass
 
+    def kill(self):
+        """SIGKILL every process still in the jail's cgroup (host pids)."""
+        for path in self.paths:
+            try:
+                pids = (path / "cgroup.procs").read_text().split()
+            except OSError:
+                continue
+            for pid in pids:
+                try:
+                    os.kill(int(pid), signal.SIGKILL)
+                except (OSError, ValueError):
+                    pass
+
     def remove(self):
         """Remove the (by now empty) cgroups."""
         for path in self.paths:
-            for _ in range(50):
+            for _ in range(40):
                 try:
                     path.rmdir()
                     break
@@ -141,25 +175,12 @@ def remove_stale_cgroups():
 def sandbox_available():
     """Return None if jails can be built here, else the reason they cannot."""
     if os.geteuid() != 0:
-        return "the sandbox needs root (mount and network namespaces, chroot, setuid)"
+        return "the sandbox needs root (it sets up each jail, then drops to a uid of its own)"
+    if not os.access(jail.BWRAP, os.X_OK):
+        return f"the sandbox needs bubblewrap ({jail.BWRAP}): apt-get install bubblewrap"
     if not hasattr(socket, "send_fds"):
         return "the sandbox needs Python 3.9 or newer (socket.send_fds)"
     return None
-
-
-def _binds():
-    """Directories the jail shows read-only: the system and this Python installation."""
-    paths = ["/usr", "/etc"]
-    for prefix in {sys.base_prefix, sys.prefix, sys.exec_prefix}:
-        paths.append(os.path.realpath(prefix))
-        paths.append(os.path.abspath(prefix))
-    paths.append(os.path.dirname(os.path.realpath(sys.executable)))
-    unique = []
-    for path in paths:
-        if not any(path == p or path.startswith(p.rstrip("/") + "/") for p in unique):
-            unique = [p for p in unique if not p.startswith(path.rstrip("/") + "/")]
-            unique.append(path)
-    return unique
 
 
 class _UidAllocator:
@@ -178,7 +199,7 @@ class _UidAllocator:
 
 
 class Zygote:
-    """A root process with the executor's modules imported, forking one jail per request.
+    """A root process with the executor's modules imported, forking one executor per jail.
 
     Importing nbclient and jupyter_client costs a couple of CPU seconds; paying it once per
     run instead of once per submission is most of what makes the sandbox cheap.
@@ -198,13 +219,14 @@ class Zygote:
                 [sys.executable, "-m", "autograder._executor", "--zygote", str(child.fileno())],
                 pass_fds=[child.fileno()], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                 stderr=log, start_new_session=True, cwd="/",
-                env={"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "LANG": "C.UTF-8",
-                     "PYTHONDONTWRITEBYTECODE": "1"},
+                env={"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8",
+                     "PYTHONDONTWRITEBYTECODE": "1",
+                     "PYTHONPATH": str(HERE.parent)},
             )
         child.close()
 
     def spawn(self, request: dict, fds) -> int:
-        """Fork a jail with ``fds`` as its stdin, stdout and log; return its pid."""
+        """Fork an executor with ``fds`` as its stdin, stdout and log; return its pid."""
         with self.lock:
             socket.send_fds(self.sock, [json.dumps(request).encode()], list(fds))
             answer = self.sock.recv(4096)
@@ -213,10 +235,10 @@ class Zygote:
         return json.loads(answer)["pid"]
 
     def close(self):
-        """Stop the zygote (jails it started end on their own when their pipes close)."""
+        """Stop the zygote (executors it started end when their pipes close)."""
         self.sock.close()
         try:
-            self.proc.wait(5)
+            self.proc.wait(2)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
@@ -224,28 +246,76 @@ class Zygote:
             self.own_log.unlink(missing_ok=True)
 
 
-class Sandbox:
-    """One jail: boots when created, runs one job, then is gone."""
+class LineReader:
+    """Reads newline-terminated documents from a pipe in time linear in their size.
 
-    def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path, zygote: Zygote):
+    Chunks are kept in a list and only the new chunk is scanned for the newline; a line over
+    ``limit`` bytes is a clean :class:`SandboxError` naming the limit. Every wait also watches
+    ``wake_fd``: once it is readable (the pool was closed) the reader gives up at once.
+    """
+
+    def __init__(self, fd, wake_fd=None):
+        self.fd = fd
+        self.wake_fd = wake_fd
+        self.chunks = []
+        self.size = 0
+
+    def read_line(self, timeout, limit, what="the sandbox"):
+        """Return one line (without its newline) or raise SandboxError."""
+        deadline = time.monotonic() + timeout
+        watch = [self.fd] + ([self.wake_fd] if self.wake_fd is not None else [])
+        while True:
+            if self.chunks:
+                last = self.chunks[-1]
+                cut = last.find(b"\n")
+                if cut >= 0:
+                    head = b"".join(self.chunks[:-1]) + last[:cut]
+                    rest = last[cut + 1:]
+                    self.chunks = [rest] if rest else []
+                    self.size = len(rest)
+                    return head
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise SandboxError(f"{what} did not answer in time")
+            ready, _, _ = select.select(watch, [], [], left)
+            if self.wake_fd is not None and self.wake_fd in ready:
+                raise SandboxError("the sandbox pool was closed")
+            if not ready:
+                continue
+            chunk = os.read(self.fd, 1 << 20)
+            if not chunk:
+                raise SandboxError(f"{what} exited early")
+            cut = chunk.find(b"\n")
+            if cut >= 0 and self.size + cut > limit or cut < 0 and self.size + len(chunk) > limit:
+                raise SandboxError(f"{what} sent a response over the limit of {limit} bytes "
+                                   f"(SandboxSettings.response_limit)")
+            if cut >= 0 and self.chunks:
+                # Keep the invariant: only the last chunk may hold a newline.
+                self.chunks.append(chunk)
+            else:
+                self.chunks.append(chunk)
+            self.size += len(chunk)
+
+
+class Sandbox:
+    """One jail (an executor, its kernel and its phase-2 interpreter): one job, then gone."""
+
+    def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path, zygote: Zygote,
+                 image: Path, boot: Path, wake_fd=None):
         self.settings = settings
         self.uid = uid
         self.log_path = log_dir / f"jail-{uid}-{time.monotonic_ns()}.log"
-        os.makedirs(JAIL_MOUNTPOINT, exist_ok=True)
-        here = Path(__file__).parent
         config = {
-            "mountpoint": JAIL_MOUNTPOINT,
-            "binds": _binds(),
             "uid": uid,
-            "python": sys.executable,
-            "venv": sys.prefix,
-            "shim": settings.shim,
-            "launcher": (here / "_launcher.py").read_text(encoding="utf-8"),
+            "image": str(image),
+            "boot": str(boot / "boot"),
             "limits": asdict(settings.limits),
             "cell_timeout": settings.cell_timeout,
             "output_limit": settings.output_limit,
+            "cell_output_limit": settings.cell_output_limit,
             "results_limit": settings.results_limit,
-            "preimport": settings.preimport,
+            "preimport": list(settings.preimport),
+            "evaluator": settings.evaluator,
             "startup_timeout": settings.startup_timeout,
         }
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
@@ -261,7 +331,7 @@ class Sandbox:
             os.close(out_w)
         self.stdin = os.fdopen(in_w, "wb")
         self.stdout_fd = out_r
-        self._buffer = b""
+        self.reader = LineReader(out_r, wake_fd)
         self.closed = False
         self._close_lock = threading.Lock()
         self._send(config)
@@ -271,29 +341,22 @@ class Sandbox:
         try:
             self.stdin.write(json.dumps(document).encode() + b"\n")
             self.stdin.flush()
-        except BrokenPipeError:
+        except (BrokenPipeError, ValueError):
             raise SandboxError(f"the sandbox exited early{self._log_tail()}") from None
 
-    def _read_line(self, timeout, limit=256 * 1024**2):
-        """Read one protocol line, or raise SandboxError after ``timeout`` seconds."""
-        deadline = time.monotonic() + timeout
-        fd = self.stdout_fd
-        with selectors.DefaultSelector() as selector:
-            selector.register(fd, selectors.EVENT_READ)
-            while b"\n" not in self._buffer:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise SandboxError("the sandbox did not answer in time")
-                if not selector.select(left):
-                    continue
-                chunk = os.read(fd, 1 << 20)
-                if not chunk:
-                    raise SandboxError(f"the sandbox exited early{self._log_tail()}")
-                self._buffer += chunk
-                if len(self._buffer) > limit:
-                    raise SandboxError("the sandbox sent too much data")
-        line, self._buffer = self._buffer.split(b"\n", 1)
-        document = json.loads(line)
+    def _read(self, timeout, limit):
+        try:
+            line = self.reader.read_line(timeout, limit)
+        except SandboxError as exc:
+            if "exited early" in str(exc):
+                raise SandboxError(f"{exc}{self._log_tail()}") from None
+            raise
+        try:
+            document = json.loads(line)
+        except ValueError:
+            raise SandboxError("the sandbox sent a malformed response") from None
+        if not isinstance(document, dict):
+            raise SandboxError("the sandbox sent a malformed response")
         if "fatal" in document:
             raise SandboxError(f"sandbox failure: {document['fatal']}")
         return document
@@ -302,50 +365,42 @@ class Sandbox:
         try:
             self._log.flush()
             text = self.log_path.read_bytes()[-2000:].decode("utf-8", "replace").strip()
-        except OSError:
+        except (OSError, ValueError):
             return ""
         return f": {text.splitlines()[-1]}" if text else ""
 
     def wait_ready(self):
-        """Block until the kernel is up."""
+        """Block until the kernel and the phase-2 interpreter are up."""
         if not self.ready:
-            document = self._read_line(self.settings.startup_timeout + 15)
+            document = self._read(self.settings.startup_timeout + 15, 1 << 16)
             if not document.get("ready"):
                 raise SandboxError(f"unexpected answer from the sandbox: {document!r:.200}")
             self.ready = True
 
-    def run(self, notebook, cases, test_cells, files=None):
-        """Execute ``notebook`` and return the executor's response.
-
-        Parameters
-        ----------
-        notebook : dict
-            The notebook to execute (already rebuilt from the trusted structure).
-        cases : dict
-            Part id -> list of cases, written to the kernel's cases file.
-        test_cells : list of int
-            Indices of test cells (not replayed after a kernel restart).
-        files : dict, optional
-            Relative path -> base64 data of files to put next to the notebook.
-
-        """
+    def run(self, notebook, test_cells, answers, files=None):
+        """Execute ``notebook`` (phase 1), call the answers (phase 2); return the response."""
         self.wait_ready()
         settings = self.settings
         self._send({
             "notebook": notebook,
-            "cases": cases,
-            "test_cells": test_cells,
-            "files": files or {},
+            "test_cells": list(test_cells),
+            "answers": answers,
+            "files": {name: base64.b64encode(data).decode() if isinstance(data, bytes)
+                      else data for name, data in (files or {}).items()},
             "cell_timeout": settings.cell_timeout,
             "notebook_timeout": settings.notebook_timeout,
             "max_restarts": settings.max_restarts,
         })
-        # The executor enforces the notebook limit; this is the backstop if it cannot.
-        slack = settings.notebook_timeout + 30 * (settings.max_restarts + 1) + 30
-        return self._read_line(slack)
+        # The executor enforces each limit; this is the backstop if it cannot.
+        slack = 2 * settings.notebook_timeout + 30 * (settings.max_restarts + 1) + 30
+        response = self._read(slack, settings.response_limit)
+        for key in ("notebook", "statuses", "results", "events"):
+            if key not in response:
+                raise SandboxError(f"the sandbox's response has no {key}")
+        return response
 
     def close(self):
-        """Kill the whole jail (its init dies, so does every process in it)."""
+        """Kill the whole jail: the executor's group, then whatever is left in its cgroup."""
         with self._close_lock:
             if self.closed:
                 return
@@ -355,6 +410,7 @@ class Sandbox:
                 kill(self.pid, signal.SIGKILL)
             except OSError:
                 pass
+        self.cgroup.kill()
         for close in (self.stdin.close, lambda: os.close(self.stdout_fd)):
             try:
                 close()
@@ -363,9 +419,65 @@ class Sandbox:
         self.cgroup.remove()
         self._log.close()
         try:
-            self.log_path.unlink()
+            if not os.environ.get("AUTOGRADER_KEEP_JAIL_LOGS"):  # debugging a jail
+                self.log_path.unlink()
         except OSError:
             pass
+
+
+def _boot_files(settings: SandboxSettings) -> dict:
+    """Return the boot folder's files: the kernel's sys.path and the two entry scripts."""
+    files = {f"lib/{name}": text for name, text in settings.kernel_files.items()}
+    files["lib/autograder/__init__.py"] = ""
+    files["lib/autograder/protocol.py"] = (HERE / "protocol.py").read_text(encoding="utf-8")
+    files["kernel_boot.py"] = (HERE / "jail_boot.py").read_text(encoding="utf-8")
+    files["harness.py"] = (HERE / "_harness.py").read_text(encoding="utf-8")
+    return files
+
+
+SELF_TEST = r"""
+import json, os, sys, importlib
+forbidden = FORBIDDEN
+hidden = HIDDEN
+leaks = []
+for name in forbidden:
+    try:
+        importlib.import_module(name)
+        leaks.append(f"module {name} can be imported")
+    except Exception:
+        pass
+def check(text, where):
+    for root in hidden:
+        if root in text:
+            leaks.append(f"{where} names {root}")
+            return
+try:
+    check(open('/proc/self/mountinfo').read(), '/proc/self/mountinfo')
+except OSError as exc:
+    leaks.append(f'/proc/self/mountinfo unreadable: {exc}')
+check(json.dumps(sys.path), 'sys.path')
+check(json.dumps(dict(os.environ)), 'the environment')
+for top in ('/', ):
+    for dirpath, dirnames, filenames in os.walk(top):
+        if dirpath in ('/proc', '/sys', '/dev'):
+            dirnames[:] = []
+            continue
+        for name in dirnames + filenames:
+            path = os.path.join(dirpath, name)
+            check(path, 'a file name')
+            if os.path.islink(path):
+                try:
+                    check(os.readlink(path), f'the link {path}')
+                except OSError:
+                    pass
+            elif name.endswith(('.pth', '.cfg', 'direct_url.json', '.egg-link')):
+                try:
+                    with open(path, errors='replace') as handle:
+                        check(handle.read(1 << 20), path)
+                except OSError:
+                    pass
+print('SELFTEST=' + json.dumps(leaks))
+"""
 
 
 class SandboxPool:
@@ -387,9 +499,15 @@ class SandboxPool:
     def __init__(self, settings: SandboxSettings, warm: int, total: int,
                  zygote: Zygote | None = None):
         self.settings = settings
+        self.closed = False
+        self._wake_r, self._wake_w = os.pipe()
         self.log_dir = Path(tempfile.mkdtemp(prefix=f"autograder-logs-{os.getpid()}-"))
         self.zygote = zygote or Zygote(self.log_dir / "zygote.log")
-        count = 2 * warm + 4
+        remove_stale_cgroups()
+        jail.remove_stale_runs()
+        self.image = jail.build_image(settings.forbidden_modules, settings.hidden_paths)
+        self.boot = jail.make_boot(_boot_files(settings))
+        count = 2 * warm + 6
         # Concurrent runs (two courses graded at once) must not share uids either.
         base = settings.uid_base or 200_000 + (os.getpid() % 20_000) * max(100, count)
         self.uids = _UidAllocator(base, count)
@@ -397,43 +515,112 @@ class SandboxPool:
         self.ready = queue.Queue()
         self.active = set()
         self.remaining = total
-        remove_stale_cgroups()
         for _ in range(min(warm, total)):
             self._boot()
 
-    def _boot(self):
-        with self.lock:
-            if self.remaining <= 0:
-                return
-            self.remaining -= 1
+    def _new_sandbox(self):
         uid = self.uids.take()
         try:
-            self.ready.put(Sandbox(self.settings, uid, self.log_dir, self.zygote))
-        except Exception as exc:  # spawning failed: let the job that takes it report it
+            return Sandbox(self.settings, uid, self.log_dir, self.zygote, self.image,
+                           self.boot, self._wake_r)
+        except Exception:
             self.uids.give(uid)
+            raise
+
+    def _boot(self):
+        with self.lock:
+            if self.remaining <= 0 or self.closed:
+                return
+            self.remaining -= 1
+        try:
+            self.ready.put(self._new_sandbox())
+        except Exception as exc:  # spawning failed: let the job that takes it report it
             self.ready.put(exc)
 
-    def run(self, notebook, cases, test_cells, files=None):
-        """Run one job in a pre-booted jail (booting its replacement first)."""
-        sandbox = self.ready.get()
-        self._boot()
-        if isinstance(sandbox, Exception):
-            raise SandboxError(f"could not start a sandbox: {sandbox}")
+    def _use(self, sandbox, *args):
         with self.lock:
+            if self.closed:
+                sandbox.close()
+                raise SandboxError("the sandbox pool was closed")
             self.active.add(sandbox)
         try:
-            return sandbox.run(notebook, cases, test_cells, files)
+            return sandbox.run(*args)
         finally:
             with self.lock:
                 self.active.discard(sandbox)
             sandbox.close()
             self.uids.give(sandbox.uid)
 
+    def run(self, notebook, test_cells, answers, files=None):
+        """Run one job in a pre-booted jail (booting its replacement first).
+
+        Parameters
+        ----------
+        notebook : dict
+            The notebook to execute (already rebuilt from the trusted structure).
+        test_cells : list of int
+            Indices of test cells (not replayed after a kernel restart, not run in phase 2).
+        answers : dict
+            Part id -> ``{"answer": name, "kind": kind, "cases": [...]}``.
+        files : dict, optional
+            Relative path -> bytes of files put next to the notebook.
+
+        Returns
+        -------
+        dict
+            ``notebook``, ``statuses``, ``results`` (part -> results list, from phase 2
+            only; raw JSON to re-validate), ``events`` and ``seconds``.
+
+        """
+        if self.closed:
+            raise SandboxError("the sandbox pool was closed")
+        while True:
+            try:
+                sandbox = self.ready.get(timeout=0.5)
+                break
+            except queue.Empty:
+                if self.closed:
+                    raise SandboxError("the sandbox pool was closed") from None
+        self._boot()
+        if isinstance(sandbox, Exception):
+            raise SandboxError(f"could not start a sandbox: {sandbox}")
+        return self._use(sandbox, notebook, test_cells, answers, files)
+
+    def self_test(self):
+        """Prove in a real jail that nothing forbidden can be imported or named.
+
+        Raises
+        ------
+        SandboxError
+            Naming each module that imports and each place that names a hidden path.
+
+        """
+        import nbformat
+
+        hidden = jail.hidden_roots(self.settings.hidden_paths)
+        source = (SELF_TEST.replace("FORBIDDEN", repr(list(self.settings.forbidden_modules)))
+                  .replace("HIDDEN", repr(hidden)))
+        nb = nbformat.v4.new_notebook()
+        nb.cells = [nbformat.v4.new_code_cell(source)]
+        response = self._use(self._new_sandbox(), nb, [], {}, {})
+        text = "".join(o.get("text", "") for o in response["notebook"]["cells"][0]["outputs"])
+        for line in text.splitlines():
+            if line.startswith("SELFTEST="):
+                leaks = json.loads(line[len("SELFTEST="):])
+                if leaks:
+                    raise SandboxError("the jail is not sealed: " + "; ".join(leaks[:20]))
+                return
+        raise SandboxError(f"the jail's self-test did not report: {text[-500:]!r}")
+
     def close(self):
-        """Kill every jail of the pool, running or waiting (their jobs fail)."""
+        """Kill every jail of the pool, running or waiting, within a second or two."""
         with self.lock:
+            if self.closed:
+                return
+            self.closed = True
             self.remaining = 0
             active = list(self.active)
+        os.write(self._wake_w, b"x")  # wakes every reader at once; never drained
         for sandbox in active:
             sandbox.close()
         while True:
@@ -444,4 +631,5 @@ class SandboxPool:
             if isinstance(sandbox, Sandbox):
                 sandbox.close()
         self.zygote.close()
+        shutil.rmtree(self.boot, ignore_errors=True)
         shutil.rmtree(self.log_dir, ignore_errors=True)

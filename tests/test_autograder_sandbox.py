@@ -8,21 +8,35 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from autograder.grade import shim_files
-from autograder.results import Malformed, collect_results, parse_line
+from autograder.protocol import Malformed, parse_line
 from autograder.sandbox import SandboxPool, SandboxSettings
 
 REPO = Path(__file__).resolve().parents[1]
+COURSECHECK = REPO / "exercises" / "coursecheck"
+FORBIDDEN = ["projective_camera", "coursecheck.scoring", "coursecheck.parts",
+             "coursecheck.grading"]
 
 
-def run_cells(*sources, settings=None):
+def kernel_files():
+    """The course's kernel files: the emit shim as coursecheck/__init__.py and kernel.py."""
+    return {"coursecheck/__init__.py": (COURSECHECK / "emit_shim.py").read_text("utf-8"),
+            "coursecheck/kernel.py": (COURSECHECK / "kernel.py").read_text("utf-8")}
+
+
+def settings_for(**overrides):
+    values = {"kernel_files": kernel_files(), "evaluator": "coursecheck.kernel:evaluate",
+              "preimport": ["numpy"], "forbidden_modules": FORBIDDEN, "cell_timeout": 10}
+    values.update(overrides)
+    return SandboxSettings(**values)
+
+
+def run_cells(*sources, settings=None, answers=None, test_cells=(), files=None):
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_code_cell(s) for s in sources]
-    settings = settings or SandboxSettings(shim=shim_files(), cell_timeout=10,
-                                           preimport=["numpy"])
+    settings = settings or settings_for()
     pool = SandboxPool(settings, warm=1, total=1)
     try:
-        response = pool.run(nb, {"p": [{"args": [[1.0, 2.0]]}]}, [])
+        response = pool.run(nb, list(test_cells), answers or {}, files or {})
     finally:
         pool.close()
     outputs = []
@@ -160,19 +174,10 @@ def test_result_lines_are_read_strictly():
                 'not json'):
         with pytest.raises(Malformed):
             parse_line(bad)
-    line = json.dumps({"part": "p", "results": [{"value": 1}]})
-    chosen, problems, malformed = collect_results(
-        [(3, line), (3, "garbage"), (4, json.dumps({"part": "q", "results": []})),
-         (4, json.dumps({"part": "q", "results": []})),
-         (1, json.dumps({"part": "r", "results": []}))], {"p": 3, "q": 4, "r": 5})
-    assert chosen == {"p": [{"value": 1}]}
-    assert malformed == 1
-    assert "written 2 times" in problems["q"][0]
-    assert "outside its test cell" in problems["r"][0]
 
 
 def test_hard_kill_of_a_kernel_that_ignores_interrupts():
-    settings = SandboxSettings(shim=shim_files(), cell_timeout=3, preimport=[])
+    settings = settings_for(cell_timeout=3, preimport=[])
     response, outputs = run_cells(
         "x = 41",
         "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\nwhile True:\n    pass",
