@@ -10,7 +10,7 @@ ASSIGNMENTS := $(notdir $(wildcard exercises/source/*))
 # nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: site test setup chromium release book book-clean lint pytest bench clean
+.PHONY: site test setup chromium bwrap release book book-clean lint pytest bench clean
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,10 @@ setup: $(VENV)/.installed
 # The browser tests use Debian's Chromium; Playwright's own browser download does not work offline.
 chromium:
 	@test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null)
+
+# The grader's jails are bubblewrap sandboxes (Debian's bubblewrap, /usr/bin/bwrap).
+bwrap:
+	@test -x /usr/bin/bwrap || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq bubblewrap >/dev/null)
 
 # Student versions of every assignment: the book links each chapter to its download.
 release: setup
@@ -42,7 +46,7 @@ site: book
 lint: setup
 	$(BIN)/ruff check .
 
-pytest: setup chromium
+pytest: setup chromium bwrap
 	$(BIN)/python -m pytest
 
 test: lint book-clean pytest
