@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(abspath $(VENV))/bin
 PORT   ?= 8000
-ASSIGNMENTS := $(notdir $(wildcard exercises/source/*))
+ASSIGNMENTS := $(basename $(notdir $(wildcard exercises/authoring/*.md)))
 
 # nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
 export PATH := $(BIN):$(PATH)

@@ -12,7 +12,8 @@ notebooks are up to date::
 Besides converting, it checks what a hidden test cell must satisfy: it contains exactly one
 ``check("<part id>", <answer>, points=<points>)`` call, the part id equals the cell's
 ``grade_id``, is registered in ``coursecheck.parts.PARTS`` for this assignment, and ``points``
-equals the cell's nbgrader points; every registered part of the assignment has its cell.
+equals the cell's nbgrader points; every registered part of the assignment has its cell. The
+assignments are the authoring files themselves (``coursecheck.parts.ASSIGNMENTS`` lists them).
 """
 
 from __future__ import annotations
@@ -152,8 +153,11 @@ def build(assignment: str) -> str:
 
 
 def assignments() -> list[str]:
-    """Return the assignment ids that have an authoring file, sorted."""
-    return sorted(p.stem for p in AUTHORING.glob("*.md"))
+    """Return the assignment ids: coursecheck's list, read from the authoring files."""
+    sys.path.insert(0, str(HERE))
+    from coursecheck.parts import ASSIGNMENTS
+
+    return list(ASSIGNMENTS)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -377,7 +377,7 @@ def test_emit_mode_needs_its_files(monkeypatch):
         coursecheck.check("ps1_to_homogeneous", _to_h, points=1)
 
 
-def test_emit_shim_alone(tmp_path):
+def test_emit_shim_alone(tmp_path, tool_env):
     """The sandbox layout: coursecheck/ = emit_shim.py as __init__.py + kernel.py, and the
     grader's autograder/protocol.py beside an empty autograder/__init__.py, nothing else;
     projective_camera must not be importable and is not needed."""
@@ -406,7 +406,7 @@ check("ps1_to_homogeneous", lambda X: np.hstack([X, np.ones((len(X), 1))]), poin
 check("ps1_from_homogeneous", lambda X: X[:, :-1], points=2)
 print(sorted(m for m in sys.modules if m.startswith("coursecheck")))
 """
-    env = {k: v for k, v in os.environ.items() if not k.startswith("COURSECHECK")}
+    env = dict(tool_env)
     env.update(COURSECHECK_MODE="emit", COURSECHECK_CASES=str(cases_file),
                COURSECHECK_RESULTS=str(results_file), PYTHONPATH=str(sandbox))
     proc = subprocess.run([sys.executable, "-c", script, str(sandbox)],

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import ASSIGNMENTS, PARTS
 from exercises_class import make_class, part_points
-from projective_camera.mistakes import MISTAKES
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -36,14 +36,9 @@ REGRADE = ("ps3_rotations_extrinsics", "mistake-plus_RC")
 FEEDBACK_ASSIGNMENT = "ps5_camera"
 
 
-def _nbgrader(course: Path, *args: str, log: list) -> str:
-    env = dict(os.environ)
-    env["PATH"] = f"{BIN}{os.pathsep}{env.get('PATH', '')}"
-    for key in ("COURSECHECK_MODE", "COURSECHECK_STUDENT", "COURSECHECK_ASSIGNMENT",
-                "COURSECHECK_CASES", "COURSECHECK_RESULTS"):
-        env.pop(key, None)
+def _nbgrader(course: Path, *args: str, log: list, env: dict) -> str:
     start = time.monotonic()
-    proc = subprocess.run([str(BIN / "nbgrader"), *args], cwd=course, env=env,
+    proc = subprocess.run([str(BIN / "nbgrader"), *args], cwd=course, env=dict(env),
                           capture_output=True, text=True, timeout=900)
     out = proc.stdout + proc.stderr
     log.append(f"$ nbgrader {' '.join(args)}  # {time.monotonic() - start:.1f} s\n{out}")
@@ -86,28 +81,28 @@ def _test_outputs(course: Path, assignment: str, student: str) -> dict:
     return out
 
 
-def _run(course: Path) -> dict:
+def _run(course: Path, env: dict) -> dict:
     log: list = []
     course.mkdir(parents=True)
     shutil.copy(ROOT / "exercises" / "nbgrader_config.py", course)
     shutil.copytree(ROOT / "exercises" / "source", course / "source")
     # One nbgrader process per step ("*" globs the assignments): nbgrader's start-up is slow.
-    _nbgrader(course, "generate_assignment", "*", "--force", log=log)
+    _nbgrader(course, "generate_assignment", "*", "--force", log=log, env=env)
     validate_source = _nbgrader(course, "validate",
-                                *[f"source/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log)
+                                *[f"source/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log, env=env)
     validate_release = _nbgrader(course, "validate", "--invert",
-                                 *[f"release/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log)
+                                 *[f"release/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log, env=env)
     expected = {a: {s: e.__dict__ for s, e in make_class(course, a).items()}
                 for a in ASSIGNMENTS}
-    _nbgrader(course, "autograde", "*", "--create", "--force", log=log)
+    _nbgrader(course, "autograde", "*", "--create", "--force", log=log, env=env)
     first = _scores(course)
     assignment, student = REGRADE
     outputs_before = _test_outputs(course, assignment, student)
-    _nbgrader(course, "autograde", assignment, "--student", student, "--force", log=log)
+    _nbgrader(course, "autograde", assignment, "--student", student, "--force", log=log, env=env)
     outputs_after = _test_outputs(course, assignment, student)
-    _nbgrader(course, "export", "--to", str(course / "grades.csv"), log=log)
+    _nbgrader(course, "export", "--to", str(course / "grades.csv"), log=log, env=env)
     _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--student", "mistake-plus_RC",
-              "--force", log=log)
+              "--force", log=log, env=env)
     state = {
         "expected": expected,
         "scores": first,
@@ -123,7 +118,7 @@ def _run(course: Path) -> dict:
 
 
 @pytest.fixture(scope="session")
-def graded_course(tmp_path_factory):
+def graded_course(tmp_path_factory, tool_env):
     """Run the whole nbgrader pipeline once per session; return (course dir, state)."""
     shared = tmp_path_factory.getbasetemp().parent
     if os.environ.get("PYTEST_XDIST_WORKER") is None:
@@ -137,7 +132,7 @@ def graded_course(tmp_path_factory):
             else:
                 if course.exists():
                     shutil.rmtree(course)
-                state = _run(course)
+                state = _run(course, tool_env)
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
     return course, state

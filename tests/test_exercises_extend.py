@@ -1,0 +1,198 @@
+"""The two recipes of ARCHITECTURE.md, done in a temporary copy of the course: adding a
+mistake is one definition in one file, adding an assignment is its authoring file and its
+parts module; everything else (parts, uses, feedback, the synthetic class, the source
+notebooks, the Makefile's list) follows."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+TOY_MISTAKE = '''
+"""A toy mistake, added by tests/test_exercises_extend.py."""
+
+import numpy as np
+
+from . import Mistake
+
+appends_zero = Mistake("appends_zero", "appends a last coordinate 0 instead of 1 (a point at "
+                       "infinity instead of the point)")
+
+
+@appends_zero.replaces("to_homogeneous")
+def to_homogeneous_appends_zero(points):
+    points = np.asarray(points, dtype=float)
+    return np.hstack([points, np.zeros((points.shape[0], 1))])
+'''
+
+TOY_PARTS = '''
+"""ps6_toy: a toy assignment, added by tests/test_exercises_extend.py."""
+
+import numpy as np
+import projective_camera as pc
+
+from .. import generators as gen
+from ..compare import Projective
+from ._notebook import Notebook
+
+NOTEBOOK = Notebook(__name__)
+
+
+@NOTEBOOK.function
+def line_through(x, y):
+    return np.cross(pc.to_homogeneous(x), pc.to_homogeneous(y))
+
+
+def _cases(rng):
+    return [{"args": [gen.rounded(rng.uniform(-5, 5, 2)), gen.rounded(rng.uniform(-5, 5, 2))]}
+            for _ in range(4)]
+
+
+NOTEBOOK.part("ps6_line_through", "line_through", _cases, Projective())
+'''
+
+TOY_AUTHORING = """---
+jupytext:
+  text_representation:
+    extension: .md
+    format_name: myst
+kernelspec:
+  display_name: Python 3
+  language: python
+  name: python3
+---
+
+# Problem set 6: a toy
+
+**Your solutions must be your own**: not the course's `projective_camera`.
+
+```{code-cell} ipython3
+---
+nbgrader:
+  grade: false
+  grade_id: ps6_setup
+  locked: true
+  schema_version: 3
+  solution: false
+  task: false
+---
+import numpy as np
+```
+
+```{code-cell} ipython3
+---
+nbgrader:
+  grade: false
+  grade_id: line_through_code
+  locked: false
+  schema_version: 3
+  solution: true
+  task: false
+---
+def line_through(x, y):
+    ### BEGIN SOLUTION
+    return np.cross(np.append(x, 1.0), np.append(y, 1.0))
+    ### END SOLUTION
+```
+
+```{code-cell} ipython3
+---
+nbgrader:
+  grade: true
+  grade_id: ps6_line_through
+  locked: true
+  points: 1
+  schema_version: 3
+  solution: false
+  task: false
+---
+assert np.shape(line_through(np.zeros(2), np.ones(2))) == (3,)
+### BEGIN HIDDEN TESTS
+from coursecheck import check
+
+check("ps6_line_through", line_through, points=1)
+### END HIDDEN TESTS
+```
+"""
+
+CHECKS = """
+import sys
+from coursecheck import kernel, scoring, seeding
+from coursecheck.mistakes import MISTAKES
+from coursecheck.parts import ASSIGNMENTS, PARTS, parts_of
+from exercises_class import MISTAKE_VARIANTS
+
+# the toy assignment: listed, its part registered, its reference scores full marks
+assert ASSIGNMENTS[-1] == "ps6_toy", ASSIGNMENTS
+assert list(parts_of("ps6_toy")) == ["ps6_line_through"]
+part = PARTS["ps6_line_through"]
+assert part.uses == ("line_through",) and part.arg_names == ("x", "y")
+seed = seeding.seed_for("toy-student", "ps6_toy", "ps6_line_through")
+cases = scoring.cases_for("ps6_line_through", seed)
+assert scoring.score("ps6_line_through", seed, scoring.expected_for("ps6_line_through",
+                     cases)).fraction == 1.0
+
+# the toy mistake: catalogued, reaches the part that uses to_homogeneous, named in feedback,
+# and a student of the synthetic class makes it
+assert "appends_zero" in MISTAKES
+pid = "ps1_to_homogeneous"
+assert "appends_zero" in PARTS[pid].mistakes
+seed = seeding.seed_for("someone", "ps1_homogeneous", pid)
+wrong = MISTAKES["appends_zero"].variants["to_homogeneous"]
+result = scoring.score(pid, seed, kernel.evaluate(wrong, scoring.cases_for(pid, seed)))
+assert result.fraction == 0 and result.mistakes == ["appends_zero"], result
+assert "a point at infinity instead" in scoring.format_feedback(result)
+cell = MISTAKE_VARIANTS["ps1_homogeneous"]["appends_zero"]["to_homogeneous"]
+assert cell.startswith("def to_homogeneous(points):"), cell
+print("toy ok")
+"""
+
+
+def _copy_course(tmp: Path, root: Path) -> Path:
+    exercises = tmp / "exercises"
+    ignore = shutil.ignore_patterns("__pycache__", "release", "submitted", "autograded",
+                                    "feedback", "gradebook.db")
+    shutil.copytree(root / "exercises", exercises, ignore=ignore)
+    shutil.copytree(root / "tests", tmp / "tests", ignore=shutil.ignore_patterns(
+        "__pycache__", "bench"))
+    shutil.copy(root / "Makefile", tmp / "Makefile")
+    return exercises
+
+
+def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
+    env = dict(tool_env, PYTHONPATH=os.pathsep.join(
+        str(p) for p in (tmp_path / "exercises", tmp_path / "tests", repo / "lib", repo)))
+
+    def run(*cmd):
+        proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=300)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        return proc.stdout
+
+    exercises = _copy_course(tmp_path, repo)
+    before = {p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()}
+    # recipe 1: one definition in one file (its test would go to tests/test_mistakes.py)
+    (exercises / "coursecheck" / "mistakes" / "toy.py").write_text(TOY_MISTAKE.lstrip())
+    # recipe 2: the authoring file and the parts module (and, in the course, its chapter)
+    (exercises / "authoring" / "ps6_toy.md").write_text(TOY_AUTHORING)
+    (exercises / "coursecheck" / "parts" / "ps6_toy.py").write_text(TOY_PARTS.lstrip())
+
+    build = (sys.executable, str(exercises / "build_source.py"))
+    assert "wrote source/ps6_toy/ps6_toy.ipynb" in run(*build)
+    run(*build, "--check")
+    assert "toy ok" in run(sys.executable, "-c", textwrap.dedent(CHECKS))
+    listed = run("make", "-s", "--no-print-directory", "--eval",
+                 "show: ; @echo $(ASSIGNMENTS)", "show").split()
+    assert listed[-1] == "ps6_toy" and len(listed) == 6, listed
+
+    # nothing but the three new files and the generated source notebook changed
+    after = {p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()
+             and "__pycache__" not in p.parts}
+    added = {str(p) for p in after - before}
+    assert added == {"exercises/coursecheck/mistakes/toy.py", "exercises/authoring/ps6_toy.md",
+                     "exercises/coursecheck/parts/ps6_toy.py",
+                     "exercises/source/ps6_toy/ps6_toy.ipynb"}, added
