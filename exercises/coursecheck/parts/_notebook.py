@@ -1,7 +1,8 @@
 """The reference model of an assignment's notebook, and the parts graded on it.
 
 An assignment's parts module defines the notebook's functions as the reference library computes
-them, each decorated with :meth:`Notebook.function`. A function that uses another notebook
+them, each decorated with :meth:`Notebook.function` (or, when the notebook's function is the
+library's own, declared with :meth:`Notebook.library`). A function that uses another notebook
 function calls it by its notebook name, as the student's notebook does. The model is evaluated
 in a namespace where any of those names can be replaced, so that:
 
@@ -15,6 +16,7 @@ in a namespace where any of those names can be replaced, so that:
 from __future__ import annotations
 
 import dis
+import sys
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -110,6 +112,8 @@ class Notebook:
     """
 
     def __init__(self, module_name: str):
+        self._globals = vars(sys.modules[module_name])
+        self._library: set = set()
         self.assignment = module_name.rsplit(".", 1)[-1]
         self.prefix = self.assignment.split("_", 1)[0] + "_"
         self.functions: dict[str, Callable] = {}
@@ -120,12 +124,21 @@ class Notebook:
         self.functions[function.__name__] = function
         return function
 
+    def library(self, *functions: Callable) -> None:
+        """Declare notebook functions that are the library's own, with the same name and
+        parameters (they call no other notebook function)."""
+        for function in functions:
+            self.functions[function.__name__] = function
+            self._library.add(function.__name__)
+
     def namespace(self, substitute: dict | None = None) -> dict:
         """Return the notebook's namespace, with some functions replaced by wrong variants."""
-        first = next(iter(self.functions.values()))
-        namespace = dict(first.__globals__)
+        namespace = dict(self._globals)
         for name, function in self.functions.items():
-            namespace[name] = _rebind(function, namespace, name)
+            if name in self._library:
+                namespace[name] = function
+            else:
+                namespace[name] = _rebind(function, namespace, name)
         for name, wrong in (substitute or {}).items():
             namespace[name] = _rebind(wrong, {**wrong.__globals__, **namespace}, name)
         return namespace
@@ -139,7 +152,9 @@ class Notebook:
             name = todo.pop()
             if name not in reached:
                 reached.add(name)
-                todo += [n for n in _names(self.functions[name].__code__) if n in self.functions]
+                if name not in self._library:
+                    code = self.functions[name].__code__
+                    todo += [n for n in _names(code) if n in self.functions]
         return (direct[0], *(n for n in self.functions if n in reached and n != direct[0]))
 
     def part(self, part_id: str, call: str, make_cases: Callable, compare=None,

@@ -3,32 +3,19 @@
 import numpy as np
 import projective_camera as pc
 import sympy as sp
+from projective_camera import from_homogeneous
 
 from .. import generators as gen
 from ..compare import Allclose, Projective
 from ._notebook import Notebook
 
 NOTEBOOK = Notebook(__name__)
-
-
-@NOTEBOOK.function
-def to_homogeneous(points):
-    return pc.to_homogeneous(points)
-
-
-@NOTEBOOK.function
-def from_homogeneous(points):
-    return pc.from_homogeneous(points)
+NOTEBOOK.library(pc.to_homogeneous, from_homogeneous, pc.is_at_infinity)
 
 
 @NOTEBOOK.function
 def are_projectively_equal(a, b):
     return pc.projectively_equal(a, b, rtol=1e-6)
-
-
-@NOTEBOOK.function
-def is_at_infinity(points):
-    return pc.is_at_infinity(points)
 
 
 @NOTEBOOK.function

@@ -3,6 +3,7 @@
 import numpy as np
 import projective_camera as pc
 import sympy as sp
+from projective_camera import rotation_matrix_2d, translation_matrix
 
 from .. import generators as gen
 from ..compare import Allclose, Projective
@@ -10,26 +11,8 @@ from ._notebook import Notebook
 from .ps1_homogeneous import M
 
 NOTEBOOK = Notebook(__name__)
-
-
-@NOTEBOOK.function
-def translation_matrix(t):
-    return pc.translation_matrix(t)
-
-
-@NOTEBOOK.function
-def rotation_matrix_2d(theta):
-    return pc.rotation_matrix_2d(theta)
-
-
-@NOTEBOOK.function
-def homogeneous_from_linear(A):
-    return pc.homogeneous_from_linear(A)
-
-
-@NOTEBOOK.function
-def apply_transform(M, points):
-    return pc.apply_transform(M, points)
+NOTEBOOK.library(translation_matrix, rotation_matrix_2d, pc.homogeneous_from_linear,
+                 pc.apply_transform)
 
 
 @NOTEBOOK.function

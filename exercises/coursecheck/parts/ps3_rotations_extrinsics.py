@@ -3,32 +3,19 @@
 import numpy as np
 import projective_camera as pc
 import sympy as sp
+from projective_camera import world_to_camera
 
 from .. import generators as gen
 from ..compare import Allclose, Projective
 from ._notebook import Notebook
 
 NOTEBOOK = Notebook(__name__)
-
-
-@NOTEBOOK.function
-def rotation_z(theta):
-    return pc.rotation_z(theta)
-
-
-@NOTEBOOK.function
-def rotation_from_axes(u, v, n):
-    return pc.rotation_from_axes(u, v, n)
+NOTEBOOK.library(pc.rotation_z, pc.rotation_from_axes, world_to_camera)
 
 
 @NOTEBOOK.function
 def is_rotation(R):
     return pc.is_rotation(R, atol=1e-6)
-
-
-@NOTEBOOK.function
-def world_to_camera(R, C):
-    return pc.world_to_camera(R, C)
 
 
 @NOTEBOOK.function

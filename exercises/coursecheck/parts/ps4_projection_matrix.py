@@ -9,26 +9,12 @@ from ..compare import Allclose, Projective
 from ._notebook import Notebook
 
 NOTEBOOK = Notebook(__name__)
-
-
-@NOTEBOOK.function
-def perspective_projection_matrix(f):
-    return pc.perspective_projection_matrix(f)
-
-
-@NOTEBOOK.function
-def project_homogeneous(P, X):
-    return pc.project_homogeneous(P, X)
+NOTEBOOK.library(pc.perspective_projection_matrix, pc.project_homogeneous, pc.camera_center)
 
 
 @NOTEBOOK.function
 def project(P, X):
     return pc.project(P, X)
-
-
-@NOTEBOOK.function
-def camera_center(P):
-    return pc.camera_center(P)
 
 
 @NOTEBOOK.function

@@ -3,6 +3,7 @@
 import numpy as np
 import projective_camera as pc
 import sympy as sp
+from projective_camera import projection_matrix
 
 from .. import generators as gen
 from ..compare import Allclose, Projective
@@ -10,16 +11,7 @@ from ._notebook import Notebook
 from .ps3_rotations_extrinsics import rotation_z_symbolic, t, theta
 
 NOTEBOOK = Notebook(__name__)
-
-
-@NOTEBOOK.function
-def calibration_matrix(f, m_x, m_y, p_x, p_y, s):
-    return pc.calibration_matrix(f, m_x, m_y, p_x, p_y, s)
-
-
-@NOTEBOOK.function
-def projection_matrix(K, R, C):
-    return pc.projection_matrix(K, R, C)
+NOTEBOOK.library(pc.calibration_matrix, projection_matrix, pc.decompose_projection)
 
 
 @NOTEBOOK.function
@@ -31,10 +23,6 @@ def pixels(K, R, C, X):
 def canonical_coordinates(K, pixels):
     return pc.canonical_image_coordinates(K, pixels)
 
-
-@NOTEBOOK.function
-def decompose_projection(P):
-    return pc.decompose_projection(P)
 
 
 def _cases_calibration(rng):
