@@ -12,9 +12,8 @@ row_vs_column = Mistake(
 
 @row_vs_column.replaces("apply_transform")
 def apply_transform_row_vs_column(M, points):
-    points = np.asarray(points, dtype=float)
-    X = np.hstack([points, np.ones((points.shape[0], 1))])
-    Y = X @ np.asarray(M, dtype=float)
+    X = np.hstack([np.asarray(points, dtype=float), np.ones((len(points), 1))])
+    Y = X @ np.asarray(M, dtype=float)  # rows times M: should be M.T
     return Y[:, :-1] / Y[:, -1:]
 
 
