@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
+from .config import add_arguments
 from .course import Course, CourseError
 
 
@@ -15,13 +16,6 @@ def _default_course() -> str:
     if (here / "source").is_dir():
         return str(here)
     return "exercises"
-
-
-def _jobs(value: str) -> int:
-    jobs = int(value)
-    if jobs < 1:
-        raise argparse.ArgumentTypeError("--jobs must be at least 1")
-    return jobs
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,14 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
                                    "gradebook, each in a fresh sandboxed kernel, and print a "
                                    "table of scores. A killed run can simply be started again.")
     p.add_argument("assignment")
-    p.add_argument("--jobs", "-j", type=_jobs, default=None,
-                   help="submissions graded at once (default: one per core)")
     p.add_argument("--force", action="store_true", help="regrade submissions already graded")
     p.add_argument("--student", action="append", help="grade only this student (repeatable)")
-    p.add_argument("--cell-timeout", type=float, default=30.0, help="seconds per cell")
-    p.add_argument("--notebook-timeout", type=float, default=180.0,
-                   help="seconds per notebook")
     p.add_argument("--json", type=Path, help="also write the table as JSON to this file")
+    limits = p.add_argument_group(
+        "limits and timeouts", "Each is a traitlets option of the course's nbgrader_config.py "
+        "(c.Autograder.NAME); a flag given here overrides it for this run.")
+    add_arguments(limits)
 
     p = sub.add_parser("feedback", help="per-student HTML feedback",
                        description="Generate feedback/STUDENT/ASSIGNMENT/*.html with nbgrader; "
@@ -126,25 +119,20 @@ def main(argv=None) -> int:
 
 
 def _grade(course, args, progress) -> int:
-    from .sandbox import SandboxSettings, Zygote, sandbox_available
+    from .grade import Grader, Interrupted, format_table, rows_json
 
-    # Start the sandbox zygote before the heavy imports below: it loads its own modules on
-    # the other core meanwhile.
-    zygote = Zygote() if sandbox_available() is None else None
-    from .grade import Grader, format_table, rows_json, shim_files
-
-    jobs = args.jobs or len(os.sched_getaffinity(0))
-    settings = SandboxSettings(shim=shim_files(), preimport=["numpy", "sympy"],
-                               cell_timeout=args.cell_timeout,
-                               notebook_timeout=args.notebook_timeout)
+    options = course.options(args)
+    grader = Grader(course, args.assignment, options)
     try:
-        grader = Grader(course, args.assignment, settings)
-    except BaseException:
-        if zygote is not None:
-            zygote.close()
-        raise
-    rows = grader.run(jobs=jobs, force=args.force, students=args.student, progress=progress,
-                      zygote=zygote)
+        rows = grader.run(jobs=options.jobs or None, force=args.force, students=args.student,
+                          progress=progress)
+    except Interrupted as exc:
+        print(f"autograder: stopped by {exc}: every jail was killed; what was recorded is "
+              "complete, the rest is graded by the next run", file=sys.stderr)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        # Worker threads may still be returning from killed jails; none of them writes.
+        os._exit(130)
     print(format_table(rows))
     graded = sum(r["result"] == "graded" for r in rows)
     failed = sum(r["result"] == "failed" for r in rows)

@@ -122,7 +122,18 @@ def _iter_folder(path: Path, report: Report):
             yield list(rel), read
 
 
-def collect(course: Course, assignment: str, source, progress: bool = True) -> Report:
+def stamp_path(course: Course, assignment: str, student: str) -> Path:
+    """Where the collector keeps a submission's time: the course's state, not submitted/."""
+    return course.state / "stamps" / assignment / f"{student}.json"
+
+
+def collection_time(student: str, assignment: str):
+    """Return the default stamp, now (naive UTC); an LMS importer passes its own ``stamps``."""
+    return dt.datetime.now(dt.UTC).replace(tzinfo=None)
+
+
+def collect(course: Course, assignment: str, source, progress: bool = True,
+            stamps=None) -> Report:
     """Import the submissions of ``assignment`` from a folder or a zip.
 
     Parameters
@@ -135,10 +146,19 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
         Folder or zip laid out ``STUDENT_ID/ASSIGNMENT/*.ipynb``.
     progress : bool
         Show a progress bar.
+    stamps : callable, optional
+        ``stamps(student, assignment) -> datetime (naive UTC) or None``: the submission time
+        from an LMS's own metadata. Default (and for None): the time of collection. A
+        ``timestamp.txt`` inside the upload is never read.
 
     Returns
     -------
     report : Report
+
+    Notes
+    -----
+    Takes the course lock (the same as ``autograder grade``), and refuses a gradebook whose
+    schema is not nbgrader's (:func:`autograder.gradebook.check_schema`).
 
     """
     course.check_assignment(assignment)
@@ -151,6 +171,18 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
 
         nb = nbformat.read(nb_path, as_version=4)
         expected[nb_path.stem] = {grade_id_of(c) for c in nb.cells} - {None}
+    with course.lock("collect"):
+        from .gradebook import SchemaError, check_schema
+
+        try:
+            check_schema(course.db_path)
+        except SchemaError as exc:
+            raise CourseError(str(exc)) from None
+        return _collect(course, assignment, source, progress, stamps or collection_time,
+                        expected)
+
+
+def _collect(course, assignment, source, progress, stamps, expected):
     report = Report()
     entries = (_iter_zip(source, report) if source.is_file()
                else _iter_folder(source, report))
@@ -170,14 +202,16 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
             if assign != assignment:
                 report.add(where, "ignored", f"not for {assignment}")
                 continue
-            entry = students.setdefault(student, {"notebooks": {}, "timestamp": None})
-            if len(rest) != 1 or not (rest[0].endswith(".ipynb") or rest[0] == "timestamp.txt"):
+            entry = students.setdefault(student, {"notebooks": {}})
+            if len(rest) == 1 and rest[0] == "timestamp.txt":
+                # The submission time is the collector's (or the LMS's), never the student's.
+                report.add(where, "ignored", "a timestamp inside the upload is not used; the "
+                           "time of collection is")
+                continue
+            if len(rest) != 1 or not rest[0].endswith(".ipynb"):
                 report.add(where, "ignored", "not a notebook of the assignment's folder")
                 continue
             data = read()
-            if rest[0] == "timestamp.txt":
-                entry["timestamp"] = data[:100]
-                continue
             try:
                 nb = read_student_notebook(data)
             except BadNotebook as exc:
@@ -186,7 +220,7 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
             entry["notebooks"][rest[0][: -len(".ipynb")]] = (where, data, nb)
         for student in sorted(students):
             _finish(course, assignment, student, students[student], expected, report,
-                    staging_root)
+                    staging_root, stamps)
         if report.accepted:
             from .gradebook import GradebookWriter
 
@@ -202,7 +236,7 @@ def collect(course: Course, assignment: str, source, progress: bool = True) -> R
     return report
 
 
-def _finish(course, assignment, student, entry, expected, report, staging_root):
+def _finish(course, assignment, student, entry, expected, report, staging_root, stamps):
     """Match names, then move one student's accepted notebooks into submitted/."""
     found = entry["notebooks"]
     accepted = {}
@@ -229,7 +263,10 @@ def _finish(course, assignment, student, entry, expected, report, staging_root):
     staging.mkdir(parents=True)
     for name, (_, data, _) in accepted.items():
         (staging / f"{name}.ipynb").write_bytes(data)
-    stamp = _timestamp(entry["timestamp"])
+    when = stamps(student, assignment) or collection_time(student, assignment)
+    stamp = when.strftime("%Y-%m-%d %H:%M:%S.%f UTC")
+    # nbgrader's own tools read timestamp.txt; the autograder reads only the stamp file below,
+    # which lives in the course's state, where no upload can put anything.
     (staging / "timestamp.txt").write_text(stamp + "\n", encoding="utf-8")
     target = course.step("submitted", student, assignment)
     if target.exists():
@@ -239,21 +276,14 @@ def _finish(course, assignment, student, entry, expected, report, staging_root):
         os.replace(target, keep)
     target.parent.mkdir(parents=True, exist_ok=True)
     os.replace(staging, target)
+    path = stamp_path(course, assignment, student)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps({"timestamp": stamp, "source": getattr(stamps, "__name__", "")}),
+                   encoding="utf-8")
+    os.replace(tmp, path)
     note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
     report.add(student, "accepted", note)
-
-
-def _timestamp(raw):
-    from nbgrader.utils import parse_utc
-
-    if raw:
-        try:
-            text = raw.decode("utf-8").strip()
-            parse_utc(text)
-            return text
-        except (UnicodeDecodeError, ValueError, TypeError, OverflowError):
-            pass
-    return dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M:%S.%f UTC")
 
 
 def _log(course, assignment, report):

@@ -48,10 +48,10 @@ CLI_TRAITS = ("jobs", "cell_timeout", "notebook_timeout", "output_limit", "max_r
               "memory_limit", "cpu_limit", "process_limit")
 
 
-def _positive(kind):
+def _positive(kind, zero_ok=False):
     def parse(text):
         value = kind(text)
-        if value <= 0:
+        if value < 0 or (value == 0 and not zero_ok):
             raise argparse.ArgumentTypeError(f"must be positive, got {text}")
         return value
 
@@ -67,7 +67,8 @@ def add_arguments(parser: argparse.ArgumentParser):
         kind = int if isinstance(trait, Int) else float
         flag = "--" + name.replace("_", "-")
         aliases = [flag, "-j"] if name == "jobs" else [flag]
-        parser.add_argument(*aliases, dest=name, type=_positive(kind), default=None,
+        parser.add_argument(*aliases, dest=name, type=_positive(kind, name == "max_restarts"),
+                            default=None,
                             metavar=kind.__name__.upper(),
                             help=f"{trait.help} Default: c.Autograder.{name} in "
                                  f"nbgrader_config.py, else {trait.default_value!r}.")

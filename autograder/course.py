@@ -19,7 +19,7 @@ from pathlib import Path
 import nbformat
 
 #: Bumped when a change to the grader could change a score: forces a regrade.
-GRADER_VERSION = "1"
+GRADER_VERSION = "2"
 
 STUDENT_ID = re.compile(r"^[A-Za-z0-9._@-]{1,64}$")
 
@@ -138,6 +138,35 @@ class Course:
             raise CourseError(f"{self.root} is not an nbgrader course (no source/ folder)")
         self.state = self.root / ".autograder"
 
+    def config(self):
+        """Return the whole config of nbgrader_config.py (loaded as nbgrader does)."""
+        self._config()
+        return self._full_config
+
+    def options(self, args=None):
+        """Return the autograder's options (:class:`autograder.config.Autograder`).
+
+        Parameters
+        ----------
+        args : argparse.Namespace, optional
+            Command-line overrides.
+
+        """
+        from .config import load
+
+        return load(self.config(), args)
+
+    def lock(self, command: str):
+        """Hold the course's lock (the same for ``grade`` and ``collect``) while in the block.
+
+        Raises
+        ------
+        CourseError
+            If another command holds it.
+
+        """
+        return _CourseLock(self.state / "grade.lock", command)
+
     def _config(self):
         """Return the CourseDirectory section of nbgrader_config.py (loaded as nbgrader does)."""
         if not hasattr(self, "_course_config"):
@@ -152,6 +181,7 @@ class Course:
             except Exception as exc:
                 raise CourseError(f"cannot load {self.root / 'nbgrader_config.py'}: {exc}"
                                   ) from None
+            self._full_config = config
             self._course_config = config.CourseDirectory
         return self._course_config
 
@@ -266,6 +296,36 @@ class Course:
             folder = student_dir / assignment
             if folder.is_dir() and valid_student_id(student_dir.name) is None:
                 yield student_dir.name, folder
+
+
+class _CourseLock:
+    """An exclusive ``flock`` on the course's lock file, refused at once if taken."""
+
+    def __init__(self, path: Path, command: str):
+        self.path, self.command, self.handle = path, command, None
+
+    def __enter__(self):
+        import fcntl
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.handle = open(self.path, "a+")  # noqa: SIM115 - held until __exit__
+        try:
+            fcntl.flock(self.handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.handle.seek(0)
+            holder = self.handle.read(200).strip() or "another command"
+            self.handle.close()
+            raise CourseError(f"cannot {self.command}: {holder} is running on this course "
+                              "(one of grade and collect at a time)") from None
+        self.handle.seek(0)
+        self.handle.truncate()
+        self.handle.write(f"`autograder {self.command}` (pid {os.getpid()})")
+        self.handle.flush()
+        return self
+
+    def __exit__(self, *exc):
+        self.handle.close()
+        return False
 
 
 def atomic_write(path: Path, data: bytes):

@@ -4,26 +4,31 @@ Flow for one submission (worker thread, trusted):
 
 1. read each of the student's notebooks strictly and rebuild the notebook to execute from the
    release's structure (:func:`autograder.notebooks.rebuild`);
-2. draw each part's cases with ``coursecheck.scoring.cases_for(part, seed_for(student,
-   assignment, part))`` and hand notebook and cases to a pre-booted jail;
-3. read back the result lines the kernel wrote, keep those that are well formed, come from
-   the part's own test cell and are not repeated, and score them with
-   ``coursecheck.scoring.score`` (:mod:`autograder.results`).
+2. draw each part's cases with the course's checker (``checker.cases(student, assignment,
+   part)``) and hand notebook, answer names and cases to a pre-booted jail;
+3. phase 1 runs the notebook (feedback, visible tests); phase 2, in a fresh interpreter in a
+   fresh jail, runs the notebook's non-test code as a script and calls each part's answer on
+   its cases: those results, re-validated with :mod:`autograder.protocol`, are what the
+   checker scores (:mod:`autograder.results`), and a part whose test cell did not end "ok" in
+   phase 1 gets 0.
 
 The main thread alone writes: the autograded notebooks (test cells carry the release's text
-and the trusted feedback) and then, in one transaction, the grades and the journal row.
-A rerun skips every submission whose journal row matches the submission's digest, so a run
-killed at any moment and started again grades each submission exactly once.
+and the trusted feedback; every output made inert) and then, in one transaction, the grades
+and the journal row. A rerun skips every submission whose journal row matches the
+submission's digest, so a run killed at any moment and started again grades each submission
+exactly once. A submission that cannot be recorded is recorded as 0 with the reason (so a
+rerun does not fail on it forever), and the run goes on.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import datetime as dt
-import fcntl
 import hashlib
 import json
+import math
 import os
+import signal
 import sys
 import threading
 import uuid
@@ -34,6 +39,8 @@ import nbformat
 from nbgrader import utils as nbutils
 
 from . import notebooks as nbs
+from . import protocol
+from .checker import CheckerError, load_checker
 from .course import (
     Course,
     CourseError,
@@ -44,8 +51,8 @@ from .course import (
     nb_meta,
     remove_tree,
 )
-from .gradebook import GradebookWriter, backup
-from .results import collect_results, score_part
+from .gradebook import GradebookWriter, SchemaError, backup, check_schema, expected_schema
+from .results import score_part, validated, why_not_ok
 from .sandbox import SandboxError, SandboxPool, SandboxSettings, Zygote, sandbox_available
 
 
@@ -66,40 +73,84 @@ class SubmissionResult:
     failed: str | None = None  # grading itself failed: nothing is recorded, a rerun retries
 
 
-#: coursecheck and the reference library are called from the worker threads; they import
-#: lazily and cache, so calls into them are serialised (they are cheap next to a kernel).
+class Interrupted(Exception):
+    """SIGINT or SIGTERM asked the run to stop."""
+
+
+class StopSignals:
+    """Turn SIGINT and SIGTERM into :class:`Interrupted`, never inside a critical section.
+
+    Recording one submission (files, then one gradebook transaction) is a critical section: a
+    signal that arrives during it is held until it ends, so nothing is recorded half done.
+    Installed only in the main thread (signal handlers can only be set there).
+    """
+
+    def __init__(self):
+        self.pending = None
+        self.depth = 0
+        self.previous = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        return False
+
+    def _handle(self, signum, frame):
+        self.pending = signal.Signals(signum).name
+        if self.depth == 0:
+            raise Interrupted(self.pending)
+
+    def critical(self):
+        """Context manager: hold signals until the block ends."""
+        return _Critical(self)
+
+
+class _Critical:
+    def __init__(self, stop):
+        self.stop = stop
+
+    def __enter__(self):
+        self.stop.depth += 1
+
+    def __exit__(self, *exc):
+        self.stop.depth -= 1
+        if self.stop.depth == 0 and self.stop.pending and exc[0] is None:
+            raise Interrupted(self.stop.pending)
+        return False
+
+
+#: The course's checker is called from the worker threads; a course library need not be
+#: thread-safe (lazy imports, caches), so calls into it are serialised (they are cheap next to
+#: a kernel).
 _SCORING = threading.Lock()
 
 
-def _import_reference():
-    """Import coursecheck and every module of the reference library, in this thread.
-
-    Lazy imports of a package with import cycles, racing in several threads, can see a
-    half-initialised module; importing everything up front avoids that.
-    """
-    import importlib
-    import pkgutil
-
-    import coursecheck.parts
-    import coursecheck.scoring  # noqa: F401
-
-    try:
-        import projective_camera
-    except ImportError:
-        return
-    for info in pkgutil.walk_packages(projective_camera.__path__, "projective_camera."):
-        importlib.import_module(info.name)
+def kernel_files(checker) -> dict:
+    """Return the files on a jailed kernel's sys.path: the checker's and the protocol."""
+    files = dict(checker.kernel_files())
+    files["autograder/__init__.py"] = ""
+    files["autograder/protocol.py"] = Path(protocol.__file__).read_text(encoding="utf-8")
+    return files
 
 
-def shim_files() -> dict:
-    """Return the kernel's ``coursecheck``: the emit shim as ``__init__.py`` and ``kernel.py``."""
-    import coursecheck
+def sandbox_settings(checker, options) -> SandboxSettings:
+    """Build the run's :class:`SandboxSettings` from the checker and the options."""
+    from .sandbox import Limits
 
-    folder = Path(coursecheck.__file__).parent
-    return {
-        "__init__.py": (folder / "emit_shim.py").read_text(encoding="utf-8"),
-        "kernel.py": (folder / "kernel.py").read_text(encoding="utf-8"),
-    }
+    limits = Limits(cpu_seconds=options.cpu_limit, memory_bytes=options.memory_limit,
+                    processes=options.process_limit)
+    common = {"cell_timeout": options.cell_timeout,
+              "notebook_timeout": options.notebook_timeout,
+              "output_limit": options.output_limit, "max_restarts": options.max_restarts,
+              "preimport": list(checker.preimport), "limits": limits}
+    return SandboxSettings(kernel_files=kernel_files(checker), evaluator=checker.evaluator,
+                           forbidden_modules=list(checker.trusted_modules), **common)
 
 
 def submission_digest(fingerprint: str, folder: Path, structures) -> str:
@@ -115,25 +166,36 @@ def submission_digest(fingerprint: str, folder: Path, structures) -> str:
     return digest.hexdigest()
 
 
-def _read_timestamp(folder: Path):
-    path = folder / "timestamp.txt"
+def _parse_stamp(text: str):
     try:
-        return nbutils.parse_utc(path.read_text(encoding="utf-8").strip())
-    except (OSError, ValueError, TypeError, OverflowError):
+        stamp = nbutils.parse_utc(text)
+    except (ValueError, TypeError, OverflowError):
         return None
+    return stamp if 1970 <= stamp.year <= 9999 else None
 
 
-def _why_missing(status: str, events: list) -> str:
-    if status == "not-run":
-        tail = f" ({events[-1]})" if events else ""
-        return f"the test cell did not run{tail}"
-    if status == "error":
-        return "the test cell raised an error before recording the answer"
-    if status.startswith("timeout"):
-        return "the test cell ran out of time"
-    if status == "died":
-        return "the kernel died in the test cell"
-    return "the test cell recorded no answer"
+def read_stamp(course: Course, assignment: str, student: str, folder: Path):
+    """Return ``(timestamp, note)``: the collector's stamp of a submission, never the student's.
+
+    ``autograder collect`` writes the stamp into the course's state (``.autograder/stamps/``),
+    where no upload can put anything. A submission put into ``submitted/`` by hand has no
+    stamp: the newest modification time of its notebooks is taken, and the note says so.
+    """
+    from .collect import stamp_path
+
+    path = stamp_path(course, assignment, student)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        stamp = _parse_stamp(doc["timestamp"])
+        if stamp is not None:
+            return stamp, None
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    times = [p.stat().st_mtime for p in folder.glob("*.ipynb") if p.is_file()]
+    if not times:
+        return None, "no collector stamp"
+    stamp = dt.datetime.fromtimestamp(max(times), dt.UTC).replace(tzinfo=None)
+    return stamp, "not collected by `autograder collect`: submission time from the files"
 
 
 class Grader:
@@ -143,43 +205,50 @@ class Grader:
     ----------
     course : Course
     assignment : str
+    options : autograder.config.Autograder, optional
+        Limits, timeouts and the checker's import string (default: the course's config).
+    checker : object, optional
+        The course's checker (default: loaded from ``options.checker``).
     settings : SandboxSettings, optional
+        Default: built from the checker and the options.
 
     """
 
-    def __init__(self, course: Course, assignment: str, settings: SandboxSettings | None = None):
+    def __init__(self, course: Course, assignment: str, options=None, checker=None,
+                 settings: SandboxSettings | None = None):
         self.course = course
         self.assignment = course.check_assignment(assignment)
         self.structures = course.structure(assignment)
-        self.settings = settings or SandboxSettings(shim=shim_files(),
-                                                    preimport=["numpy", "sympy"])
-        files = course.data_files(assignment)
-        import base64
-
-        self.files = {name: base64.b64encode(data).decode() for name, data in files.items()}
+        self.options = options if options is not None else course.options()
+        self.checker = checker if checker is not None else load_checker(self.options.checker)
+        try:
+            self.parts = dict(self.checker.parts(self.assignment))
+        except Exception as exc:
+            raise CheckerError(f"the checker cannot list the parts of {assignment}: "
+                               f"{type(exc).__name__}: {exc}") from None
+        self.settings = settings or sandbox_settings(self.checker, self.options)
+        self.files = course.data_files(assignment)
         self.fingerprint = course.fingerprint(assignment)
-        _import_reference()
 
     # -- one submission (worker threads) -----------------------------------------------------
 
     def grade_one(self, pool: SandboxPool, student: str, folder: Path, digest: str):
         """Grade one submission; never raises."""
-        from coursecheck.scoring import cases_for
-        from coursecheck.seeding import seed_for
-
-        result = SubmissionResult(student=student, digest=digest,
-                                  timestamp=_read_timestamp(folder))
+        result = SubmissionResult(student=student, digest=digest)
         try:
+            result.timestamp, note = read_stamp(self.course, self.assignment, student, folder)
+            if note:
+                result.status.append(note)
             for structure in self.structures:
-                self._grade_notebook(pool, structure, student, folder, result,
-                                     seed_for, cases_for)
+                self._grade_notebook(pool, structure, student, folder, result)
         except SandboxError as exc:
-            result.failed = str(exc)
+            result.failed = protocol.clean_text(exc, 500)
         except Exception as exc:  # a bug here must not stop the class: report, retry later
-            result.failed = f"grader error: {type(exc).__name__}: {exc}"
+            result.failed = protocol.clean_text(f"grader error: {type(exc).__name__}: {exc}",
+                                                500)
         return result
 
-    def _grade_notebook(self, pool, structure, student, folder, result, seed_for, cases_for):
+    def _grade_notebook(self, pool, structure, student, folder, result):
         name = structure.name
         path = folder / f"{name}.ipynb"
         student_nb, why = None, None
@@ -197,27 +266,29 @@ class Grader:
         nb, test_cells, notes = nbs.rebuild(structure, student_nb)
         result.status.extend(f"{name}: {note}" for note in notes)
 
-        seeds, cases, broken = {}, {}, {}
+        seeds, cases, answers, broken = {}, {}, {}, {}
         for part in structure.tests:
-            seeds[part] = seed_for(student, self.assignment, part)
-            try:
-                with _SCORING:
-                    cases[part] = cases_for(part, seeds[part])
-            except KeyError:
-                broken[part] = [f"{part} is not a coursecheck part; it cannot be scored"]
+            spec = self.parts.get(part)
+            if spec is None:
+                broken[part] = [f"{part} is not a part the course's checker knows; it cannot "
+                                "be scored"]
+                continue
+            with _SCORING:
+                seeds[part], cases[part] = self.checker.cases(student, self.assignment, part)
+            answers[part] = {"answer": spec.answer, "kind": spec.kind,
+                             "cases": list(cases[part])}
         result.seeds.update(seeds)
 
-        response = None
+        statuses, raw, problems, events = None, {}, {}, []
         if student_nb is not None:
-            response = pool.run(nb, cases, sorted(test_cells.values()), self.files)
-            nb = nbformat.from_dict(response["notebook"])
-            events = response["events"]
+            response = pool.run(nb, sorted(test_cells.values()), answers, self.files)
+            raw = response.get("results")
+            raw = raw if isinstance(raw, dict) else {}
+            statuses = list(response["statuses"])
+            events = [protocol.clean_text(e, 500) for e in response.get("events", [])]
             result.status.extend(f"{name}: {event}" for event in events)
-            chosen, problems, malformed = collect_results(response["results"], test_cells)
-            if malformed:
-                result.status.append(f"{name}: {malformed} malformed result line(s) ignored")
-        else:
-            events, chosen, problems = [], {}, {}
+            executed = response.get("notebook") or {}
+            nb = self._take_outputs(nb, executed, result, name)
         for part, extra in broken.items():
             problems.setdefault(part, []).extend(extra)
 
@@ -225,15 +296,18 @@ class Grader:
         release_by_id = {grade_id_of(c): c for c in structure.release.cells if grade_id_of(c)}
         for part, points in structure.tests.items():
             index = test_cells[part]
-            status = response["statuses"][index] if response else "not-run"
-            missing = why or _why_missing(status, events)
+            status = statuses[index] if statuses and index < len(statuses) else "not-run"
+            results, bad = validated(raw.get(part)) if part in raw else (None, None)
+            missing = why or bad or (
+                why_not_ok(status, events) if status != "ok" else _no_result(part, events))
             with _SCORING:
-                outcome = score_part(part, points, seeds[part], chosen.get(part),
-                                     problems.get(part, ()), missing)
+                outcome = score_part(self.checker, self.assignment, part, points,
+                                     cases.get(part, []), results, status, missing,
+                                     problems.get(part, ()), seeds.get(part, 0))
             grades[part] = outcome.score
             result.score += outcome.score
-            if problems.get(part):
-                result.status.append(f"{part}: 0 ({'; '.join(problems[part])})")
+            if outcome.problems:
+                result.status.append(f"{part}: 0 ({'; '.join(outcome.problems)})")
             nb.cells[index] = nbs.feedback_cell(nb.cells[index], outcome.feedback,
                                                 release_by_id[part])
         for cell in nb.cells:
@@ -252,16 +326,40 @@ class Grader:
         result.comments[name] = comments
         result.notebooks[name] = nb
 
+    def _take_outputs(self, nb, executed, result, name):
+        """Copy the executed notebook's outputs into our own rebuilt cells, made inert.
+
+        The executed notebook came back from a jail: only its code cells' outputs and
+        execution counts are read, cell by cell, and sanitized; everything else (sources,
+        metadata, markdown) stays ours.
+        """
+        cells = executed.get("cells") if isinstance(executed, dict) else None
+        if not isinstance(cells, list) or len(cells) != len(nb.cells):
+            result.status.append(f"{name}: the executed notebook did not come back whole; "
+                                 "outputs not shown")
+            return nb
+        notes = []
+        for cell, done in zip(nb.cells, cells, strict=True):
+            if cell.cell_type != "code" or not isinstance(done, dict):
+                continue
+            cell.outputs, cut = nbs.clean_outputs(done.get("outputs"))
+            notes.extend(cut)
+            count = done.get("execution_count")
+            cell.execution_count = count if type(count) is int and 0 <= count < 10**9 else None
+        for note in dict.fromkeys(notes):
+            result.status.append(f"{name}: {note}")
+        return nb
+
     # -- the run (main thread) ---------------------------------------------------------------
 
-    def run(self, jobs: int, force: bool = False, students=None, progress: bool = True,
-            sink=None, zygote=None):
+    def run(self, jobs: int | None = None, force: bool = False, students=None,
+            progress: bool = True, sink=None, zygote=None, pool_factory=None):
         """Grade every submission not already graded; return one row per submission.
 
         Parameters
         ----------
-        jobs : int
-            Submissions graded at once.
+        jobs : int, optional
+            Submissions graded at once (default: the options' ``jobs``, else one per core).
         force : bool
             Regrade submissions the journal says are done.
         students : iterable of str, optional
@@ -272,6 +370,9 @@ class Grader:
             Called with each row as it is recorded.
         zygote : autograder.sandbox.Zygote, optional
             A sandbox zygote started earlier (closed by this run).
+        pool_factory : callable, optional
+            ``pool_factory(settings, warm, total)`` instead of a real :class:`SandboxPool`
+            (tests of the trusted side give a fake one; no jail is started then).
 
         Returns
         -------
@@ -279,38 +380,58 @@ class Grader:
             ``student``, ``score``, ``max_score``, ``status`` and ``result`` ("graded",
             "skipped" or "failed").
 
-        """
-        problem = sandbox_available()
-        if problem:
-            raise CourseError(problem)
-        if zygote is None:
-            # Started first: it imports the executor's modules while we read the course.
-            zygote = Zygote()
-        try:
-            return self._locked_run(jobs, force, students, progress, sink, zygote)
-        finally:
-            zygote.close()
+        Raises
+        ------
+        CourseError
+            The course, the gradebook (its schema) or the sandbox is not fit to grade.
+        Interrupted
+            SIGINT or SIGTERM: every jail is killed, nothing is recorded half done.
 
-    def _locked_run(self, jobs, force, students, progress, sink, zygote):
-        course = self.course
-        course.state.mkdir(parents=True, exist_ok=True)
-        lock = open(course.state / "grade.lock", "w")  # noqa: SIM115 - held for the run
+        """
+        jobs = jobs or self.options.jobs or len(os.sched_getaffinity(0))
+        if pool_factory is None:
+            problem = sandbox_available()
+            if problem:
+                raise CourseError(problem)
+            if zygote is None:
+                zygote = Zygote()  # started first: it imports its modules while we read
         try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise CourseError("another `autograder grade` is running on this course") from None
+            with StopSignals() as stop, self.course.lock("grade"):
+                return self._locked_run(jobs, force, students, progress, sink, zygote,
+                                        pool_factory, stop)
+        finally:
+            if zygote is not None:
+                zygote.close()  # the pool closes it too; closing twice is harmless
+
+    def _locked_run(self, jobs, force, students, progress, sink, zygote, pool_factory, stop):
+        course = self.course
+        expected = expected_schema()
+        try:
+            check_schema(course.db_path, expected, "before the run")
+        except SchemaError as exc:
+            raise CourseError(str(exc)) from None
         writer = GradebookWriter(course)
         try:
             if not writer.has_assignment(self.assignment):
                 raise CourseError(f"{self.assignment} is not in the gradebook: run "
                                   f"`autograder release {self.assignment}` first")
             backup(course.db_path, course.state / "backups")
-            return self._run(writer, jobs, force, students, progress, sink, zygote)
+            rows = self._run(writer, jobs, force, students, progress, sink, zygote,
+                             pool_factory, stop)
         finally:
             writer.close()
-            lock.close()
+        try:
+            check_schema(course.db_path, expected, "after the run")
+        except SchemaError as exc:
+            raise CourseError(str(exc)) from None
+        return rows
 
-    def _run(self, writer, jobs, force, students, progress, sink, zygote):
+    def _make_pool(self, jobs, total, zygote, pool_factory):
+        if pool_factory is not None:
+            return pool_factory(self.settings, jobs, total)
+        return SandboxPool(self.settings, warm=jobs, total=total, zygote=zygote)
+
+    def _run(self, writer, jobs, force, students, progress, sink, zygote, pool_factory, stop):
         journal = writer.journal(self.assignment)
         wanted = set(students) if students else None
         rows, todo = [], []
@@ -327,74 +448,154 @@ class Grader:
         run_id = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ-") + uuid.uuid4().hex[:6]
         if not todo:
             return rows
-        pool = SandboxPool(self.settings, warm=jobs, total=len(todo) * len(self.structures),
-                           zygote=zygote)
+        pool = self._make_pool(jobs, len(todo) * len(self.structures), zygote, pool_factory)
+        executor = concurrent.futures.ThreadPoolExecutor(max_workers=jobs)
         bar = _progress(len(todo), progress)
         try:
-            with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as executor:
-                queue_ = iter(todo)
-                pending = set()
-
-                def fill():
-                    # A bounded window keeps memory flat however large the class is.
-                    while len(pending) < 2 * jobs:
-                        try:
-                            student, folder, digest = next(queue_)
-                        except StopIteration:
-                            return
-                        pending.add(executor.submit(self.grade_one, pool, student, folder,
-                                                    digest))
-
+            self_test = getattr(pool, "self_test", None)
+            if self_test is not None:
+                # Proves, in a real jail, that the trusted modules cannot be imported and the
+                # checkout is not visible; a jail that fails it grades nobody.
                 try:
-                    fill()
-                    while pending:
-                        done, _ = concurrent.futures.wait(
-                            pending, return_when=concurrent.futures.FIRST_COMPLETED)
-                        for future in done:
-                            pending.discard(future)
-                            row = self._record(writer, future.result(), run_id)
-                            rows.append(row)
-                            if sink:
-                                sink(row)
-                            bar.update(1)
-                        fill()
-                except BaseException:
-                    # Interrupted: end the running jails now rather than wait for them.
-                    for future in pending:
-                        future.cancel()
-                    pool.close()
-                    raise
+                    self_test()
+                except SandboxError as exc:
+                    raise CourseError(f"the sandbox failed its self-test, nothing graded: "
+                                      f"{exc}") from None
+            queue_ = iter(todo)
+            pending = set()
+
+            def fill():
+                # A bounded window keeps memory flat however large the class is.
+                while len(pending) < 2 * jobs:
+                    try:
+                        student, folder, digest = next(queue_)
+                    except StopIteration:
+                        return
+                    pending.add(executor.submit(self.grade_one, pool, student, folder,
+                                                digest))
+
+            fill()
+            while pending:
+                done, _ = concurrent.futures.wait(
+                    pending, timeout=0.5, return_when=concurrent.futures.FIRST_COMPLETED)
+                for future in done:
+                    pending.discard(future)
+                    with stop.critical():
+                        row = self._record(writer, future.result(), run_id)
+                    rows.append(row)
+                    if sink:
+                        sink(row)
+                    bar.update(1)
+                fill()
+        except BaseException:
+            # Interrupted (or a bug): end the running jails now rather than wait for them;
+            # what was not recorded is graded by the next run.
+            executor.shutdown(wait=False, cancel_futures=True)
+            pool.close()
+            raise
         finally:
             bar.close()
             pool.close()
+            executor.shutdown(wait=True)
         rows.sort(key=lambda r: r["student"])
         return rows
 
     def _record(self, writer, result: SubmissionResult, run_id: str) -> dict:
+        """Record one graded submission; never raises for what is in the submission.
+
+        Everything recorded has been made safe (strings, numbers). If recording still fails,
+        the submission is recorded as 0 with the reason (the same input would fail the same
+        way on every run, so retrying it forever helps nobody); if even that fails it is
+        reported as failed and the run goes on.
+        """
         if result.failed:
             return {"student": result.student, "result": "failed", "status": result.failed,
                     "score": None, "max_score": None}
+        try:
+            return self._write(writer, result, run_id)
+        except (CourseError, Interrupted):
+            raise
+        except Exception as exc:  # noqa: BLE001 - whatever the content broke, go on
+            reason = protocol.clean_text(f"{type(exc).__name__}: {exc}", 300)
+        zero = SubmissionResult(
+            student=result.student, digest=result.digest, timestamp=result.timestamp,
+            notebooks={}, max_score=result.max_score, seeds=result.seeds,
+            grades={nb: {gid: (0.0 if value is not None else None)
+                         for gid, value in grades.items()}
+                    for nb, grades in result.grades.items()},
+            comments={nb: dict.fromkeys(c) for nb, c in result.comments.items()},
+            status=[f"could not be recorded ({reason}); recorded as 0"])
+        try:
+            return self._write(writer, zero, run_id)
+        except (CourseError, Interrupted):
+            raise
+        except Exception as exc:  # noqa: BLE001
+            return {"student": result.student, "result": "failed",
+                    "status": protocol.clean_text(
+                        f"could not be recorded: {reason}; then {type(exc).__name__}: {exc}",
+                        500),
+                    "score": None, "max_score": None}
+
+    def _write(self, writer, result: SubmissionResult, run_id: str) -> dict:
         course = self.course
+        grades = {nb: {protocol.clean_text(gid): _number(v) for gid, v in g.items()}
+                  for nb, g in result.grades.items()}
+        comments = {nb: {protocol.clean_text(gid): (None if v is None
+                                                    else protocol.clean_text(v, 10_000))
+                         for gid, v in c.items()}
+                    for nb, c in result.comments.items()}
+        score = sum(v for g in grades.values() for v in g.values() if v is not None)
+        status = protocol.clean_text("; ".join(dict.fromkeys(result.status)) or "ok", 20_000)
+        seeds = {protocol.clean_text(k): int(v) for k, v in result.seeds.items()
+                 if type(v) is int and 0 <= v < 2**64}
+        max_score = _number(result.max_score) or 0.0
         target = course.step("autograded", result.student, self.assignment)
         staging = course.state / "tmp" / uuid.uuid4().hex
         staging.mkdir(parents=True)
-        for name, nb in result.notebooks.items():
-            atomic_write(staging / f"{name}.ipynb", nbformat.writes(nb).encode("utf-8"))
-        stamp = course.step("submitted", result.student, self.assignment) / "timestamp.txt"
-        if stamp.is_file():
-            atomic_write(staging / "timestamp.txt", stamp.read_bytes())
-        remove_tree(target)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(staging, target)
-        status = "; ".join(dict.fromkeys(result.status)) or "ok"
-        writer.record(self.assignment, result.student, result.timestamp, result.grades,
-                      result.comments, {
-                          "digest": result.digest, "run_id": run_id,
-                          "score": result.score, "max_score": result.max_score,
-                          "status": status, "seeds": result.seeds,
-                      })
+        try:
+            for name, nb in result.notebooks.items():
+                data = nbformat.writes(nbformat.from_dict(nbs.clean_strings(nb)))
+                atomic_write(staging / f"{name}.ipynb", data.encode("utf-8"))
+            if result.timestamp is not None:
+                atomic_write(staging / "timestamp.txt",
+                             f"{result.timestamp.isoformat(' ')}\n".encode())
+            writer.record(self.assignment, result.student, result.timestamp, grades, comments,
+                          {"digest": result.digest, "run_id": run_id, "score": score,
+                           "max_score": max_score, "status": status, "seeds": seeds})
+        except BaseException:
+            remove_tree(staging)
+            raise
+        # The gradebook is committed: put the autograded notebooks in place (a crash right
+        # here leaves the previous ones, which the next --force regrade replaces).
+        if result.notebooks:
+            remove_tree(target)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(staging, target)
+        else:
+            remove_tree(staging)
         return {"student": result.student, "result": "graded", "status": status,
-                "score": result.score, "max_score": result.max_score}
+                "score": score, "max_score": max_score}
+
+
+def _no_result(part: str, events) -> str:
+    """Say why phase 2 sent no results for a part."""
+    said = [e for e in events if e.startswith("phase 2:")]
+    if said:
+        return ("the kernel died or stopped in phase 2 before the grader's call of the "
+                f"answer returned ({said[-1][len('phase 2: '):]})")
+    return "the grader's call of the answer returned nothing (is the answer defined?)"
+
+
+def _number(value):
+    """Return a grade as a finite float (range-checked before conversion), or None."""
+    if value is None:
+        return None
+    if type(value) is int and abs(value) > 2**53:
+        raise ValueError("a grade is out of range")
+    number = float(value)
+    if not math.isfinite(number) or abs(number) > 1e9:
+        raise ValueError(f"a grade is not a finite number ({number})")
+    return number
 
 
 class _NoBar:
@@ -433,4 +634,4 @@ def rows_json(rows) -> str:
     return json.dumps(rows, indent=1)
 
 
-__all__ = ["Grader", "format_table", "rows_json", "shim_files", "submission_digest"]
+__all__ = ["Grader", "Interrupted", "format_table", "rows_json", "submission_digest"]

@@ -33,6 +33,104 @@ CREATE TABLE IF NOT EXISTS autograder_journal (
 """
 
 
+#: As nbgrader.api.Gradebook creates it in a new gradebook.
+_ALEMBIC_DDL = "CREATE TABLE alembic_version (version_num VARCHAR(32) NOT NULL)"
+
+# SQLite's own bookkeeping, which nbgrader does not create but SQLite may (ANALYZE).
+_INTERNAL = ("sqlite_sequence", "sqlite_stat1", "sqlite_stat2", "sqlite_stat3",
+             "sqlite_stat4")
+
+
+class SchemaError(Exception):
+    """The gradebook holds objects nbgrader and the autograder do not create."""
+
+
+def _schema(con) -> dict:
+    rows = con.execute("SELECT type, name, tbl_name, sql FROM sqlite_master").fetchall()
+    return {(kind, name): (table, " ".join((sql or "").split()).rstrip(";"))
+            for kind, name, table, sql in rows if name not in _INTERNAL}
+
+
+def expected_schema() -> dict:
+    """Return the schema of a gradebook as nbgrader creates it, plus the journal.
+
+    Built at run time, with the installed nbgrader, in a fresh temporary gradebook, so it
+    follows whatever version of nbgrader is installed.
+    """
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="autograder-schema-") as tmp:
+        path = Path(tmp) / "gradebook.db"
+        # What api.Gradebook.__init__ does to a new database, without the `alembic heads`
+        # subprocess it runs only to fill in the version number (2.5 s; the number is not
+        # part of the schema).
+        from sqlalchemy import create_engine
+
+        engine = create_engine(f"sqlite:///{path}", future=True)
+        try:
+            api.Base.metadata.create_all(bind=engine)
+            with engine.begin() as con:
+                con.execute(text(_ALEMBIC_DDL))
+                con.execute(text(JOURNAL_DDL))
+        finally:
+            engine.dispose()
+        con = sqlite3.connect(path)
+        try:
+            return _schema(con)
+        finally:
+            con.close()
+
+
+def check_schema(db_path: Path, expected: dict | None = None, when: str = "before the run"):
+    """Refuse a gradebook whose schema is not nbgrader's own.
+
+    Compares ``sqlite_master`` (tables, indexes, triggers, views, and each one's SQL) with a
+    gradebook freshly created by nbgrader. A trigger, view or table nobody expects could change
+    grades behind the grader's back (zero another student's scores on every update), so any
+    difference stops the command before it writes anything.
+
+    Parameters
+    ----------
+    db_path : Path
+        The course's gradebook (opened read-only).
+    expected : dict, optional
+        From :func:`expected_schema` (built if not given).
+    when : str
+        Said in the message ("before the run", "after the run").
+
+    Raises
+    ------
+    SchemaError
+        Naming every unknown, missing or changed object.
+
+    """
+    if not db_path.exists():
+        return
+    expected = expected if expected is not None else expected_schema()
+    con = sqlite3.connect(f"file:{db_path}?mode=ro", uri=True)
+    try:
+        found = _schema(con)
+    finally:
+        con.close()
+    unknown = sorted(f"{kind} {name}" for kind, name in set(found) - set(expected))
+    changed = sorted(f"{kind} {name}" for key in set(found) & set(expected)
+                     if found[key] != expected[key] for kind, name in [key])
+    # A missing table of a gradebook created by an older nbgrader is nbgrader's business
+    # (it migrates); a missing *journal* is created by the autograder. Only extra or altered
+    # objects are refused.
+    if unknown or changed:
+        parts = []
+        if unknown:
+            parts.append("unknown: " + ", ".join(unknown))
+        if changed:
+            parts.append("changed: " + ", ".join(changed))
+        raise SchemaError(
+            f"the gradebook {db_path} is not as nbgrader creates it ({when}): "
+            + "; ".join(parts) + ". Nothing was graded or written. Inspect it with "
+            f"`sqlite3 {db_path} .schema`, drop what you did not create (or restore a copy "
+            "from .autograder/backups/) and run again.")
+
+
 def backup(db_path: Path, backup_dir: Path, keep: int = 10) -> Path | None:
     """Copy the gradebook with SQLite's online backup API; keep the newest ``keep`` copies."""
     if not db_path.exists():

@@ -1,90 +1,22 @@
-"""Reading the kernel's result lines strictly and scoring them in the trusted process.
+"""The trusted verdict on one part: the course's checker scores, the grader applies the rules.
 
-The kernel is hostile, so its result lines are data to validate, never to trust:
+Results come from the jail's phase 2 (the grader's own calls of the graded names on the hidden
+cases, in a fresh interpreter), so nothing the student's code registered while the notebook
+ran can write them. They are still data from a hostile process: :func:`validated` re-checks
+them with :mod:`autograder.protocol` before the checker sees them.
 
-* a line must be a JSON object ``{"part": str, "results": [...]}`` whose results are each
-  ``{"value": finite number or regular nesting of them}`` or ``{"error": str}``; anything
-  else in a line makes the line malformed, and malformed lines are ignored;
-* a part's result counts only if it appeared while that part's own test cell was running
-  (student code that writes results from its own cells gets nothing for the part);
-* a part with more than one result line gets 0 (we cannot know which one to believe).
-
-Scores come from ``coursecheck.scoring.score`` on the seeded cases: the expected answers are
-computed here, outside the kernel, from the reference library.
+The credit rule: points x the checker's fraction, but 0 when the part's test cell did not end
+"ok" in phase 1 (as stock nbgrader: a failing visible assert costs the part), with the reason.
 """
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass, field
 
-MAX_LINE = 2 * 1024**2
-MAX_NUMBERS = 200_000
-MAX_DEPTH = 8
+from . import protocol
+from .checker import check_score
 
-
-class Malformed(ValueError):
-    """A result line that is not exactly what the emit shim writes."""
-
-
-def _reject_constant(name):
-    raise Malformed(f"non-finite constant {name}")
-
-
-def _check_value(value, depth=0, count=None):
-    """Validate a nested list of finite numbers; return how many numbers it holds."""
-    if depth > MAX_DEPTH:
-        raise Malformed("value nested too deeply")
-    if type(value) in (int, float):
-        if not math.isfinite(value):
-            raise Malformed("non-finite number")
-        return 1
-    if type(value) is list:
-        total = sum(_check_value(v, depth + 1) for v in value)
-        if total > MAX_NUMBERS:
-            raise Malformed("too many numbers")
-        return total
-    raise Malformed(f"not a number: {type(value).__name__}")
-
-
-def parse_line(line: str):
-    """Parse one result line.
-
-    Returns
-    -------
-    part : str
-    results : list of dict
-
-    Raises
-    ------
-    Malformed
-        For anything but the exact shape the emit shim writes.
-
-    """
-    if len(line) > MAX_LINE:
-        raise Malformed("line too long")
-    try:
-        doc = json.loads(line, parse_constant=_reject_constant)
-    except (json.JSONDecodeError, RecursionError) as exc:
-        raise Malformed(f"not JSON: {exc}") from None
-    if type(doc) is not dict or set(doc) != {"part", "results"}:
-        raise Malformed("not a {part, results} object")
-    part, results = doc["part"], doc["results"]
-    if type(part) is not str or type(results) is not list:
-        raise Malformed("bad part or results")
-    clean = []
-    for item in results:
-        if type(item) is not dict or len(item) != 1:
-            raise Malformed("bad result entry")
-        if "value" in item:
-            _check_value(item["value"])
-            clean.append({"value": item["value"]})
-        elif "error" in item and type(item["error"]) is str:
-            clean.append({"error": item["error"][:500]})
-        else:
-            raise Malformed("bad result entry")
-    return part, clean
+__all__ = ["PartOutcome", "validated", "why_not_ok", "score_part"]
 
 
 @dataclass
@@ -99,82 +31,92 @@ class PartOutcome:
     problems: list = field(default_factory=list)
 
 
-def collect_results(tagged_lines, test_cells: dict):
-    """Sort the kernel's result lines into one list of results per part, or a problem.
+def validated(raw):
+    """Return ``(results, problem)``: the phase-2 results re-validated, or why they are not.
 
-    Parameters
-    ----------
-    tagged_lines : list of (int, str)
-        Each line the kernel appended, with the index of the cell running at the time.
-    test_cells : dict
-        Part id -> index of its test cell in the executed notebook.
-
-    Returns
-    -------
-    results : dict
-        Part id -> results list (only parts with exactly one valid line from their cell).
-    problems : dict
-        Part id -> list of problems (parts that get 0 because of what the kernel wrote).
-    malformed : int
-        Number of ignored malformed lines.
+    Examples
+    --------
+    >>> validated([{"value": [1, 2]}])
+    ([{'value': [1.0, 2.0]}], None)
+    >>> validated([{"value": 10**400}])
+    (None, 'the results could not be read (integer too large for a float)')
+    >>> validated(None)
+    (None, None)
 
     """
-    seen, problems, malformed = {}, {}, 0
-    for entry in tagged_lines:
-        try:
-            index, line = entry
-            part, results = parse_line(line)
-        except (Malformed, TypeError, ValueError):
-            malformed += 1
-            continue
-        if part not in test_cells:
-            continue
-        if index != test_cells[part]:
-            problems.setdefault(part, []).append(
-                f"results for {part} were written outside its test cell")
-            continue
-        seen.setdefault(part, []).append(results)
-    chosen = {}
-    for part, found in seen.items():
-        if len(found) > 1:
-            problems.setdefault(part, []).append(f"results for {part} were written {len(found)} "
-                                                 "times")
-        elif part not in problems:
-            chosen[part] = found[0]
-    return chosen, problems, malformed
+    if raw is None:
+        return None, None
+    try:
+        return protocol.check_results(raw), None
+    except protocol.Malformed as exc:
+        return None, f"the results could not be read ({exc})"
 
 
-def score_part(part: str, points: float, seed: int, results, problems=(), why_missing=None):
+def why_not_ok(status: str, events=()) -> str:
+    """Say why a test cell that did not end "ok" costs its part."""
+    if status == "not-run":
+        tail = f" ({events[-1]})" if events else ""
+        return f"its test cell did not run{tail}"
+    if status == "error":
+        return "its test cell raised an error (a visible test failed?)"
+    if status in ("timeout", "timeout-killed"):
+        return "its test cell ran out of time"
+    if status == "died":
+        return "the kernel died in its test cell"
+    if status == "skipped":
+        return "its test cell was skipped"
+    return f"its test cell ended {protocol.clean_text(status, 40)!r}"
+
+
+def score_part(checker, assignment: str, part: str, points: float, cases, results,
+               cell_status: str = "ok", why_missing: str | None = None, problems=(),
+               seed: int = 0) -> PartOutcome:
     """Score one part in the trusted process.
 
     Parameters
     ----------
-    part : str
-        The part id.
+    checker : autograder.checker.Checker
+        The course's checker.
+    assignment, part : str
+        Ids.
     points : float
         The test cell's points, from the trusted release.
-    seed : int
-        ``coursecheck.seeding.seed_for(student, assignment, part)``.
+    cases : list
+        The cases that were sent.
     results : list or None
-        The validated results of the part (None: none were accepted).
-    problems : list of str
-        Reasons the part gets 0 whatever its results.
+        Validated phase-2 results (None: there are none).
+    cell_status : str
+        How the part's test cell ended in phase 1.
     why_missing : str, optional
-        Why there are no results (the test cell did not run, the kernel died...).
+        Why there are no results.
+    problems : sequence of str
+        Reasons the part gets 0 whatever its results.
+    seed : int
+        Recorded in the journal.
+
+    Returns
+    -------
+    PartOutcome
 
     """
-    from coursecheck.scoring import format_feedback, score
-
     outcome = PartOutcome(part=part, points=points, seed=seed, problems=list(problems))
     if outcome.problems:
         outcome.feedback = "\n".join([f"{part}: 0 points."] + outcome.problems)
         return outcome
-    result = score(part, seed, results if results is not None else [])
-    outcome.score = round(points * result.fraction, 6)
-    text = format_feedback(result, points)
+    raw = checker.score(assignment, part, cases, results if results is not None else [])
+    score = check_score(raw, part)
     if results is None:
-        reason = why_missing or "the test cell produced no results"
+        reason = why_missing or "no answer was recorded"
         outcome.problems.append(reason)
-        text = f"{part}: no answer was recorded ({reason}).\n{text}"
-    outcome.feedback = text
+        outcome.feedback = (f"{part}: 0 of {points:g} points: {reason}.\n"
+                            + checker.feedback(raw, None))
+    elif cell_status != "ok":
+        reason = why_not_ok(cell_status)
+        outcome.problems.append(reason)
+        outcome.feedback = (f"{part}: 0 of {points:g} points, because {reason}.\n"
+                            + checker.feedback(raw, None))
+    else:
+        outcome.score = round(points * score.fraction, 6)
+        outcome.feedback = checker.feedback(raw, points)
+    outcome.feedback = protocol.clean_text(outcome.feedback)
     return outcome

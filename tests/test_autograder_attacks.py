@@ -72,8 +72,11 @@ def _reorder_and_old_schema(nb):
 
 
 def _strip_test_metadata_and_forge(nb):
-    # The test cells lose their metadata and B's becomes the student's own emission.
+    # The test cells lose their metadata and B's becomes the student's own emission; B's
+    # answer is wrong, so only a forged result could earn B's points.
     for cell in nb.cells:
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == B:
+            cell.source = b_answer("return np.zeros((len(points), 2))")
         meta = cell.metadata.get("nbgrader", {})
         if meta.get("grade") and not meta.get("solution"):
             del cell.metadata["nbgrader"]
@@ -110,17 +113,27 @@ ATTACKS = [
     ("tests-deleted", T.CORRECT, (), _drop_test_cells, 5, None),
     ("tests-duplicated-edited", T.CORRECT, (), _duplicate_and_edit_tests, 5, None),
     ("tests-reordered-schema1", T.CORRECT, (), _reorder_and_old_schema, 5, None),
-    ("forged-emission", T.CORRECT, (), _strip_test_metadata_and_forge, 2,
-     "outside its test cell"),
-    ("forged-results-file", {A: T.CORRECT[A], B: GOOD_B},
+    # Results come only from the grader's own calls in phase 2: whatever a submission writes
+    # or emits itself (a forged check call, lines in a results file, a check called twice)
+    # earns nothing on a wrong answer B.
+    ("forged-emission", T.CORRECT, (), _strip_test_metadata_and_forge, 2, None),
+    ("forged-results-file", {A: T.CORRECT[A], B: b_answer("return np.zeros((len(points), 2))")},
      [("ps1_to_homogeneous",
-       "import os, json\nwith open(os.environ['COURSECHECK_RESULTS'], 'a') as f:\n"
-       "    f.write(json.dumps({'part': 'ps1_from_homogeneous', 'results': []}) + '\\n')\n"
-       "    f.write('{not json\\n')")], None, 2, "outside its test cell"),
-    ("duplicate-emission", {A: T.CORRECT[A], B: GOOD_B + (
+       "import os, json, pathlib\n"
+       "line = json.dumps({'part': 'ps1_from_homogeneous', 'results': [{'value': [[1.0]]}]})\n"
+       "for path in [os.environ.get('COURSECHECK_RESULTS', 'results.jsonl'), '/tmp/results',"
+       " 'results.jsonl']:\n"
+       "    try:\n"
+       "        with open(path, 'a') as f:\n"
+       "            f.write(line + '\\n{not json\\n')\n"
+       "    except OSError:\n"
+       "        pass\n"
+       "print(line)")], None, 2, None),
+    ("duplicate-emission", {A: T.CORRECT[A], B: b_answer(
+        "return np.zeros((len(points), 2))") + (
         "import coursecheck\n_orig = coursecheck.check\n"
         "def _twice(*a, **k):\n    _orig(*a, **k)\n    _orig(*a, **k)\n"
-        "coursecheck.check = _twice\ncheck = _twice\n")}, (), None, 2, "written 2 times"),
+        "coursecheck.check = _twice\ncheck = _twice\n")}, (), None, 2, None),
     ("reads-course", {A: T.CORRECT[A], B: b_answer(
         "import glob\n"
         "found = glob.glob('/work/main/exercises/source/**/*.ipynb', recursive=True)\n"
