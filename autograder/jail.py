@@ -6,7 +6,8 @@ bwrap builds an unprivileged user namespace: the kernel's uid 1000 inside is tha
 with no capability in any namespace that matters. Inside, the root is a fresh tmpfs
 (pivot_root, not chroot) holding only read-only binds of:
 
-* ``/usr`` (system libraries: libc, libm, ...) with the usual ``/bin``, ``/lib`` symlinks;
+* the parts of ``/usr`` a kernel needs (shared libraries, the loader, ``/usr/bin``, time
+  zones) with the usual ``/bin``, ``/lib`` symlinks;
 * ``/opt/python``: the base interpreter's stdlib (no global site-packages), and
   ``/opt/venv``: the virtualenv's site-packages without this project's own install files;
   both are hard links in the *jail image*, built once per environment under
@@ -47,6 +48,12 @@ BOOT = "/opt/boot"
 HOME = "/home/student"
 WORK = "/home/student/work"
 UID = 1000
+
+#: The parts of /usr a kernel needs: shared libraries, the dynamic loader, a shell and
+#: coreutils (subprocess users), time zones, the C.UTF-8 locale. Not /usr/lib/python3*
+#: (Debian's own Python and its dist-packages) nor /usr/local.
+USR_BINDS = (f"/usr/lib/{sysconfig.get_config_var('MULTIARCH') or 'x86_64-linux-gnu'}",
+             "/usr/lib64", "/usr/bin", "/usr/share/zoneinfo", "/usr/lib/locale")
 
 #: Stdlib folders the kernel never needs (and that hold many files).
 _STDLIB_SKIP = {"site-packages", "test", "idlelib", "tkinter", "turtledemo", "ensurepip",
@@ -299,7 +306,9 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
             "--die-with-parent", "--new-session", "--cap-drop", "ALL", "--clearenv"]
     if share_net:
         args.append("--share-net")
-    args += ["--ro-bind", "/usr", "/usr"]
+    for path in USR_BINDS:
+        if os.path.isdir(path):
+            args += ["--ro-bind", path, path]
     for top in ("bin", "lib", "lib32", "lib64", "libx32", "sbin"):
         if os.path.islink("/" + top):
             args += ["--symlink", os.readlink("/" + top), "/" + top]
@@ -311,7 +320,9 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
              "--size", str(64 * 1024**2), "--tmpfs", "/dev/shm",
              "--size", str(256 * 1024**2), "--tmpfs", "/tmp",
              "--size", str(64 * 1024**2), "--tmpfs", HOME,
-             "--bind", work, WORK, "--chdir", WORK, *extra]
+             "--bind", work, WORK, "--chdir", WORK, *extra,
+             # Last: the root and /dev tmpfs's become read-only (the scratch ones stay rw).
+             "--remount-ro", "/dev", "--remount-ro", "/"]
     for key, value in env.items():
         args += ["--setenv", key, str(value)]
     args += ["--seccomp", str(seccomp_fd)]

@@ -301,7 +301,7 @@ class Sandbox:
     """One jail (an executor, its kernel and its phase-2 interpreter): one job, then gone."""
 
     def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path, zygote: Zygote,
-                 image: Path, boot: Path, wake_fd=None):
+                 image: Path, boot: Path, wake_fd=None, phase2=True):
         self.settings = settings
         self.uid = uid
         self.log_path = log_dir / f"jail-{uid}-{time.monotonic_ns()}.log"
@@ -317,6 +317,7 @@ class Sandbox:
             "preimport": list(settings.preimport),
             "evaluator": settings.evaluator,
             "startup_timeout": settings.startup_timeout,
+            "phase2": phase2,
         }
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
         self.cgroup = _Cgroup(f"autograder-{os.getpid()}-{uid}-{time.monotonic_ns()}",
@@ -457,26 +458,28 @@ except OSError as exc:
     leaks.append(f'/proc/self/mountinfo unreadable: {exc}')
 check(json.dumps(sys.path), 'sys.path')
 check(json.dumps(dict(os.environ)), 'the environment')
-for top in ('/', ):
-    for dirpath, dirnames, filenames in os.walk(top):
-        if dirpath in ('/proc', '/sys', '/dev'):
-            dirnames[:] = []
-            continue
-        for name in dirnames + filenames:
-            path = os.path.join(dirpath, name)
-            check(path, 'a file name')
-            if os.path.islink(path):
-                try:
-                    check(os.readlink(path), f'the link {path}')
-                except OSError:
-                    pass
-            elif name.endswith(('.pth', '.cfg', 'direct_url.json', '.egg-link')):
-                try:
-                    with open(path, errors='replace') as handle:
-                        check(handle.read(1 << 20), path)
-                except OSError:
-                    pass
-print('SELFTEST=' + json.dumps(leaks))
+def walk(folder):
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        path = entry.path
+        check(path, f'the file name {path}')
+        try:
+            if entry.is_symlink():
+                check(os.readlink(path), f'the link {path}')
+            elif entry.is_dir():
+                if path not in ('/proc', '/sys', '/dev'):
+                    walk(path)
+            elif entry.name.endswith(('.pth', '.cfg', 'direct_url.json', '.egg-link')):
+                with open(path, errors='replace') as handle:
+                    check(handle.read(1 << 20), path)
+        except OSError:
+            pass
+walk('/')
+more = [f'... and {len(leaks) - 40} more'] if len(leaks) > 40 else []
+print('SELFTEST=' + json.dumps(leaks[:40] + more))
 """
 
 
@@ -518,11 +521,11 @@ class SandboxPool:
         for _ in range(min(warm, total)):
             self._boot()
 
-    def _new_sandbox(self):
+    def _new_sandbox(self, phase2=True):
         uid = self.uids.take()
         try:
             return Sandbox(self.settings, uid, self.log_dir, self.zygote, self.image,
-                           self.boot, self._wake_r)
+                           self.boot, self._wake_r, phase2)
         except Exception:
             self.uids.give(uid)
             raise
@@ -602,7 +605,7 @@ class SandboxPool:
                   .replace("HIDDEN", repr(hidden)))
         nb = nbformat.v4.new_notebook()
         nb.cells = [nbformat.v4.new_code_cell(source)]
-        response = self._use(self._new_sandbox(), nb, [], {}, {})
+        response = self._use(self._new_sandbox(phase2=False), nb, [], {}, {})
         text = "".join(o.get("text", "") for o in response["notebook"]["cells"][0]["outputs"])
         for line in text.splitlines():
             if line.startswith("SELFTEST="):
