@@ -37,6 +37,7 @@ notes_errata
 
 from .core import (
     DISPLAY_LIMIT,
+    KINDS,
     Erratum,
     Identity,
     display_latex,
@@ -100,6 +101,7 @@ __all__ = [
     "errata",
     "NOTE_EQUATIONS",
     "DISPLAY_LIMIT",
+    "KINDS",
     "display_latex",
     "product",
     "show",

@@ -205,6 +205,10 @@ def _latex(x) -> str:
     return sp.latex(x, mat_delim="", mat_str="bmatrix")
 
 
+#: The kinds of identity (see :class:`Identity`), in the order the book counts them.
+KINDS = ("proof", "sample", "definition")
+
+
 @dataclass(frozen=True)
 class Identity:
     """One displayed equation (or claim) of a note, both sides in sympy.
@@ -227,6 +231,13 @@ class Identity:
         The identity as the note writes it, in LaTeX, shown by :func:`show` when the
         two computed sides are too long to be read (the sides are still what
         ``holds()`` compares).
+    kind : {"proof", "sample", "definition"}, optional (default: "proof")
+        What ``holds()`` establishes. ``"proof"``: the identity for all values of
+        its symbols (every assumption encoded in the symbols' sympy assumptions or
+        in a parametrisation that covers all cases, such as a symbolic quaternion
+        for every rotation). ``"sample"``: a check on particular numbers only.
+        ``"definition"``: a restatement of how a symbol or matrix is defined,
+        which SymPy can only confirm, not derive.
 
     """
 
@@ -237,6 +248,11 @@ class Identity:
     relation: str = "="
     assumptions: str = field(default="")
     statement: str = field(default="")
+    kind: str = field(default="proof")
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
 
     def holds(self) -> bool:
         """Return True when the identity holds symbolically.
@@ -354,7 +370,7 @@ def show(*identities: Identity):
 
     Returns an IPython ``Math`` object (imported lazily, so this module does
     not depend on IPython) showing the identities one per line, as given by
-    :func:`display_latex`.
+    :func:`display_latex`, each followed by its kind (proof, sample or definition).
 
     Raises
     ------
@@ -366,5 +382,7 @@ def show(*identities: Identity):
 
     for ident in identities:
         assert ident.holds(), f"identity {ident.name!r} does not hold: {ident.latex()}"
-    lines = r" \\[8pt] ".join(display_latex(i) for i in identities)
+    lines = r" \\[8pt] ".join(
+        display_latex(i) + r" \quad {\small\textsf{[" + i.kind + "]}}" for i in identities
+    )
     return Math(r"\begin{gathered} " + lines + r" \end{gathered}")

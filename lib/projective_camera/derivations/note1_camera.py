@@ -262,6 +262,7 @@ def perspective_projection() -> tuple[Identity, ...]:
                 r"h\left(f\frac{X}{Z}, f\frac{Y}{Z}\right) = "
                 r"\left(f\frac{X}{Z}, f\frac{Y}{Z}, 1\right)^T"
             ),
+            kind="definition",
         ),
         Identity(
             "n1_projection_equivalence",
@@ -355,12 +356,14 @@ def intrinsics() -> tuple[Identity, ...]:
                 r"\begin{bmatrix} f m_x & s & p_x & 0 \\ 0 & f m_y & p_y & 0 \\ 0 & 0 & 1 & 0 "
                 r"\end{bmatrix} = [\, K \mid \mathbf{0} \,]"
             ),
+            kind="definition",
         ),
         Identity(
             "n1_K_definition",
             product(K, PI),
             with_skew,
             f"{N1_INT}: K [I | 0] is the 3x4 projection with skew",
+            kind="definition",
         ),
         Identity(
             "n1_K_factorization",
@@ -383,21 +386,24 @@ def intrinsics() -> tuple[Identity, ...]:
                 r"K = \begin{bmatrix} \alpha_x & s & p_x \\ 0 & \alpha_y & p_y \\ 0 & 0 & 1 "
                 r"\end{bmatrix}, \quad \alpha_x = f m_x,\ \alpha_y = f m_y"
             ),
+            kind="definition",
         ),
     )
 
 
 def finite_projective_camera() -> tuple[Identity, ...]:
-    """P = K R [I | -C]: the chain world -> camera -> image, rank 3, null space C."""
+    """P = K R [I | -C]: the chain world -> camera -> image, rank 3, null space C.
+
+    Proved for symbolic K, every rotation R (a symbolic quaternion) and symbolic C:
+    the left 3x3 block M = K R has det M = alpha_x alpha_y (nonzero for a camera), so
+    M is invertible, P has rank 3 and ker P = ker [I | -C], which is spanned by h(C).
+    """
     K = sp.Matrix([[alpha_x, skew, p_x], [0, alpha_y, p_y], [0, 0, 1]])
     R = rotation_from_quaternion(q_a, q_b, q_c, q_d)
-    P = K * R * I3.row_join(-C_w)
+    I_minus_C = I3.row_join(-C_w)
+    P = K * R * I_minus_C
     E = block(R, -R * C_w)
     Xwh = vector(*sp.symbols("X_1 X_2 X_3 X_4"))
-    Ksimple = sp.Matrix([[2, 1, 3], [0, 5, 7], [0, 0, 1]])
-    Rnum = rotation_from_quaternion(1, 2, 3, 4)
-    Cnum = vector(1, -2, 5)
-    Pnum = Ksimple * Rnum * I3.row_join(-Cnum)
     return (
         Identity(
             "n1_finite_camera_chain",
@@ -418,20 +424,26 @@ def finite_projective_camera() -> tuple[Identity, ...]:
         ),
         Identity(
             "n1_finite_camera_rank",
-            Pnum.rank(),
-            3,
-            f"{N1_INT}: P has rank 3 (K and R invertible; shown for a sample K, R, C)",
-            statement=(r"\operatorname{rank} P = 3 \quad (\text{sample } K, R, \mathbf{C})"),
+            P[:, :3].det(),
+            alpha_x * alpha_y,
+            f"{N1_INT}: P has rank 3: its left 3x3 block M = K R has det M = alpha_x alpha_y "
+            "!= 0 (every K, every rotation R)",
+            assumptions="alpha_x alpha_y != 0",
+            statement=(
+                r"\det M = \det (K R) = \alpha_x \alpha_y \neq 0 \implies "
+                r"\operatorname{rank} P = 3"
+            ),
         ),
         Identity(
             "n1_finite_camera_nullspace",
-            Pnum.nullspace()[0],
-            h(Cnum),
-            f"{N1_INT}: and its null space is exactly the centre h(C) (sample K, R, C)",
+            I_minus_C.nullspace()[0],
+            h(C_w),
+            f"{N1_INT}: and its null space is exactly the centre: M is invertible, so "
+            "ker P = ker [I | -C] = span h(C) (every C)",
             relation="~",
             statement=(
-                r"\ker P = \operatorname{span}\{h(\mathbf{C})\} \quad "
-                r"(\text{sample } \mathbf{C} = (1, -2, 5))"
+                r"\ker P = \ker\,[\,I \mid -\mathbf{C}\,] = "
+                r"\operatorname{span}\{h(\mathbf{C})\}"
             ),
         ),
         Identity(

@@ -90,6 +90,7 @@ def homogeneous_line() -> tuple[Identity, ...]:
             f"{N1_HOMOG}: (wX, wY, wZ, w) = w (X, Y, Z, 1), a line through the origin of R^4",
             assumptions="w != 0",
             statement=(r"(wX, wY, wZ, w)^T = w\,(X, Y, Z, 1)^T"),
+            kind="definition",
         ),
         Identity(
             "n1_homogeneous_line_same_point",
@@ -129,10 +130,19 @@ def scale_commutes_with_matrix() -> tuple[Identity, ...]:
     )
 
 
+def unit(v: sp.Matrix) -> sp.Matrix:
+    """Return ``v / |v|`` for a real column vector (the direction of ``v``)."""
+    return v / sp.sqrt(sum(c**2 for c in v))
+
+
 def approach_infinity() -> tuple[Identity, ...]:
     """(X, Y, Z, eps) ~ (X/eps, Y/eps, Z/eps, 1), on the ray through (X, Y, Z)."""
     near = vector(X, Y, Z, eps)
     P = vector(X, Y, Z)
+    # The note takes eps > 0; the direction claim is false for eps < 0, so it is
+    # proved with real coordinates and a positive eps (the unit vectors need both).
+    P_real = vector(*sp.symbols("X Y Z", real=True))
+    near_real = P_real.col_join(sp.Matrix([sp.Symbol("epsilon", positive=True)]))
     return (
         Identity(
             "n1_approach_infinity",
@@ -144,11 +154,16 @@ def approach_infinity() -> tuple[Identity, ...]:
         ),
         Identity(
             "n1_approach_infinity_direction",
-            eps * e(near),
-            P,
-            f"{N1_INF}: e(X, Y, Z, eps) = (X, Y, Z)/eps stays on the ray through (X, Y, Z)",
-            assumptions="eps > 0",
-            statement=(r"\epsilon\, e\big((X, Y, Z, \epsilon)^T\big) = (X, Y, Z)^T"),
+            unit(e(near_real)),
+            unit(P_real),
+            f"{N1_INF}: for eps > 0, e(X, Y, Z, eps) = (X, Y, Z)/eps points the same way as "
+            "(X, Y, Z): it stays on the ray (half-line) through (X, Y, Z)",
+            assumptions="eps > 0 (a positive sympy symbol; for eps < 0 it is the opposite ray)",
+            statement=(
+                r"\frac{e\big((X, Y, Z, \epsilon)^T\big)}"
+                r"{\lVert e\big((X, Y, Z, \epsilon)^T\big) \rVert}"
+                r" = \frac{(X, Y, Z)^T}{\lVert (X, Y, Z)^T \rVert} \quad (\epsilon > 0)"
+            ),
         ),
         Identity(
             "n1_approach_infinity_limit_point",
@@ -159,6 +174,7 @@ def approach_infinity() -> tuple[Identity, ...]:
                 r"\lim_{\epsilon \to 0}\, (X, Y, Z, \epsilon)^T"
                 r" = (X, Y, Z, 0)^T"
             ),
+            kind="definition",
         ),
     )
 
@@ -278,5 +294,6 @@ def infinity_2d() -> tuple[Identity, ...]:
             vector(x, y, 0),
             f"{N1_2D}: the limit is the point at infinity (x, y, 0)",
             statement=(r"\lim_{\epsilon \to 0}\, (x, y, \epsilon)^T = (x, y, 0)^T"),
+            kind="definition",
         ),
     )

@@ -115,6 +115,7 @@ def note2_homogeneous() -> tuple[Identity, ...]:
             vector(x1 / x3, x2 / x3),
             f"{N2_HOMOG}: e(x) = (x_1/x_3, x_2/x_3)",
             statement=(r"e(\mathbf{x}) = \left(\frac{x_1}{x_3}, \frac{x_2}{x_3}\right)^T"),
+            kind="definition",
         ),
         Identity(
             "n2_scale_invariance",
@@ -149,6 +150,7 @@ def note2_homogeneous() -> tuple[Identity, ...]:
             statement=(
                 r"e(\mathbf{X}) = \left(\frac{X_1}{X_4}, \frac{X_2}{X_4}, \frac{X_3}{X_4}\right)^T"
             ),
+            kind="definition",
         ),
         Identity(
             "n2_projective_equality",
@@ -156,6 +158,7 @@ def note2_homogeneous() -> tuple[Identity, ...]:
             Yv,
             f"{N2_PROJ}: X ~ Y <=> X = alpha Y for some alpha != 0",
             relation="~",
+            kind="definition",
         ),
         Identity(
             "n2_e_after_h",
@@ -235,6 +238,7 @@ def note2_cameras() -> tuple[Identity, ...]:
             product(PI, Xh),
             vector(X1, X2, X3),
             f"{N2_PROJ}: x ~ Pi X with Pi = [I_3 | 0]",
+            kind="definition",
         ),
         Identity(
             "n2_camera_C",
@@ -279,6 +283,7 @@ def note2_cameras() -> tuple[Identity, ...]:
             sp.Tuple(3, 4),
             f"{N2_PROJ}: P, P' and Pi are 3x4",
             statement=(r"\operatorname{shape}(P) = \operatorname{shape}(K_s K_f \Pi) = (3, 4)"),
+            kind="definition",
         ),
         Identity(
             "n2_shapes_K",
@@ -286,6 +291,7 @@ def note2_cameras() -> tuple[Identity, ...]:
             sp.Tuple(3, 3),
             f"{N2_PROJ}: K = K_s K_f (and K') is 3x3, as are K_s and K_f",
             statement=(r"\operatorname{shape}(K) = \operatorname{shape}(K_s K_f) = (3, 3)"),
+            kind="definition",
         ),
     )
 
@@ -303,6 +309,7 @@ def canonical_projection() -> tuple[Identity, ...]:
             product(PI, vector(X1, X2, X3, X4)),
             vector(X1, X2, X3),
             f"{N2_CANON}: Pi X = (X_1, X_2, X_3): X_4 is eliminated",
+            kind="definition",
         ),
         Identity(
             "n2_canonical_ray",
@@ -376,6 +383,7 @@ def canonical_camera() -> tuple[Identity, ...]:
             PI,
             f"{N2_CANON}: with K_s = K_f = I_3 the projection matrix P = K_s K_f Pi is Pi",
             statement=(r"K_s = K_f = I_3 \implies P = K_s K_f \Pi = \Pi"),
+            kind="definition",
         ),
         Identity(
             "n2_canonical_focal_one",
@@ -383,6 +391,7 @@ def canonical_camera() -> tuple[Identity, ...]:
             sp.eye(3),
             f"{N2_CANON}: K_f = I_3 means focal distance f = 1",
             statement=(r"K_f\big|_{f = 1} = I_3"),
+            kind="definition",
         ),
         Identity(
             "n2_canonical_principal_point",
@@ -390,6 +399,7 @@ def canonical_camera() -> tuple[Identity, ...]:
             sp.eye(3),
             f"{N2_CANON}: K_s = I_3 means unit pixels and the principal point as origin",
             statement=(r"K_s\big|_{s_1 = s_2 = 1,\ \mathbf{c}_0 = \mathbf{0}} = I_3"),
+            kind="definition",
         ),
         Identity(
             "n2_canonical_from_pixels",
