@@ -124,3 +124,19 @@ def test_statements_live_with_their_identities():
     # every long identity carries the note's form itself (no side table)
     long = [i for i in IDENTITIES if len(i.latex()) > d.DISPLAY_LIMIT]
     assert all(i.statement for i in long), [i.name for i in long if not i.statement]
+
+
+BEYOND = list(d.beyond_identities().values())
+
+
+@pytest.mark.parametrize("ident", BEYOND, ids=lambda i: i.name)
+def test_beyond_identity_holds(ident):
+    assert ident.holds(), ident.latex()
+    assert ident.note.startswith("Beyond the notes")
+    assert ident.kind in d.KINDS
+
+
+def test_identity_kinds():
+    assert {i.kind for i in IDENTITIES} <= set(d.KINDS)
+    with pytest.raises(ValueError, match="kind"):
+        d.Identity("bad", sp.Integer(1), sp.Integer(1), "Note 1", kind="guess")

@@ -29,6 +29,9 @@ note1_coordinates, note1_camera, note2
     The derivations, in the order of the notes.
 registry
     ``DERIVATIONS`` and the registry of identities, built once per process.
+beyond
+    Facts the notes do not state (anatomy of P, back-projection, conventions, lines
+    and vanishing points, affine cameras, RQ), for the book's added chapters.
 index
     ``NOTE_EQUATIONS``: each displayed equation of the notes -> its identities.
 notes_errata
@@ -83,7 +86,13 @@ from .note2 import (
     note2_rigid,
 )
 from .notes_errata import errata
-from .registry import DERIVATIONS, all_identities, find_identity, identities_by_name
+from .registry import (
+    DERIVATIONS,
+    all_identities,
+    beyond_identities,
+    find_identity,
+    identities_by_name,
+)
 
 __all__ = [
     "Identity",
@@ -97,6 +106,7 @@ __all__ = [
     "DERIVATIONS",
     "all_identities",
     "identities_by_name",
+    "beyond_identities",
     "find_identity",
     "errata",
     "NOTE_EQUATIONS",

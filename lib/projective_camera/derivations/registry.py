@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache
 
+from . import beyond
 from . import note1_camera as n1c
 from . import note1_coordinates as n1
 from . import note2 as n2
@@ -105,3 +106,26 @@ def find_identity(name: str) -> Identity:
         if fn.__name__ == name:
             return fn()
     raise KeyError(name)
+
+
+@cache
+def _beyond() -> dict[str, Identity]:
+    registry = {ident.name: ident for fn in beyond.BEYOND for ident in fn()}
+    clash = registry.keys() & _registry().keys()
+    if clash:
+        raise ValueError(f"names used twice: {sorted(clash)}")
+    return registry
+
+
+def beyond_identities() -> dict[str, Identity]:
+    """Return name -> Identity for the book's added chapters (not the notes' equations).
+
+    Built once per process, like the notes' registry; a new dict each call.
+
+    Examples
+    --------
+    >>> beyond_identities()["b_K_R_t"].holds()
+    True
+
+    """
+    return dict(_beyond())

@@ -1,0 +1,268 @@
+"""Camera-model facts that the notes do not state, derived for the book's added chapters.
+
+Hartley & Zisserman (ch. 6) and Szeliski (ch. 2) teach these with the finite camera:
+the anatomy of P (its columns, rows and principal axis), back-projection, the field of
+view, the ``K [R | t]`` form, lines of P^2, vanishing points and lines, the affine
+camera as a limit, and the RQ decomposition.  They are kept apart from
+:data:`~projective_camera.derivations.registry.DERIVATIONS`, which maps the notes'
+own equations.  Every function returns a tuple of :class:`Identity`; every identity
+is a proof for symbolic values unless its ``kind`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .common import I3, ZERO3, C_w, alpha_x, alpha_y, p_x, p_y, q_a, q_b, q_c, q_d, skew
+from .core import Identity, h, rotation_from_quaternion, vector
+
+B_ANATOMY = "Beyond the notes, anatomy of P"
+B_BACK = "Beyond the notes, back-projection"
+B_CONV = "Beyond the notes, conventions"
+B_LINES = "Beyond the notes, lines and vanishing points"
+B_MODELS = "Beyond the notes, affine cameras and RQ"
+
+
+def _finite_camera():
+    K = sp.Matrix([[alpha_x, skew, p_x], [0, alpha_y, p_y], [0, 0, 1]])
+    R = rotation_from_quaternion(q_a, q_b, q_c, q_d)
+    return K, R, K * R * I3.row_join(-C_w)
+
+
+def camera_anatomy() -> tuple[Identity, ...]:
+    """Columns, rows and principal axis of P = K R [I | -C] (H&Z 6.2)."""
+    K, R, P = _finite_camera()
+    Xw = vector(*sp.symbols("X_w Y_w Z_w"))
+    lam = sp.Symbol("lambda", nonzero=True)
+    M = P[:, :3]
+    m3 = M.row(2).T
+    depth = (R * (Xw - C_w))[2]
+    out = [
+        Identity(
+            f"b_column_{k + 1}_vanishing_point",
+            P * sp.eye(4).col(k),
+            P.col(k),
+            f"{B_ANATOMY}: column {k + 1} of P is the image of the point at infinity of "
+            f"world axis {'XYZ'[k]}",
+            kind="definition",
+            statement=rf"P\,\mathbf{{e}}_{k + 1} = \mathbf{{p}}_{k + 1}",
+        )
+        for k in range(3)
+    ]
+    out += [
+        Identity(
+            "b_column_4_origin",
+            P * h(ZERO3),
+            -K * R * C_w,
+            f"{B_ANATOMY}: the last column p_4 = -K R C is the image of the world origin",
+            statement=r"P\,h(\mathbf{0}) = \mathbf{p}_4 = -KR\mathbf{C}",
+        ),
+        Identity(
+            "b_row_3_is_depth",
+            (P.row(2) * h(Xw))[0],
+            depth,
+            f"{B_ANATOMY}: the third row of P gives the depth of X in the camera frame, so "
+            "the plane P^{3T} X = 0 is the principal plane",
+            statement=r"\mathbf{P}^{3T} h(\mathbf{X}) = \big(R(\mathbf{X} - \mathbf{C})\big)_3",
+        ),
+        Identity(
+            "b_rows_contain_centre",
+            P * h(C_w),
+            sp.zeros(3, 1),
+            f"{B_ANATOMY}: each row of P is a plane through the centre C",
+            statement=r"\mathbf{P}^{iT} h(\mathbf{C}) = 0 \quad (i = 1, 2, 3)",
+        ),
+        Identity(
+            "b_principal_axis_direction",
+            m3,
+            R.row(2).T,
+            f"{B_ANATOMY}: m^3, the first three entries of the third row, is the camera's "
+            "forward axis (third row of R) in world coordinates",
+            statement=r"\mathbf{m}^3 = \mathbf{r}^3",
+        ),
+        Identity(
+            "b_principal_axis_sign",
+            (lam * M).det() * (lam * m3),
+            lam**4 * (M.det() * m3),
+            f"{B_ANATOMY}: det(M) m^3 is unchanged in direction when P is scaled by any "
+            "lambda != 0 (lambda^4 > 0), so it points forward whatever the sign of P",
+            statement=r"\det(\lambda M)\,(\lambda\mathbf{m}^3) = \lambda^4 \det(M)\,\mathbf{m}^3",
+        ),
+    ]
+    return tuple(out)
+
+
+def back_projection() -> tuple[Identity, ...]:
+    """Return the ray of a pixel (C + mu d, M d = x, H&Z 6.2.2) and the field of view."""
+    K, R, P = _finite_camera()
+    mu = sp.Symbol("mu", nonzero=True)
+    dvec = vector(*sp.symbols("d_1 d_2 d_3"))
+    W, ax = sp.symbols("W alpha_x", positive=True)
+    theta = sp.atan(W / (2 * ax))
+    u = ax * sp.tan(theta) + W / 2
+    return (
+        Identity(
+            "b_ray_projects_to_pixel",
+            P * h(C_w + mu * dvec),
+            mu * (P[:, :3] * dvec),
+            f"{B_BACK}: every point C + mu d of the ray with direction d = M^-1 x projects "
+            "to mu x ~ x",
+            statement=r"P\,h(\mathbf{C} + \mu\mathbf{d}) = \mu\,M\mathbf{d} = \mu\,\mathbf{x}"
+            r" \quad (\mathbf{d} = M^{-1}\mathbf{x})",
+        ),
+        Identity(
+            "b_field_of_view",
+            u,
+            W,
+            f"{B_BACK}: a direction at angle atan(W / (2 alpha_x)) from the axis lands on the "
+            "image's edge, so the horizontal field of view is 2 atan(W / (2 alpha_x))",
+            assumptions="no skew, principal point at the centre column W/2",
+            statement=r"\alpha_x \tan\theta + \tfrac{W}{2} = W \quad\text{for}\quad"
+            r" \theta = \arctan\frac{W}{2\alpha_x}",
+        ),
+    )
+
+
+def conventions() -> tuple[Identity, ...]:
+    """K R [I | -C] = K [R | t] with t = -R C, and C = -R^T t (OpenCV's tvec is t)."""
+    K, R, P = _finite_camera()
+    t = -R * C_w
+    flip = sp.diag(1, -1, -1)
+    Xc = vector(*sp.symbols("X_c Y_c Z_c"))
+    return (
+        Identity(
+            "b_K_R_t",
+            P,
+            K * R.row_join(t),
+            f"{B_CONV}: K R [I | -C] = K [R | t] with t = -R C",
+            statement=r"K R\,[\,I \mid -\mathbf{C}\,] = K\,[\,R \mid \mathbf{t}\,],"
+            r" \quad \mathbf{t} = -R\mathbf{C}",
+        ),
+        Identity(
+            "b_centre_from_t",
+            -R.T * t,
+            C_w,
+            f"{B_CONV}: the centre is C = -R^T t",
+            statement=r"-R^T\mathbf{t} = \mathbf{C}",
+        ),
+        Identity(
+            "b_opengl_flip_is_rotation",
+            flip.det(),
+            1,
+            f"{B_CONV}: diag(1, -1, -1), from the (x right, y down, z forward) camera frame "
+            "to OpenGL's (x right, y up, looking down -z), is a rotation by pi about x",
+            statement=r"\det \operatorname{diag}(1, -1, -1) = 1",
+        ),
+        Identity(
+            "b_opengl_depth",
+            (flip * Xc)[2],
+            -Xc[2],
+            f"{B_CONV}: a point in front of the camera (Z_c > 0) has negative OpenGL z",
+            statement=r"z_{\mathrm{GL}} = -Z_c",
+        ),
+    )
+
+
+def lines_and_vanishing() -> tuple[Identity, ...]:
+    """Lines of P^2 by cross products; vanishing points K R d; vanishing lines K^-T R n."""
+    x = vector(*sp.symbols("x_1 x_2 x_3"))
+    y = vector(*sp.symbols("y_1 y_2 y_3"))
+    a, b, c, c2 = sp.symbols("a b c c'")
+    line = x.cross(y)
+    K, R, P = _finite_camera()
+    dvec = vector(*sp.symbols("d_1 d_2 d_3"))
+    A = vector(*sp.symbols("A_1 A_2 A_3"))
+    lam = sp.Symbol("lambda")
+    n = vector(*sp.symbols("n_1 n_2 n_3"))
+    l_van = K.inv().T * (R * n)
+    return (
+        Identity(
+            "b_line_through_x",
+            line.dot(x),
+            0,
+            f"{B_LINES}: the line l = x x y passes through x ...",
+            statement=r"(\mathbf{x} \times \mathbf{y})^T \mathbf{x} = 0",
+        ),
+        Identity(
+            "b_line_through_y",
+            line.dot(y),
+            0,
+            f"{B_LINES}: ... and through y",
+            statement=r"(\mathbf{x} \times \mathbf{y})^T \mathbf{y} = 0",
+        ),
+        Identity(
+            "b_parallel_lines_meet_at_infinity",
+            vector(a, b, c).cross(vector(a, b, c2)),
+            (c2 - c) * vector(b, -a, 0),
+            f"{B_LINES}: two parallel lines a x + b y + c = 0, a x + b y + c' = 0 meet at the "
+            "point at infinity (b, -a, 0)",
+            statement=r"(a, b, c)^T \times (a, b, c')^T = (c' - c)\,(b, -a, 0)^T",
+        ),
+        Identity(
+            "b_vanishing_point",
+            P * dvec.col_join(sp.Matrix([0])),
+            K * R * dvec,
+            f"{B_LINES}: the image of the point at infinity (d, 0) is the vanishing point "
+            "v = K R d",
+            statement=r"P \begin{bmatrix} \mathbf{d} \\ 0 \end{bmatrix} = KR\mathbf{d}",
+        ),
+        Identity(
+            "b_line_images_approach_v",
+            P * h(A + lam * dvec),
+            P * h(A) + lam * K * R * dvec,
+            f"{B_LINES}: the image of A + lambda d is P h(A) + lambda v, so it tends to v as "
+            "lambda -> oo",
+            statement=r"P\,h(\mathbf{A} + \lambda\mathbf{d}) = "
+            r"P\,h(\mathbf{A}) + \lambda\,\mathbf{v}",
+        ),
+        Identity(
+            "b_vanishing_line",
+            (l_van.T * (K * R * dvec))[0],
+            n.dot(dvec),
+            f"{B_LINES}: l = K^-T R n contains the vanishing point of every direction d of "
+            "the plane with normal n (n . d = 0): the vanishing line, the horizon for the ground",
+            statement=r"(K^{-T}R\mathbf{n})^T (KR\mathbf{d}) = \mathbf{n}^T\mathbf{d}",
+        ),
+    )
+
+
+def camera_models() -> tuple[Identity, ...]:
+    """Return the affine camera as the limit of a dolly zoom, and RQ from QR by flipping rows."""
+    X, Y, Z = sp.symbols("X Y Z", real=True)
+    dist = sp.Symbol("d", positive=True)
+    # A camera at distance d from the scene whose focal length grows with d (a dolly
+    # zoom) so that the plane Z = 0 keeps its magnification: x = f d X / (d + Z).
+    f0 = sp.Symbol("f", positive=True)
+    x_persp = f0 * dist * X / (dist + Z)
+    J = sp.Matrix([[0, 0, 1], [0, 1, 0], [1, 0, 0]])
+    U = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"u_{i + 1}{j + 1}") if j >= i else 0)
+    flipped = J * U.T * J
+    return (
+        Identity(
+            "b_affine_limit",
+            sp.limit(x_persp, dist, sp.oo),
+            f0 * X,
+            f"{B_MODELS}: as the camera backs away with the focal length scaled to keep the "
+            "magnification, the perspective image tends to the affine (scaled orthographic) one",
+            statement=r"\lim_{d \to \infty} \frac{f d X}{d + Z} = f X",
+        ),
+        Identity(
+            "b_flip_is_involution",
+            J * J,
+            I3,
+            f"{B_MODELS}: the row-reversing permutation J satisfies J J = I",
+            statement=r"J^2 = I",
+        ),
+        Identity(
+            "b_flip_makes_upper_triangular",
+            sp.Matrix([flipped[i, j] for i in range(3) for j in range(3) if j < i]),
+            sp.zeros(3, 1),
+            f"{B_MODELS}: J U^T J is upper triangular for every upper-triangular U, so the QR "
+            "decomposition of (J M)^T gives M = (J U^T J)(J Q^T), an RQ decomposition",
+            statement=r"(J U^T J)_{ij} = 0 \quad (i > j)",
+        ),
+    )
+
+
+BEYOND = (camera_anatomy, back_projection, conventions, lines_and_vanishing, camera_models)
+"""The derivations of the book's added chapters, in the order of the chapters."""
