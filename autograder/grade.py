@@ -153,9 +153,10 @@ def sandbox_settings(checker, options) -> SandboxSettings:
                            forbidden_modules=list(checker.trusted_modules), **common)
 
 
-def submission_digest(fingerprint: str, folder: Path, structures) -> str:
-    """Digest of a submission's notebooks and of what grading it depends on."""
+def submission_digest(fingerprint: str, folder: Path, structures, stamp: bytes = b"") -> str:
+    """Digest of a submission's notebooks, its collector stamp and what grading depends on."""
     digest = hashlib.sha256(fingerprint.encode())
+    digest.update(b"stamp\0" + stamp + b"\0")
     for structure in structures:
         path = folder / f"{structure.name}.ipynb"
         digest.update(structure.name.encode() + b"\0")
@@ -172,6 +173,15 @@ def _parse_stamp(text: str):
     except (ValueError, TypeError, OverflowError):
         return None
     return stamp if 1970 <= stamp.year <= 9999 else None
+
+
+def _stamp_bytes(course, assignment, student) -> bytes:
+    from .collect import stamp_path
+
+    try:
+        return stamp_path(course, assignment, student).read_bytes()[:1000]
+    except OSError:
+        return b""
 
 
 def read_stamp(course: Course, assignment: str, student: str, folder: Path):
@@ -438,7 +448,8 @@ class Grader:
         for student, folder in self.course.submissions(self.assignment):
             if wanted is not None and student not in wanted:
                 continue
-            digest = submission_digest(self.fingerprint, folder, self.structures)
+            digest = submission_digest(self.fingerprint, folder, self.structures,
+                                       _stamp_bytes(self.course, self.assignment, student))
             if not force and journal.get(student, (None,))[0] == digest:
                 rows.append({"student": student, "result": "skipped",
                              "status": "already graded (journal)", "score": None,
