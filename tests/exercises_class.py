@@ -7,7 +7,9 @@
 * ``blank``: the release notebook, unchanged;
 * ``mistake-<name>``: the correct submission with the solution cell of each function the
   mistake corrupts replaced by the catalogued wrong variant (``MISTAKE_VARIANTS``, derived from
-  ``coursecheck.mistakes.MISTAKES``: ``<name>`` is one of its keys),
+  ``coursecheck.mistakes.MISTAKES``: ``<name>`` is one of its keys), for every mistake that a
+  visible test lets through somewhere (one that every visible test catches is never named by
+  the hidden tests, so it has no place in a class that checks the naming),
 * ``partial-<name>``: a variant right on only some hidden cases (``PARTIAL_VARIANTS``), which
   must get partial credit,
 
@@ -85,6 +87,31 @@ def _partial_points(student: str, assignment: str, function: str, code: str, poi
         else:
             out[pid] = pts
     return out
+
+
+def _visible_tests_pass(nb, parts: list) -> list:
+    """Return the parts among ``parts`` whose visible tests pass in ``nb`` (a release notebook
+    with its solution cells filled), running its code cells in order in this process."""
+    import contextlib
+    import io
+    import warnings
+
+    namespace: dict = {"__name__": "__main__"}
+    passed = []
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for cell in nb.cells:
+            if cell.cell_type != "code":
+                continue
+            grade_id = cell.metadata.get("nbgrader", {}).get("grade_id")
+            try:
+                exec(compile(cell.source, f"<{grade_id}>", "exec"), namespace)  # our notebook
+            except Exception:  # a failing visible test is what we look for
+                continue
+            if grade_id in parts:
+                passed.append(grade_id)
+    return passed
 
 
 def _check_broken(student: str, assignment: str, mistake: str, broken: list) -> None:
@@ -196,7 +223,10 @@ def make_class(course_dir, assignment: str) -> dict:
     solutions = solution_cells(source)
 
     expected = {}
-    _write(course_dir, "correct", assignment, _fill(release, solutions))
+    correct = _fill(release, solutions)
+    if sorted(_visible_tests_pass(correct, list(points))) != sorted(points):
+        raise ValueError(f"{assignment}: the solutions fail visible tests when run here")
+    _write(course_dir, "correct", assignment, correct)
     expected["correct"] = Expected(parts=dict(points))
     _write(course_dir, "blank", assignment, nbformat.from_dict(release))
     expected["blank"] = Expected(parts={pid: 0.0 for pid in points})
@@ -208,8 +238,11 @@ def make_class(course_dir, assignment: str) -> dict:
                 raise KeyError(f"{assignment}: no solution cell {function}_code")
             replace[f"{function}_code"] = code
         student = f"mistake-{mistake}"
-        _write(course_dir, student, assignment, _fill(release, solutions, replace))
+        nb = _fill(release, solutions, replace)
         broken = [pid for pid in points if any(f in PARTS[pid].uses for f in cells)]
+        if not _visible_tests_pass(nb, broken):
+            continue  # every visible test catches it: no hidden test gets to name it
+        _write(course_dir, student, assignment, nb)
         _check_broken(student, assignment, mistake, broken)
         expected[student] = Expected(
             parts={pid: (0.0 if pid in broken else pts) for pid, pts in points.items()},
