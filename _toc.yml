@@ -19,6 +19,10 @@ parts:
       - file: book/projection_matrix
       - file: book/intrinsics
       - file: book/finite_camera
+      - file: book/camera_anatomy
+      - file: book/conventions
+      - file: book/lines_vanishing
+      - file: book/camera_models
   - caption: Two cameras and the canonical camera
     numbered: true
     chapters:
