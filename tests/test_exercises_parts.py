@@ -78,6 +78,17 @@ def test_allclose_with_the_identity_earns_nothing_on_is_rotation():
         assert scoring.score("ps3_is_rotation", seed, results).fraction == 0.0
 
 
+def test_one_parts_module_per_authoring_file():
+    import pkgutil
+
+    from coursecheck import parts
+    from coursecheck.parts import AUTHORING
+
+    modules = {m.name for m in pkgutil.iter_modules(parts.__path__) if m.name[0] != "_"}
+    assert modules == set(ASSIGNMENTS) == {p.stem for p in AUTHORING.glob("*.md")}
+    assert list(ASSIGNMENTS) == sorted(ASSIGNMENTS)
+
+
 def test_other_attempts_draw_other_cases():
     for pid, part in PARTS.items():
         first = seeding.seed_for("alice", part.assignment, pid)

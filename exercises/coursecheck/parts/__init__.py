@@ -47,13 +47,19 @@ _NOTEBOOKS: dict[str, Notebook] = {
     a: importlib.import_module(f"{__name__}.{a}").NOTEBOOK for a in ASSIGNMENTS
 }
 
+
+def _all_parts() -> dict:
+    found: dict = {}
+    for notebook in _NOTEBOOKS.values():
+        for pid, part in notebook.parts.items():
+            if pid in found:
+                raise ValueError(f"duplicate part id {pid}")
+            found[pid] = part
+    return found
+
+
 #: Part id -> :class:`Part`, every assignment's parts in notebook order.
-PARTS: dict[str, Part] = {}
-for _notebook in _NOTEBOOKS.values():
-    for _pid, _part in _notebook.parts.items():
-        if _pid in PARTS:
-            raise ValueError(f"duplicate part id {_pid}")
-        PARTS[_pid] = _part
+PARTS: dict[str, Part] = _all_parts()
 
 
 def notebook_of(assignment_id: str) -> Notebook:
