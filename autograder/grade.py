@@ -239,6 +239,7 @@ class Grader:
         self.settings = settings or sandbox_settings(self.checker, self.options)
         self.files = course.data_files(assignment)
         self.fingerprint = course.fingerprint(assignment)
+        self._pool_factory = None
 
     # -- one submission (worker threads) -----------------------------------------------------
 
@@ -297,6 +298,8 @@ class Grader:
             statuses = list(response["statuses"])
             events = [protocol.clean_text(e, 500) for e in response.get("events", [])]
             result.status.extend(f"{name}: {event}" for event in events)
+            raw = self._retry_without_fatal_cells(nb, test_cells, answers, statuses, events,
+                                                  raw, result, name)
             executed = response.get("notebook") or {}
             nb = self._take_outputs(nb, executed, result, name)
         for part, extra in broken.items():
@@ -335,6 +338,42 @@ class Grader:
         result.grades[name] = grades
         result.comments[name] = comments
         result.notebooks[name] = nb
+
+    def _retry_without_fatal_cells(self, nb, test_cells, answers, statuses, events, raw,
+                                   result, name):
+        """Run the notebook once more without the cells that killed the kernel in phase 1.
+
+        Phase 2 runs the whole notebook as one script before calling any part, so code that
+        ends the interpreter (``os._exit``, a cell that ignores its time limit) costs every
+        part, also those whose test cell passed in phase 1, where the kernel was restarted
+        past that cell (as stock nbgrader goes on after a dead kernel). At most one more run
+        per notebook, with the cells that died or timed out in phase 1 left empty, for the
+        parts whose test cell ended "ok" and that got no results.
+        """
+        fatal = [i for i, status in enumerate(statuses)
+                 if status in ("died", "timeout", "timeout-killed")]
+        if not fatal or not any(e.startswith("phase 2:") for e in events):
+            return raw
+        wanted = {part: spec for part, spec in answers.items()
+                  if part not in raw and test_cells[part] < len(statuses)
+                  and statuses[test_cells[part]] == "ok"}
+        if not wanted:
+            return raw
+        again_nb = nbformat.from_dict(json.loads(json.dumps(nb)))
+        for index in fatal:
+            again_nb.cells[index].source = ""
+        pool = self._make_pool(1, 1, None, self._pool_factory)
+        try:
+            again = pool.run(again_nb, sorted(test_cells.values()), wanted, self.files)
+        finally:
+            pool.close()
+        found = again.get("results") if isinstance(again.get("results"), dict) else {}
+        raw = dict(raw)
+        raw.update({part: found[part] for part in wanted if part in found})
+        cells = ", ".join(str(i) for i in fatal)
+        result.status.append(f"{name}: run again without cell(s) {cells} (the kernel died or "
+                             f"timed out there) for {', '.join(wanted)}")
+        return raw
 
     def _take_outputs(self, nb, executed, result, name):
         """Copy the executed notebook's outputs into our own rebuilt cells, made inert.
@@ -399,6 +438,7 @@ class Grader:
 
         """
         jobs = jobs or self.options.jobs or len(os.sched_getaffinity(0))
+        self._pool_factory = pool_factory
         if pool_factory is None:
             problem = sandbox_available()
             if problem:

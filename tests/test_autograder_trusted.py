@@ -108,9 +108,16 @@ class FakePool:
         nb = json.loads(json.dumps(notebook))
         statuses, phase1, phase2 = [], {}, {}
         hostile_results = {}
+        dies = False
         for index, cell in enumerate(nb["cells"]):
             if cell["cell_type"] != "code":
                 statuses.append("skipped")
+                continue
+            if "# FAKE:die" in cell["source"]:
+                # As os._exit(1) in a cell: the kernel dies there (and is restarted past it);
+                # phase 2, running the whole script, dies too.
+                statuses.append("died")
+                dies = True
                 continue
             try:
                 self._exec(cell["source"], phase1)
@@ -136,7 +143,12 @@ class FakePool:
                 results[part] = evaluate(phase2[spec["answer"]], spec["cases"])
         if hostile_results and "ps1_from_homogeneous" in results:
             results["ps1_from_homogeneous"] = next(iter(hostile_results.values()))
-        return {"notebook": nb, "statuses": statuses, "results": results, "events": [],
+        events = []
+        if dies:
+            results = {}
+            events = ["phase 2: the notebook's code ended the interpreter before every part "
+                      "was called"]
+        return {"notebook": nb, "statuses": statuses, "results": results, "events": events,
                 "seconds": 0.0}
 
 
@@ -189,7 +201,8 @@ def _grade(course, **kwargs):
         return pools[-1]
 
     rows = grader.run(jobs=2, progress=False, pool_factory=factory, **kwargs)
-    assert all(p.tested and p.closed for p in pools)
+    assert not pools or pools[0].tested  # one self-test per run, before any job
+    assert all(p.closed for p in pools)
     return {r["student"]: r for r in rows}
 
 
@@ -286,6 +299,22 @@ def test_a_submission_that_cannot_be_recorded_is_recorded_as_zero_once(released,
     assert _auto_scores(course)["breaks-recording"]["ps1_to_homogeneous"] == 0
     again = _grade(course)
     assert again["breaks-recording"]["result"] == "skipped"
+
+
+def test_code_that_kills_the_kernel_costs_only_what_it_breaks(released, tmp_path):
+    course, release_nb = _fresh_course(released, "dies")
+    inbox = tmp_path / "inbox"
+    _honest(inbox, release_nb)
+    # Dies after A's test cell, before B's answer: A earns its points, B (undefined) does not.
+    _submit(inbox, "dies-late", release_nb, {A: T.CORRECT[A], B: T.CORRECT[B]},
+            extra=[("ps1_to_homogeneous", "# FAKE:die")])
+    # Dies in an unmarked cell before A's answer: both answers still run after the restart.
+    _submit(inbox, "dies-early", release_nb, T.CORRECT, extra=[("setup", "# FAKE:die")])
+    collect(course, T.ASSIGNMENT, inbox, progress=False)
+    rows = _grade(course)
+    _check_honest(rows, _auto_scores(course))
+    assert rows["dies-late"]["score"] == 5 and rows["dies-early"]["score"] == 5
+    assert "run again without cell(s)" in rows["dies-late"]["status"]
 
 
 # -- item 8: student HTML is inert ------------------------------------------------------------
