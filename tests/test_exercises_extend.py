@@ -185,6 +185,11 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
     assert "wrote source/ps6_toy/ps6_toy.ipynb" in run(*build)
     run(*build, "--check")
     assert "toy ok" in run(sys.executable, "-c", textwrap.dedent(CHECKS))
+    # the registry's own tests take both in, unchanged (the toy mistake's "own test" is theirs)
+    out = run(sys.executable, "-m", "pytest", "-v", "-p", "no:cacheprovider",
+              "tests/test_mistakes.py", "tests/test_exercises_parts.py")
+    assert "[appends_zero-to_homogeneous] PASSED" in out, out
+    assert "[ps6_line_through] PASSED" in out and "[ps6_toy] PASSED" in out, out
     listed = run("make", "-s", "--no-print-directory", "--eval",
                  "show: ; @echo $(ASSIGNMENTS)", "show").split()
     assert listed[-1] == "ps6_toy" and len(listed) == 6, listed

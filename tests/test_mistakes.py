@@ -60,7 +60,16 @@ def generic_arguments(function, rng):
         return (K, rng.uniform(0, 1000, (10, 2)))
     if function == "from_homogeneous":
         return (rng.normal(size=(10, 4)),)
-    raise AssertionError(f"no generic arguments for {function}")
+    return hidden_case_arguments(function, rng)
+
+
+def hidden_case_arguments(function, rng):
+    """For a function not listed above: the arguments of a hidden case of its own part."""
+    from coursecheck.scoring import cases_for
+
+    (pid,) = [pid for pid, part in PARTS.items() if part.call == function]
+    case = rng.choice(cases_for(pid, int(rng.integers(2**32))))
+    return tuple(np.asarray(a, dtype=float) for a in case["args"])
 
 
 def test_required_mistakes_are_catalogued():
