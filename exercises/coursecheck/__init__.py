@@ -10,8 +10,9 @@ nbgrader points.
   (as the cell's value) when it earns some and ``None`` when all cases pass.
 * Hardened grader (``COURSECHECK_MODE=emit``): ``check`` only evaluates the answer on the cases
   in ``$COURSECHECK_CASES`` and appends the results to ``$COURSECHECK_RESULTS``
-  (see :func:`coursecheck.kernel.emit`); the kernel then sees only ``emit_shim.py`` and
-  ``kernel.py``.
+  (see :func:`coursecheck.kernel.emit`); the kernel then sees only ``kernel.py``, a
+  ``coursecheck/__init__.py`` of the grader's choosing (``emit_shim.py``, or
+  ``coursecheck.grading``'s) and the grader's ``autograder/protocol.py``.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """The ``coursecheck`` package as the hardened grader's sandbox sees it.
 
 The autograder copies this file as ``coursecheck/__init__.py`` next to a copy of
-``kernel.py``; nothing else of coursecheck (and nothing of the reference library) is present.
+``kernel.py`` (and ``autograder/protocol.py``, which ``kernel.py`` validates with); nothing else
+of coursecheck (and nothing of the reference library) is present.
 ``check`` only evaluates the answer on the cases in ``$COURSECHECK_CASES`` and appends
 ``{"part": ..., "results": [...]}`` to ``$COURSECHECK_RESULTS``; scoring happens outside.
 """
