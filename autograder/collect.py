@@ -19,6 +19,7 @@ from pathlib import Path, PurePosixPath
 
 from .course import Course, CourseError, grade_id_of, valid_student_id
 from .notebooks import MAX_NOTEBOOK_BYTES, BadNotebook, read_student_notebook
+from .protocol import clean_text
 
 MAX_ENTRIES = 20_000
 MAX_TOTAL_BYTES = 1024**3
@@ -32,8 +33,9 @@ class Report:
     rows: list = field(default_factory=list)
 
     def add(self, who, outcome, reason):
-        """Add a row."""
-        self.rows.append({"who": who, "outcome": outcome, "reason": reason})
+        """Add a row (file names from an upload may hold anything: made safe to print)."""
+        self.rows.append({"who": clean_text(who, 300), "outcome": outcome,
+                          "reason": clean_text(reason, 500)})
 
     @property
     def accepted(self):

@@ -555,3 +555,18 @@ def test_options_come_from_the_config_and_the_command_line(released):
     for flag in ("--cell-timeout", "--notebook-timeout", "--output-limit", "--jobs",
                  "--memory-limit", "c.Autograder.cell_timeout"):
         assert flag in text
+
+
+def test_collect_reports_undecodable_file_names(released, tmp_path):
+    course, release_nb = _fresh_course(released, "names")
+    inbox = tmp_path / "inbox"
+    _honest(inbox, release_nb)
+    folder = inbox / "odd" / T.ASSIGNMENT
+    folder.mkdir(parents=True)
+    good = json.dumps(T.student_notebook(release_nb, T.CORRECT))
+    for name, data in ((b"\xff\xfe note.ipynb", good.encode()), (b"\xff.txt", b"x")):
+        with open(os.path.join(os.fsencode(folder), name), "wb") as handle:
+            handle.write(data)
+    proc = cli(course.root, "collect", T.ASSIGNMENT, str(inbox))
+    assert "\ufffd" in proc.stdout and "honest-correct" in proc.stdout
+    assert (course.root / "submitted" / "odd" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb").exists()
