@@ -1,8 +1,10 @@
 """Hardened, parallel, resumable grading of an nbgrader course.
 
-Student code runs in a sandboxed kernel of its own (see :mod:`autograder.sandbox`); test
-cells only emit the student's results, which the trusted process scores with coursecheck.
-The command line is :mod:`autograder.cli`.
+Student code runs in jails of its own (see :mod:`autograder.sandbox`): the notebook once for
+feedback and visible tests, then, in a fresh interpreter, the grader's own calls of the graded
+names on the hidden cases. The course is known only through its checker
+(:mod:`autograder.checker`), which the trusted process uses to draw cases and score. The
+command line is :mod:`autograder.cli`; its options are :mod:`autograder.config`.
 """
 
 __all__ = ["__version__"]

@@ -37,10 +37,6 @@ class Autograder(Configurable):
     memory_limit = Int(2 * 1024**3, help="Bytes of memory one kernel may use.").tag(config=True)
     cpu_limit = Int(120, help="Seconds of CPU time one kernel may use.").tag(config=True)
     process_limit = Int(64, help="Processes one kernel may have at once.").tag(config=True)
-    metadata_limit = Int(64 * 1024, help="Bytes of metadata kept per cell of a student's "
-                                         "notebook.").tag(config=True)
-    stop_timeout = Float(10.0, help="Seconds an interrupted run may take to end its jails."
-                         ).tag(config=True)
 
 
 #: The traits offered as ``autograder grade`` flags (the checker is the course's choice).
