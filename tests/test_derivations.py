@@ -1,8 +1,16 @@
 """Every symbolic identity of the two notes holds; every erratum's printed form fails."""
 
+import os
+from pathlib import Path
+
 import pytest
 import sympy as sp
 from projective_camera import derivations as d
+
+ROOT = Path(__file__).resolve().parent.parent
+# The two lecture notes the course is built from are not part of the repository; they
+# sit in the course's seeds directory next to the checkout (or where COURSE_NOTES says).
+NOTES = Path(os.environ.get("COURSE_NOTES", ROOT.parent / "shared" / "seeds"))
 
 IDENTITIES = d.all_identities()
 ERRATA = d.errata()
@@ -97,12 +105,41 @@ def test_erratum_kinds_and_lines():
     for err in ERRATA:
         assert err.kind in ("error", "remark"), err.name
         assert err.lines.startswith(("note 1", "note 2")), err.name
+        assert err.lines.count("note") == len(err.quotes), err.name
     assert len({err.name for err in ERRATA}) == len(ERRATA)
 
 
-def test_erratum_kind_is_checked():
+def _note_lines(note: int) -> list[str]:
+    path = NOTES / d.NOTE_FILES[note]
+    if not path.is_file():
+        pytest.fail(f"note {note} is missing: {path} (set COURSE_NOTES to its directory)")
+    return path.read_text(encoding="utf-8").splitlines()
+
+
+@pytest.mark.parametrize("err", ERRATA, ids=lambda err: err.name)
+def test_erratum_quotes_the_note_verbatim_at_its_lines(err):
+    notes = {1: _note_lines(1), 2: _note_lines(2)}
+    for quote in err.quotes:
+        assert quote.found_in(notes[quote.note]), (err.name, quote.where(), quote.text)
+        assert quote.where() in err.stated, err.name
+
+
+def test_quote_is_not_found_elsewhere_or_paraphrased():
+    lines = _note_lines(2)
+    quote = next(q for q in d.errata()[1].quotes)  # n2_shapes, line 113
+    assert quote.found_in(lines)
+    assert not d.Quote(2, quote.line + 1, quote.text).found_in(lines)
+    assert not d.Quote(2, quote.line, quote.text.replace("3\u00d74", "3x4")).found_in(lines)
+
+
+def test_erratum_kind_and_quotes_are_checked():
+    quote = (d.Quote(1, 1, "Last class"),)
     with pytest.raises(ValueError, match="kind"):
-        d.Erratum("bad", "Note 1", "", "", IDENTITIES[0], kind="typo")
+        d.Erratum("bad", "Note 1", quote, "", IDENTITIES[0], kind="typo")
+    with pytest.raises(ValueError, match="quotes"):
+        d.Erratum("bad", "Note 1", (), "", IDENTITIES[0])
+    with pytest.raises(ValueError, match="note"):
+        d.Quote(3, 1, "x")
 
 
 def test_registry_is_built_once():

@@ -41,8 +41,10 @@ notes_errata
 from .core import (
     DISPLAY_LIMIT,
     KINDS,
+    NOTE_FILES,
     Erratum,
     Identity,
+    Quote,
     display_latex,
     e,
     general_matrix,
@@ -97,6 +99,8 @@ from .registry import (
 __all__ = [
     "Identity",
     "Erratum",
+    "Quote",
+    "NOTE_FILES",
     "h",
     "e",
     "vector",

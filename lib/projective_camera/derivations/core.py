@@ -6,6 +6,7 @@ divides by the last coordinate, as in the numerical library.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -296,6 +297,90 @@ class Identity:
         return f"$\\displaystyle {self.latex()}$"
 
 
+#: The notes' text files, as the course's seeds directory names them (note 1, note 2).
+NOTE_FILES = {1: "000_d92ded87124238d5.txt", 2: "001_5341f5e5e620650b.txt"}
+
+
+def _squeeze(text: str) -> str:
+    # Compare quotes with the note modulo whitespace and math delimiters: the note writes
+    # some formulas bare (\mathbf{x}) and displays others between $$, and a quote puts
+    # every formula between single $ so that the book can typeset it.
+    return re.sub(r"[\s$]+", "", text)
+
+
+@dataclass(frozen=True)
+class Quote:
+    """A verbatim passage of a note, with the line(s) of the note's text it is on.
+
+    Parameters
+    ----------
+    note : {1, 2}
+        Which note.
+    line : int
+        The (1-based) line of the note's text where the passage is.
+    text : str
+        The passage, verbatim modulo whitespace and ``$`` math delimiters (a formula the
+        note writes bare or between ``$$`` is put between ``$``); ``[...]`` marks an
+        omission.
+    last : int or None, optional (default: None)
+        The last line, when the passage runs over several lines.
+
+    Examples
+    --------
+    >>> Quote(1, 63, "scale").where()
+    'note 1, line 63'
+    >>> Quote(2, 141, "x", last=143).where()
+    'note 2, lines 141-143'
+
+    """
+
+    note: int
+    line: int
+    text: str
+    last: int | None = None
+
+    def __post_init__(self):
+        if self.note not in NOTE_FILES:
+            raise ValueError(f"note must be 1 or 2, got {self.note!r}")
+        if self.line < 1 or (self.last is not None and self.last < self.line):
+            raise ValueError(f"bad line range {self.line}-{self.last}")
+
+    def where(self) -> str:
+        """Return ``"note N, line L"`` (or ``"lines L-M"``)."""
+        if self.last is None or self.last == self.line:
+            return f"note {self.note}, line {self.line}"
+        return f"note {self.note}, lines {self.line}-{self.last}"
+
+    def found_in(self, note_lines: list[str]) -> bool:
+        """Return True when the passage is on its lines of the note.
+
+        Parameters
+        ----------
+        note_lines : list of str
+            The note's text split into lines (``note_lines[0]`` is line 1).
+
+        Examples
+        --------
+        >>> Quote(1, 2, "the  $b$ [...] d").found_in(["a", "the b c d", "e"])
+        True
+        >>> Quote(1, 1, "the b").found_in(["a", "the b c d", "e"])
+        False
+
+        """
+        last = self.line if self.last is None else self.last
+        if last > len(note_lines):
+            return False
+        text = _squeeze("".join(note_lines[self.line - 1 : last]))
+        start = 0
+        for piece in self.text.split("[...]"):
+            piece = _squeeze(piece)
+            at = text.find(piece, start)
+            if at < 0:
+                return False
+            start = at + len(piece)
+        return True
+
+
 @dataclass(frozen=True)
 class Erratum:
     """A place where a note is wrong, inconsistent or ambiguous.
@@ -306,10 +391,10 @@ class Erratum:
         Unique identifier.
     where : str
         Note and section.
-    stated : str
-        What the note says (LaTeX allowed between ``$``).
+    quotes : tuple of Quote
+        What the note says, verbatim, each passage with its line in the note.
     correction : str
-        What is true.
+        What is true (LaTeX allowed between ``$``).
     right : Identity
         The corrected statement; ``right.holds()`` is True.
     wrong : Identity or None, optional (default: None)
@@ -320,23 +405,32 @@ class Erratum:
         ``"error"``: the note says something false or inconsistent.
         ``"remark"``: the mathematics is right and only the wording or the notation
         can mislead (an overloaded symbol, words in an unusual order).
-    lines : str, optional (default: "")
-        Where ``stated`` is in the note's text, e.g. ``"note 1, line 107"``.
 
     """
 
     name: str
     where: str
-    stated: str
+    quotes: tuple[Quote, ...]
     correction: str
     right: Identity
     wrong: Identity | None = None
     kind: str = "error"
-    lines: str = ""
 
     def __post_init__(self):
         if self.kind not in ("error", "remark"):
             raise ValueError(f"kind must be 'error' or 'remark', got {self.kind!r}")
+        if not self.quotes or not all(isinstance(q, Quote) for q in self.quotes):
+            raise ValueError(f"{self.name}: an erratum quotes the note (a tuple of Quote)")
+
+    @property
+    def stated(self) -> str:
+        """The quoted passages, each followed by its line: what the note says."""
+        return "; ".join(f"\u201c{q.text}\u201d ({q.where()})" for q in self.quotes)
+
+    @property
+    def lines(self) -> str:
+        """Where the quoted passages are, e.g. ``"note 1, line 63; note 2, line 111"``."""
+        return "; ".join(q.where() for q in self.quotes)
 
 
 #: Computed sides longer than this (characters of LaTeX) are not displayed by show().
