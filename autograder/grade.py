@@ -560,22 +560,22 @@ class Grader:
         reported as failed and the run goes on.
         """
         if result.failed:
-            return {"student": result.student, "result": "failed", "status": result.failed,
-                    "score": None, "max_score": None}
-        try:
-            return self._write(writer, result, run_id)
-        except (CourseError, Interrupted):
-            raise
-        except Exception as exc:  # noqa: BLE001 - whatever the content broke, go on
-            reason = protocol.clean_text(f"{type(exc).__name__}: {exc}", 300)
-        zero = SubmissionResult(
-            student=result.student, digest=result.digest, timestamp=result.timestamp,
-            notebooks={}, max_score=result.max_score, seeds=result.seeds,
-            grades={nb: {gid: (0.0 if value is not None else None)
-                         for gid, value in grades.items()}
-                    for nb, grades in result.grades.items()},
-            comments={nb: dict.fromkeys(c) for nb, c in result.comments.items()},
-            status=[f"could not be recorded ({reason}); recorded as 0"])
+            if not self._failed_before(result):
+                return {"student": result.student, "result": "failed",
+                        "status": result.failed, "score": None, "max_score": None}
+            # The same submission failed the same way in an earlier run: it is its content,
+            # not a passing problem; record 0 with the reason instead of failing forever.
+            zero = self._zero(result, f"grading failed twice ({result.failed}); recorded as 0 "
+                                      "(`grade --force --student ID` retries)")
+            reason = result.failed
+        else:
+            try:
+                return self._write(writer, result, run_id)
+            except (CourseError, Interrupted):
+                raise
+            except Exception as exc:  # noqa: BLE001 - whatever the content broke, go on
+                reason = protocol.clean_text(f"{type(exc).__name__}: {exc}", 300)
+            zero = self._zero(result, f"could not be recorded ({reason}); recorded as 0")
         try:
             return self._write(writer, zero, run_id)
         except (CourseError, Interrupted):
@@ -586,6 +586,42 @@ class Grader:
                         f"could not be recorded: {reason}; then {type(exc).__name__}: {exc}",
                         500),
                     "score": None, "max_score": None}
+
+    def _failed_before(self, result: SubmissionResult) -> bool:
+        """Note this failure; tell whether the same submission failed the same way before."""
+        path = self.course.state / "failures" / f"{self.assignment}.json"
+        try:
+            seen = json.loads(path.read_text(encoding="utf-8"))
+            seen = seen if isinstance(seen, dict) else {}
+        except (OSError, ValueError):
+            seen = {}
+        key = f"{result.student}:{result.digest}"
+        before = seen.get(key) == result.failed
+        seen[key] = result.failed
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, json.dumps(seen, indent=0).encode("utf-8"))
+        return before
+
+    def _zero(self, result: SubmissionResult, status: str) -> SubmissionResult:
+        """Return the submission as 0 on every autograded part (written answers left manual)."""
+        grades, comments = {}, {}
+        for structure in self.structures:
+            grades[structure.name], comments[structure.name] = {}, {}
+            for cell in structure.release.cells:
+                gid = grade_id_of(cell)
+                meta = nb_meta(cell)
+                if gid is None:
+                    continue
+                if is_test(cell):
+                    grades[structure.name][gid] = 0.0
+                elif meta.get("grade") or meta.get("task"):
+                    grades[structure.name][gid] = None
+                if is_solution(cell) or meta.get("task"):
+                    comments[structure.name][gid] = None
+        return SubmissionResult(
+            student=result.student, digest=result.digest, timestamp=result.timestamp,
+            notebooks={}, max_score=sum(st.max_score for st in self.structures),
+            seeds=result.seeds, grades=grades, comments=comments, status=[status])
 
     def _write(self, writer, result: SubmissionResult, run_id: str) -> dict:
         course = self.course

@@ -57,7 +57,8 @@ def read_student_notebook(data: bytes, max_bytes: int = MAX_NOTEBOOK_BYTES):
         raise BadNotebook(f"notebook is not UTF-8 text (byte {exc.start})") from None
     try:
         raw = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:
+        # ValueError also covers a number too long to convert (Python's int digit limit).
         raise BadNotebook(f"notebook is not valid JSON ({exc})"[:200]) from None
     if not isinstance(raw, dict) or not isinstance(raw.get("cells"), list):
         version = raw.get("nbformat") if isinstance(raw, dict) else None

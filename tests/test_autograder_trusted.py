@@ -106,6 +106,8 @@ class FakePool:
 
     def run(self, notebook, test_cells, answers, files):
         nb = json.loads(json.dumps(notebook))
+        if any("# FAKE:crash" in c["source"] for c in nb["cells"]):
+            raise RuntimeError("the grader breaks on this content")
         statuses, phase1, phase2 = [], {}, {}
         hostile_results = {}
         dies = False
@@ -570,3 +572,27 @@ def test_collect_reports_undecodable_file_names(released, tmp_path):
     proc = cli(course.root, "collect", T.ASSIGNMENT, str(inbox))
     assert "\ufffd" in proc.stdout and "honest-correct" in proc.stdout
     assert (course.root / "submitted" / "odd" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb").exists()
+
+
+def test_content_that_breaks_grading_fails_once_then_is_recorded_as_zero(released, tmp_path):
+    course, release_nb = _fresh_course(released, "crash")
+    inbox = tmp_path / "inbox"
+    _honest(inbox, release_nb)
+    _submit(inbox, "crasher", release_nb, {A: T.CORRECT[A] + "# FAKE:crash\n"})
+    collect(course, T.ASSIGNMENT, inbox, progress=False)
+    # A number longer than Python converts, put into submitted/ by hand (collect refuses it).
+    huge = json.dumps(T.student_notebook(release_nb, T.CORRECT)).replace(
+        '"metadata": {', '"metadata": {"n": ' + "9" * 5000 + ", ", 1)
+    _write_raw(course.root / "submitted", "long-number", huge)
+    first = _grade(course)
+    _check_honest(first, _auto_scores(course))
+    assert first["crasher"]["result"] == "failed"
+    assert "RuntimeError: the grader breaks on this content" in first["crasher"]["status"]
+    assert first["long-number"]["result"] == "graded" and first["long-number"]["score"] == 0
+    assert "not valid JSON" in first["long-number"]["status"]
+    second = _grade(course)
+    assert second["crasher"]["result"] == "graded" and second["crasher"]["score"] == 0
+    assert "grading failed twice" in second["crasher"]["status"]
+    assert _auto_scores(course)["crasher"]["ps1_to_homogeneous"] == 0
+    assert all(r["result"] == "skipped" for s, r in second.items() if s != "crasher")
+    assert _grade(course)["crasher"]["result"] == "skipped"
