@@ -27,6 +27,7 @@ the settings line, ``{"ready": true}``, the job line, the response line.
 import asyncio
 import contextlib
 import ctypes
+import faulthandler
 import fcntl
 import json
 import os
@@ -45,6 +46,7 @@ import jupyter_client.manager
 import nbclient
 import nbclient.exceptions
 import nbformat
+import zmq
 import zmq.asyncio  # noqa: F401 - imported in the zygote, once per run
 
 from autograder import jail
@@ -93,7 +95,7 @@ def bring_up_loopback():
 
 
 def _blocked_ancestor(path):
-    """Return the first ancestor of ``path`` that others cannot traverse (``/root``, say), or None."""
+    """Return the first ancestor of ``path`` others cannot traverse (``/root``), or None."""
     current = "/"
     for part in os.path.normpath(path).split("/")[1:]:
         current = os.path.join(current, part)
@@ -295,6 +297,7 @@ class Runner:
         self.budget = OutputBudget(settings["output_limit"], settings["cell_output_limit"])
         self.client = None
         self.starts = 0
+        self.progress = None
 
     async def start(self, nb):
         """Start a fresh kernel (a fresh jail) and its client for notebook ``nb``."""
@@ -313,7 +316,17 @@ class Runner:
             resources={"metadata": {"path": PRIVATE}}, budget=self.budget,
         )
         await self.client.async_start_new_kernel(cwd=PRIVATE)
-        await self.client.async_start_new_kernel_client()
+        kc = await self.client.async_start_new_kernel_client()
+        # A kernel that wrecks its own ZMQ connections (garbage written into their file
+        # descriptors) leaves a DEALER socket with no peer, whose send would block forever.
+        sockets = [getattr(km, "_control_socket", None)] + [
+            getattr(getattr(kc, name, None), "socket", None)
+            for name in ("shell_channel", "control_channel", "stdin_channel")]
+        for sock in sockets:
+            if sock is not None:
+                with contextlib.suppress(Exception):
+                    sock.setsockopt(zmq.SNDTIMEO, 5000)
+                    sock.setsockopt(zmq.LINGER, 0)
 
     async def responsive(self, grace):
         """Whether the kernel answers a kernel_info request within ``grace`` seconds."""
@@ -335,11 +348,12 @@ class Runner:
         """SIGKILL the kernel's bwrap: its pid namespace, every process in it, dies."""
         km = self.client.km
         with contextlib.suppress(Exception):
-            self.client.kc.stop_channels()
+            km.provisioner.process.kill()  # first: a wrecked kernel's sockets may block
+        kc = self.client.kc
+        if kc is not None:  # joins the channel threads: never on the event loop's thread
+            threading.Thread(target=kc.stop_channels, daemon=True).start()
         with contextlib.suppress(Exception):
             await asyncio.wait_for(km.shutdown_kernel(now=True), 10)
-        with contextlib.suppress(Exception):
-            km.provisioner.process.kill()
 
     async def execute(self, job):
         """Execute the job's notebook (phase 1); return statuses and events."""
@@ -350,6 +364,7 @@ class Runner:
         cell_timeout = job["cell_timeout"]
         statuses = ["not-run"] * len(nb.cells)
         events = []
+        self.progress = (nb, statuses, events)  # what the watchdog reports if we get stuck
         executed = []  # indices of non-test cells that ran, replayed after a restart
         restarts = 0
         index = 0
@@ -430,8 +445,6 @@ class Phase2:
                                      stderr=log_fd, close_fds=True, cwd=PRIVATE)
         self.fd = self.proc.stdout.fileno()
         os.set_blocking(self.fd, False)
-        self.chunks = []
-        self.lines = []
 
     def _lines(self, deadline, limit):
         """Yield the harness's lines until EOF or ``deadline``; bounded in total size."""
@@ -529,6 +542,33 @@ def _watch_parent():
     os._exit(3)
 
 
+_ANSWERED = threading.Lock()
+
+
+def _answer(out, document):
+    """Write the one response line (from the job or from the watchdog, whichever is first)."""
+    if not _ANSWERED.acquire(blocking=False):
+        return False
+    out.write(json.dumps(document) + "\n")
+    out.flush()
+    return True
+
+
+def _watchdog(runner, out, seconds):
+    """Answer with what ran so far and end the jail if the job is stuck past ``seconds``."""
+    time.sleep(seconds)
+    events = [f"the executor was stuck and stopped after {seconds:.0f} s"]
+    try:
+        nb, statuses, old = runner.progress
+        document = {"notebook": json.loads(json.dumps(nb)), "statuses": list(statuses),
+                    "results": {}, "events": list(old) + events, "seconds": seconds}
+    except Exception:  # noqa: BLE001 - it changed under us: report without it
+        document = {"fatal": events[0]}
+    with contextlib.suppress(Exception):
+        _answer(out, document)
+    os._exit(4)
+
+
 def _script_cells(nb, test_cells):
     """Return the sources of the notebook's non-test code cells, in order."""
     return [(i, c.get("source", "")) for i, c in enumerate(nb["cells"])
@@ -549,6 +589,8 @@ async def _main(settings, out, log_fd):
         return
     job = json.loads(line)
     threading.Thread(target=_watch_parent, daemon=True).start()
+    limit = 2 * job["notebook_timeout"] + 30 * (job.get("max_restarts", 2) + 1)
+    threading.Thread(target=_watchdog, args=(runner, out, limit), daemon=True).start()
     files = job.get("files", {})
     # Written before any student code ran: the kernel has only run the boot script.
     safe_write_files(f"{PRIVATE}/work1", files)
@@ -563,8 +605,7 @@ async def _main(settings, out, log_fd):
     results = {}
     callable_parts = {p: a for p, a in job.get("answers", {}).items() if a.get("answer")}
     if phase2 is not None and callable_parts:
-        left = max(1.0, job["notebook_timeout"] - (time.monotonic() - started))
-        job = {**job, "answers": callable_parts, "notebook_timeout": left}
+        job = {**job, "answers": callable_parts}  # its own notebook_timeout, like phase 1
         cells = _script_cells(job["notebook"], set(job["test_cells"]))
         results = await asyncio.get_running_loop().run_in_executor(
             None, phase2.run, job, cells, events)
@@ -572,8 +613,7 @@ async def _main(settings, out, log_fd):
         phase2.kill()
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
                 "seconds": round(time.monotonic() - started, 3)}
-    out.write(json.dumps(response) + "\n")
-    out.flush()
+    _answer(out, response)
 
 
 def serve(settings_line=None):
@@ -581,6 +621,7 @@ def serve(settings_line=None):
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)  # stray prints of libraries must not corrupt the protocol stream
     settings = json.loads(settings_line or sys.stdin.readline())
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # a stuck executor's stacks
     try:
         setup_as_root(settings)
         asyncio.run(_main(settings, out, 2))

@@ -19,11 +19,13 @@ before any student code exists.
    interrupts (SIGINT) the child, then kills it; the executor enforces the total.
 
 What this does not protect against: the child is the student's code, so what it returns for a
-call is whatever that code computes (it may monkeypatch the evaluator or the pipe writer; the
-parent only accepts well-formed results of the part it asked for, in its order, with one
-result per case). The child can kill the parent or itself (same uid): that loses the student's
-own results, nobody else's. Nothing registered in phase 1 (IPython hooks, atexit handlers,
-threads, files in the kernel's work folder) exists here.
+call is whatever that code computes (it may monkeypatch the evaluator or the pipe writer). The
+parent only accepts well-formed results of the part it asked for, in its order, one result per
+case, echoing the call's fresh random nonce: a line that anything else in the child writes into
+the pipe without first digging the nonce out of the child's memory ends the calls. The child can
+kill the parent or itself (same uid): that loses the student's own results, nobody else's.
+Nothing registered in phase 1 (IPython hooks, atexit handlers, threads, files in the kernel's
+work folder) exists here.
 """
 
 import builtins
@@ -117,15 +119,15 @@ def child(job, evaluate, channel):
         request = channel.receive(3600)
         if not request:
             os._exit(0)
-        part, name = request["part"], request["answer"]
+        part, name, nonce = request["part"], request["answer"], request["nonce"]
         if name not in namespace:
-            channel.send({"part": part, "missing": True})
+            channel.send({"part": part, "nonce": nonce, "missing": True})
             continue
         try:
             results = evaluate(namespace[name], request["cases"])
-            channel.send({"part": part, "results": results})
+            channel.send({"part": part, "nonce": nonce, "results": results})
         except BaseException as exc:  # noqa: BLE001
-            channel.send({"part": part, "failed": f"{type(exc).__name__}"})
+            channel.send({"part": part, "nonce": nonce, "failed": f"{type(exc).__name__}"})
 
 
 def _stop(pid, channel, grace):
@@ -149,22 +151,39 @@ def parent(job, pid, channel, out, protocol):
     cell_timeout = job["cell_timeout"]
     deadline = time.monotonic() + job["notebook_timeout"]
     dropped = []
+
+    def tampered(where):
+        event(f"something in the notebook's code wrote into the grader's private channel "
+              f"({where}); nothing is graded")
+
     try:
-        while True:
-            left = deadline - time.monotonic()
-            message = channel.receive(min(left, cell_timeout + 1))
-            if message is None:
-                if time.monotonic() >= deadline:
+        # The child's messages must come exactly in this order; anything else is tampering,
+        # and nothing but the expected message moves a time limit.
+        for index, _ in job["cells"]:
+            start = channel.receive(max(0.0, min(deadline - time.monotonic(), cell_timeout)))
+            if start != {"cell": index, "start": True}:
+                if start is None:
                     event("time limit reached while running the notebook as a script")
-                    return
+                else:
+                    tampered(f"before cell {index}")
+                return
+            cell_deadline = min(time.monotonic() + cell_timeout, deadline)
+            message = channel.receive(max(0.0, cell_deadline - time.monotonic()))
+            if message is None:
                 message = _stop(pid, channel, 2)
                 if message is None:
-                    event("a cell did not stop at its time limit; nothing could be graded")
+                    event(f"cell {index} did not stop at its time limit; nothing is graded")
                     return
-            if message.get("cells_done"):
-                break
+            if message.get("cell") != index or message.get("status") not in (
+                    "ok", "error", "timeout"):
+                tampered(f"in cell {index}")
+                return
             if message.get("dropped"):
-                dropped.append(message.get("cell"))
+                dropped.append(index)
+        if channel.receive(max(0.0, min(deadline - time.monotonic(), 5))) != {
+                "cells_done": True}:
+            tampered("after the last cell")
+            return
         if dropped:
             event(f"IPython magics and shell escapes were left out of cell(s) {dropped}")
         for part, spec in job["answers"].items():
@@ -172,15 +191,20 @@ def parent(job, pid, channel, out, protocol):
             if left <= 0:
                 event(f"{part}: no time left to call {spec['answer']}")
                 continue
-            channel.send({"part": part, "answer": spec["answer"], "cases": spec["cases"]})
+            # A fresh nonce per call: a line some other code of the child wrote into the pipe
+            # (a thread, an atexit handler) does not carry it, and ends the calls.
+            nonce = os.urandom(16).hex()
+            channel.send({"part": part, "answer": spec["answer"], "cases": spec["cases"],
+                          "nonce": nonce})
             reply = channel.receive(min(left, cell_timeout))
             if reply is None:
                 reply = _stop(pid, channel, 2)
                 if reply is None:
                     event(f"{part}: calling {spec['answer']} did not end in time")
                     return
-            if reply.get("part") != part:
-                event(f"{part}: no answer to the call of {spec['answer']}")
+            if reply.get("part") != part or reply.get("nonce") != nonce:
+                event(f"{part}: an answer that is not the reply to the call of "
+                      f"{spec['answer']}; this and the remaining parts are not graded")
                 return
             if reply.get("missing"):
                 event(f"{part}: {spec['answer']} is not defined after running the notebook")

@@ -289,11 +289,7 @@ class LineReader:
             if cut >= 0 and self.size + cut > limit or cut < 0 and self.size + len(chunk) > limit:
                 raise SandboxError(f"{what} sent a response over the limit of {limit} bytes "
                                    f"(SandboxSettings.response_limit)")
-            if cut >= 0 and self.chunks:
-                # Keep the invariant: only the last chunk may hold a newline.
-                self.chunks.append(chunk)
-            else:
-                self.chunks.append(chunk)
+            self.chunks.append(chunk)  # only the last chunk can hold a newline
             self.size += len(chunk)
 
 
@@ -393,25 +389,32 @@ class Sandbox:
             "max_restarts": settings.max_restarts,
         })
         # The executor enforces each limit; this is the backstop if it cannot.
-        slack = 2 * settings.notebook_timeout + 30 * (settings.max_restarts + 1) + 30
+        slack = 2 * settings.notebook_timeout + 30 * (settings.max_restarts + 1) + 60
         response = self._read(slack, settings.response_limit)
         for key in ("notebook", "statuses", "results", "events"):
             if key not in response:
                 raise SandboxError(f"the sandbox's response has no {key}")
         return response
 
-    def close(self):
-        """Kill the whole jail: the executor's group, then whatever is left in its cgroup."""
-        with self._close_lock:
-            if self.closed:
-                return
-            self.closed = True
+    def kill(self):
+        """SIGKILL the executor's group and whatever is left in the jail's cgroup.
+
+        bwrap's jails die with the executor anyway (``--die-with-parent``).
+        """
         for kill in (os.killpg, os.kill):
             try:
                 kill(self.pid, signal.SIGKILL)
             except OSError:
                 pass
         self.cgroup.kill()
+
+    def close(self):
+        """Kill the whole jail and remove what the trusted side kept of it."""
+        with self._close_lock:
+            if self.closed:
+                return
+            self.closed = True
+        self.kill()
         for close in (self.stdin.close, lambda: os.close(self.stdout_fd)):
             try:
                 close()
@@ -624,15 +627,18 @@ class SandboxPool:
             self.remaining = 0
             active = list(self.active)
         os.write(self._wake_w, b"x")  # wakes every reader at once; never drained
-        for sandbox in active:
-            sandbox.close()
+        waiting = []
         while True:
             try:
                 sandbox = self.ready.get_nowait()
             except queue.Empty:
                 break
             if isinstance(sandbox, Sandbox):
-                sandbox.close()
+                waiting.append(sandbox)
+        for sandbox in active + waiting:  # every kill first, then the slower clean-up
+            sandbox.kill()
+        for sandbox in active + waiting:
+            sandbox.close()
         self.zygote.close()
         shutil.rmtree(self.boot, ignore_errors=True)
         shutil.rmtree(self.log_dir, ignore_errors=True)
