@@ -1,7 +1,8 @@
 """Browser test of the book's interactive 3D figure (the camera frustum of camera_anatomy).
 
 It must render offline (plotly.js served by the site itself, nothing requested from
-elsewhere, no console error), be described for a screen reader, and turn when dragged.
+elsewhere, no console error), be described for a screen reader, and turn when dragged;
+without JavaScript (or WebGL) the page shows a still picture of it instead.
 Build the site first: ``python book/build.py``.
 """
 
@@ -77,6 +78,44 @@ def test_frustum_renders_offline_and_turns_when_dragged(browser, server):  # noq
 
         assert not visit.outside, f"requests left the machine: {visit.outside}"
         assert not visit.failed, f"failed requests: {visit.failed}"
+        assert not visit.console, f"console errors: {visit.console}"
+    finally:
+        visit.close()
+
+
+def test_frustum_has_a_still_picture_without_javascript(browser, server):  # noqa: F811
+    # without JavaScript (or WebGL) plotly draws nothing: the page shows a still picture
+    context = browser.new_context(java_script_enabled=False)
+    try:
+        page = context.new_page()
+        page.goto(f"{server}/{PAGE}", wait_until="load")
+        still = page.locator(".frustum-fallback img")
+        assert still.count() == 1
+        assert still.is_visible()
+        alt = still.get_attribute("alt") or ""
+        assert "camera" in alt and "still" in alt.lower(), alt
+        size = page.evaluate(
+            "() => { const i = document.querySelector('.frustum-fallback img');"
+            " return [i.complete, i.naturalWidth]; }"
+        )
+        assert size[0] and size[1] > 100, size
+        assert not page.locator(f"#{FIGURE}").is_visible()
+    finally:
+        context.close()
+
+
+def test_still_picture_is_hidden_when_the_figure_works(browser, server):  # noqa: F811
+    visit = _Visit(browser, server)
+    try:
+        page = visit.open(PAGE)
+        page.wait_for_function(
+            "id => document.getElementById(id).querySelector('canvas') !== null",
+            arg=FIGURE,
+            timeout=30000,
+        )
+        assert page.locator(".frustum-fallback").count() == 1
+        assert not page.locator(".frustum-fallback img").is_visible()
+        assert page.locator(f"#{FIGURE}").is_visible()
         assert not visit.console, f"console errors: {visit.console}"
     finally:
         visit.close()

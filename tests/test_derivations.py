@@ -76,6 +76,16 @@ def test_show_returns_math():
     assert r"\begin{bmatrix}" in math.data
 
 
+def test_show_states_the_assumptions_next_to_the_identity():
+    ident = next(i for i in IDENTITIES if i.assumptions and "_" in i.assumptions)
+    text = d.show(ident).data
+    assert r"\text{assuming: " in text
+    # undo the math-mode escapes of '_' and the assumptions read as written
+    assert ident.assumptions in text.replace(r"}\_\text{", "_"), (ident.assumptions, text)
+    plain = next(i for i in IDENTITIES if not i.assumptions)
+    assert "assuming" not in d.show(plain).data
+
+
 def test_show_raises_on_false_identity():
     bad = d.Identity("bad", sp.Integer(1), sp.Integer(2), "Note 1")
     with pytest.raises(AssertionError, match="bad"):

@@ -89,6 +89,9 @@ def _outdated(app, env, added, changed, removed):
 
 
 def setup(app):
+    # the book's other small extension, loaded from here so that _config.yml need not
+    # change: it labels the numpy cells tagged check-on-samples
+    app.setup_extension("sample_checks")
     app.add_directive("assignment", AssignmentDirective)
     app.connect("env-purge-doc", _purge)
     app.connect("env-merge-info", _merge)

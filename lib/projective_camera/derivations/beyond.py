@@ -14,13 +14,14 @@ from __future__ import annotations
 import sympy as sp
 
 from .common import I3, ZERO3, C_w, alpha_x, alpha_y, p_x, p_y, q_a, q_b, q_c, q_d, skew
-from .core import Identity, h, rotation_from_quaternion, vector
+from .core import Identity, general_matrix, h, rotation_from_quaternion, vector
 
 B_ANATOMY = "Beyond the notes, anatomy of P"
 B_BACK = "Beyond the notes, back-projection"
 B_CONV = "Beyond the notes, conventions"
 B_LINES = "Beyond the notes, lines and vanishing points"
 B_MODELS = "Beyond the notes, affine cameras and RQ"
+B_DEGEN = "Beyond the notes, degenerate cameras"
 
 
 def _finite_camera():
@@ -264,5 +265,107 @@ def camera_models() -> tuple[Identity, ...]:
     )
 
 
-BEYOND = (camera_anatomy, back_projection, conventions, lines_and_vanishing, camera_models)
+def _minors_3x3(P: sp.Matrix) -> sp.Matrix:
+    """Return the four 3x3 minors of a 3x4 matrix (column k left out), as a column."""
+    return sp.Matrix([P[:, [j for j in range(4) if j != k]].det() for k in range(4)])
+
+
+def degenerate_cameras() -> tuple[Identity, ...]:
+    """Return the rank-2 camera's null line, its image line and its detection by rank.
+
+    Every 3x4 matrix of rank 2 factors as ``P = A B`` with ``A`` 3x2 and ``B`` 2x4, both
+    of rank 2, so symbolic ``A`` and ``B`` cover every rank-2 ``P``.  The null space of
+    ``B`` is spanned by two vectors built from the adjugate of ``B``'s left 2x2 block
+    (polynomial, so no division), independent whenever that block is invertible
+    (after reordering the columns of ``B``, some 2x2 block is, since ``B`` has rank 2).
+    """
+    A = general_matrix("a", 3, 2)
+    B = general_matrix("b", 2, 4)
+    P = A * B
+    B2 = B[:, :2]
+    D = B2.det()
+    adj = B2.adjugate()
+    n1 = (-adj * B[:, 2]).col_join(sp.Matrix([D, 0]))
+    n2 = (-adj * B[:, 3]).col_join(sp.Matrix([0, D]))
+    lam, mu = sp.symbols("lambda mu")
+    Y = vector(*sp.symbols("Y_1:5"))
+    line = A.col(0).cross(A.col(1))
+    # an affine camera: last row (0, 0, 0, 1)
+    Pa = general_matrix("m", 2, 4).col_join(sp.Matrix([[0, 0, 0, 1]]))
+    rank2 = "P = A B, A 3x2 and B 2x4 symbolic (every rank-2 P is such a product)"
+    return (
+        Identity(
+            "b_degenerate_null_space_is_line",
+            P * (lam * n1 + mu * n2),
+            sp.zeros(3, 1),
+            f"{B_DEGEN}: a rank-2 P sends every point of the line through N_1 and N_2 to "
+            "the zero vector: its null space is a line of P^3, not a point (no single centre)",
+            assumptions=rank2 + "; lambda, mu any numbers",
+            statement=r"P\,(\lambda \mathbf{N}_1 + \mu \mathbf{N}_2) = \mathbf{0}",
+        ),
+        Identity(
+            "b_degenerate_null_points_independent",
+            sp.Matrix.hstack(n1, n2)[2:, :].det(),
+            D**2,
+            f"{B_DEGEN}: N_1 and N_2 are independent when the left 2x2 block of B is "
+            "invertible, so they span a line, not a single point",
+            assumptions="det B_{12} != 0 (B's left 2x2 block; reorder columns otherwise)",
+            statement=r"\det \begin{bmatrix} N_{13} & N_{23} \\ N_{14} & N_{24} "
+            r"\end{bmatrix} = (\det B_{12})^2 \neq 0",
+        ),
+        Identity(
+            "b_degenerate_images_on_line",
+            line.T * P,
+            sp.zeros(1, 4),
+            f"{B_DEGEN}: every image P X of a rank-2 camera lies on the line l = a_1 x a_2 "
+            "of P^2 (the columns of A span the image)",
+            assumptions=rank2,
+            statement=r"\mathbf{l}^T P = \mathbf{0}^T,\ \mathbf{l} = \mathbf{a}_1 \times "
+            r"\mathbf{a}_2 \implies \mathbf{l}^T (P\mathbf{X}) = 0",
+        ),
+        Identity(
+            "b_degenerate_planes_to_points",
+            P * (Y + lam * n1 + mu * n2),
+            P * Y,
+            f"{B_DEGEN}: all points of the plane through the null line and Y have the same "
+            "image as Y: a rank-2 P maps planes (of the pencil through its null line) to points",
+            assumptions=rank2 + "; Y any point, lambda, mu any numbers",
+            statement=r"P\,(\mathbf{Y} + \lambda \mathbf{N}_1 + \mu \mathbf{N}_2) = "
+            r"P\mathbf{Y}",
+        ),
+        Identity(
+            "b_degenerate_minors_vanish",
+            _minors_3x3(P),
+            sp.zeros(4, 1),
+            f"{B_DEGEN}: every 3x3 minor of a rank-2 P is zero, det M (column 4 left out) "
+            "among them; this is how a rank test detects it",
+            assumptions=rank2,
+            statement=r"\det P_{\hat k} = 0 \quad (k = 1, \dots, 4),\ \text{in "
+            r"particular } \det M = 0",
+        ),
+        Identity(
+            "b_affine_det_M_zero",
+            Pa[:, :3].det(),
+            0,
+            f"{B_DEGEN}: an affine camera also has det M = 0, so det M = 0 alone does not "
+            "tell an affine camera from a degenerate one",
+            assumptions="P = [m_1^T; m_2^T; (0, 0, 0, 1)], m_1, m_2 symbolic",
+            statement=r"\det M = \det \begin{bmatrix} m_{11} & m_{12} & m_{13} \\ m_{21} "
+            r"& m_{22} & m_{23} \\ 0 & 0 & 0 \end{bmatrix} = 0",
+        ),
+        Identity(
+            "b_affine_rank_3",
+            Pa[:, [0, 1, 3]].det(),
+            (Pa[0, 0] * Pa[1, 1] - Pa[0, 1] * Pa[1, 0]),
+            f"{B_DEGEN}: an affine camera's minor of columns 1, 2, 4 is the 2x2 determinant "
+            "of its first two rows, nonzero for a real camera: rank 3, unlike a rank-2 P",
+            assumptions="P = [m_1^T; m_2^T; (0, 0, 0, 1)], m_1, m_2 symbolic",
+            statement=r"\det P_{\hat 3} = m_{11} m_{22} - m_{12} m_{21} \neq 0 \implies "
+            r"\operatorname{rank} P = 3",
+        ),
+    )
+
+
+BEYOND = (camera_anatomy, back_projection, conventions, lines_and_vanishing, camera_models,
+          degenerate_cameras)
 """The derivations of the book's added chapters, in the order of the chapters."""

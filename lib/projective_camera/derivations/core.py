@@ -294,7 +294,10 @@ class Identity:
         return f"{_latex(self.lhs)} {rel} {_latex(self.rhs)}"
 
     def _repr_latex_(self) -> str:
-        return f"$\\displaystyle {self.latex()}$"
+        if not self.assumptions:
+            return f"$\\displaystyle {self.latex()}$"
+        body = self.latex() + _assuming(self)
+        return f"$\\displaystyle \\begin{{gathered}} {body} \\end{{gathered}}$"
 
 
 #: The notes' text files, as the course's seeds directory names them (note 1, note 2).
@@ -464,7 +467,8 @@ def show(*identities: Identity):
 
     Returns an IPython ``Math`` object (imported lazily, so this module does
     not depend on IPython) showing the identities one per line, as given by
-    :func:`display_latex`, each followed by its kind (proof, sample or definition).
+    :func:`display_latex`, each followed by its kind (proof, sample or definition)
+    and, on the line below, by its ``assumptions`` when it has any.
 
     Raises
     ------
@@ -477,6 +481,33 @@ def show(*identities: Identity):
     for ident in identities:
         assert ident.holds(), f"identity {ident.name!r} does not hold: {ident.latex()}"
     lines = r" \\[8pt] ".join(
-        display_latex(i) + r" \quad {\small\textsf{[" + i.kind + "]}}" for i in identities
+        display_latex(i) + r" \quad {\small\textsf{[" + i.kind + "]}}" + _assuming(i)
+        for i in identities
     )
     return Math(r"\begin{gathered} " + lines + r" \end{gathered}")
+
+
+_TEXT_ESCAPES = {"\\": r"\backslash ", "{": r"\{", "}": r"\}", "#": r"\#", "%": r"\%",
+                 "&": r"\&", "$": r"\$", "_": r"\_", "^": r"\hat{}", "~": r"\sim "}
+
+
+def _assuming(ident: Identity) -> str:
+    r"""Return the line under an identity that states its assumptions (or "").
+
+    A proof holds only under its assumptions, so the reader sees them next to it.
+
+    Examples
+    --------
+    >>> _assuming(Identity("t", 1, 1, "trivial", assumptions="w != 0, x_1 > 0"))
+    ' \\\\ {\\small\\text{assuming: w != 0, x}\\_\\text{1 > 0}}'
+
+    """
+    if not ident.assumptions:
+        return ""
+    # characters that TeX's text mode (and MathJax's) does not take literally are set in
+    # math mode between two pieces of text
+    text = "".join(
+        "}" + _TEXT_ESCAPES[c] + r"\text{" if c in _TEXT_ESCAPES else c
+        for c in ident.assumptions
+    )
+    return r" \\ {\small\text{assuming: " + text + "}}"
