@@ -1,7 +1,11 @@
 """Build nbgrader's source notebooks from the reviewable MyST text in ``authoring/``.
 
 ``authoring/<assignment>.md`` (jupytext MyST, nbgrader cell metadata in the cell metadata)
-becomes ``source/<assignment>/<assignment>.ipynb``. The output is deterministic (cell ids are
+becomes ``source/<assignment>/<assignment>.ipynb``, with a locked, ungraded self-check cell
+inserted before every autograded test cell, and next to it ``selfcheck.py`` (a copy of
+``coursecheck/selfcheck.py``) and ``selfcheck.json`` (the public cases with their expected and
+mistake outputs, from ``coursecheck.public``; book links start with ``$COURSE_BOOK_URL``),
+which nbgrader copies into the release. The output is deterministic (cell ids are
 derived from the position and grade id), so ``--check`` can tell whether the committed
 notebooks are up to date::
 
@@ -43,6 +47,45 @@ def _cell_id(index: int, cell) -> str:
     grade_id = cell.metadata.get("nbgrader", {}).get("grade_id", "")
     base = re.sub(r"[^A-Za-z0-9_-]", "-", grade_id)[:50]
     return f"c{index:02d}-{base}" if base else f"c{index:02d}"
+
+
+SELFCHECK_NOTE = ("# Self-check (not graded): your answer on the public cases, the chapter's edge "
+                  "cases\n# included. The hidden tests in the next cell run whatever it says.")
+
+
+def check_answer(source: str) -> tuple[str, str] | None:
+    """Return ``(part_id, answer source)`` of a test cell's ``check`` call, or None."""
+    if HIDDEN not in source:
+        return None
+    hidden = source.split(HIDDEN, 1)[1].split("### END HIDDEN TESTS", 1)[0]
+    for node in ast.walk(ast.parse(hidden)):
+        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "check":
+            return node.args[0].value, ast.get_source_segment(hidden, node.args[1])
+    return None
+
+
+def selfcheck_cell(part_id: str, answer: str):
+    """The locked, ungraded self-check cell that goes before a part's test cell."""
+    cell = nbformat.v4.new_code_cell(
+        f"{SELFCHECK_NOTE}\nfrom selfcheck import self_check\n\n"
+        f'self_check("{part_id}", {answer})')
+    cell.metadata["nbgrader"] = {"grade": False, "grade_id": f"{part_id}_selfcheck",
+                                 "locked": True, "schema_version": 3, "solution": False,
+                                 "task": False}
+    return cell
+
+
+def with_selfchecks(nb):
+    """Insert a self-check cell before every autograded test cell."""
+    cells = []
+    for cell in nb.cells:
+        meta = cell.metadata.get("nbgrader", {})
+        found = check_answer(cell.source) if cell.cell_type == "code" else None
+        if found and meta.get("grade") and not meta.get("solution"):
+            cells.append(selfcheck_cell(*found))
+        cells.append(cell)
+    nb.cells = cells
+    return nb
 
 
 def check_calls(source: str) -> list[tuple[str, float]]:
@@ -143,6 +186,7 @@ def build(assignment: str) -> str:
                                  "name": "python3"}
     nb.metadata["language_info"] = {"name": "python"}
     nb.nbformat, nb.nbformat_minor = 4, 5
+    nb = with_selfchecks(nb)
     for i, cell in enumerate(nb.cells):
         cell["id"] = _cell_id(i, cell)
         if cell.cell_type == "code":
@@ -150,6 +194,19 @@ def build(assignment: str) -> str:
     validate(nb, assignment)
     nbformat.validate(nb)
     return nbformat.writes(nb) + "\n"
+
+
+def release_files(assignment: str) -> dict[str, str]:
+    """The files that go next to the notebook (and into the release): the self-check module
+    and its public data, computed here in the trusted process."""
+    sys.path.insert(0, str(HERE))
+    import json
+
+    from coursecheck.public import selfcheck_data
+
+    data = json.dumps(selfcheck_data(assignment), indent=1, sort_keys=True, allow_nan=False)
+    module = (HERE / "coursecheck" / "selfcheck.py").read_text(encoding="utf-8")
+    return {"selfcheck.py": module, "selfcheck.json": data + "\n"}
 
 
 def assignments() -> list[str]:
@@ -169,16 +226,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     stale = []
     for assignment in args.assignments or assignments():
-        text = build(assignment)
-        target = SOURCE / assignment / f"{assignment}.ipynb"
-        if args.check:
+        files = {f"{assignment}.ipynb": build(assignment), **release_files(assignment)}
+        for name, text in files.items():
+            target = SOURCE / assignment / name
+            if args.check:
+                if not target.exists() or target.read_text(encoding="utf-8") != text:
+                    stale.append(str(target.relative_to(HERE)))
+                continue
+            target.parent.mkdir(parents=True, exist_ok=True)
             if not target.exists() or target.read_text(encoding="utf-8") != text:
-                stale.append(str(target.relative_to(HERE)))
-            continue
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if not target.exists() or target.read_text(encoding="utf-8") != text:
-            target.write_text(text, encoding="utf-8")
-            print(f"wrote {target.relative_to(HERE)}")
+                target.write_text(text, encoding="utf-8")
+                print(f"wrote {target.relative_to(HERE)}")
     if stale:
         print("out of date (run python exercises/build_source.py):", *stale, sep="\n  ")
         return 1

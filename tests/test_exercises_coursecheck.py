@@ -107,7 +107,9 @@ def test_exceptions_in_the_students_function_become_errors():
     def recurse(x):
         return recurse(x)
 
-    assert _one(boom) == {"error": "ValueError: I give up"}
+    error = _one(boom)["error"]
+    assert error.startswith("ValueError: I give up (in boom, line ")
+    assert 'raise ValueError("I give up")' in error  # the line of the student's code
     assert _one(exits)["error"].startswith("SystemExit")
     assert "RecursionError" in _one(recurse)["error"]
     assert "expected a function" in _one(np.eye(3))["error"]
@@ -171,12 +173,23 @@ def test_results_are_plain_json():
 # --------------------------------------------------------------------------------------------
 
 
-def test_seed_is_sha256_based_and_stable():
+def test_seed_is_an_hmac_keyed_by_the_course_secret_and_stable(tmp_path, monkeypatch):
     import hashlib
+    import hmac
 
-    digest = hashlib.sha256(b"alice\x1fps1_homogeneous\x1fps1_to_homogeneous").digest()
+    secret = seeding.course_secret()
+    text = b"alice\x1fps1_homogeneous\x1fps1_to_homogeneous\x1f0"
+    digest = hmac.new(secret, text, hashlib.sha256).digest()
     assert seeding.seed_for("alice", "ps1_homogeneous", "ps1_to_homogeneous") == int.from_bytes(
         digest[:8], "big")
+    assert seeding.secret_path().stat().st_mode & 0o777 == 0o600
+    # another secret (a test's own, created on first use) draws other seeds
+    monkeypatch.setenv("COURSECHECK_SECRET_FILE", str(tmp_path / "secret"))
+    other = seeding.seed_for("alice", "ps1_homogeneous", "ps1_to_homogeneous")
+    assert (tmp_path / "secret").stat().st_mode & 0o777 == 0o600
+    assert other != int.from_bytes(digest[:8], "big")
+    assert seeding.seed_for("alice", "ps1_homogeneous", "ps1_to_homogeneous") == other
+    monkeypatch.delenv("COURSECHECK_SECRET_FILE")
     # the same in another process (no hash randomization)
     code = ("from coursecheck.seeding import seed_for; "
             "print(seed_for('alice', 'ps1_homogeneous', 'ps1_to_homogeneous'))")
@@ -210,27 +223,75 @@ def test_reference_scores_full_marks(pid):
 
 
 @pytest.mark.parametrize("pid", sorted(p for p in PARTS if PARTS[p].mistakes))
-def test_every_mistake_fails_every_case_and_is_named(pid):
+def test_every_mistake_loses_points_is_named_and_expected_values_stay_hidden(pid):
     part = PARTS[pid]
     seed = seeding.seed_for("someone", part.assignment, pid)
     cases = scoring.cases_for(pid, seed)
+    expected = scoring.expected_for(pid, cases)
     for name, wrong in part.mistakes.items():
         assert name in MISTAKES, name
-        result = scoring.score(pid, seed, kernel.evaluate(wrong, cases))
-        assert result.passed == 0, (pid, name)
-        assert result.mistakes == [name]
+        results = kernel.evaluate(wrong, cases)
+        if all(part.compare(r["value"], e["value"]) for r, e in zip(results, expected,
+                                                                    strict=True)):
+            continue  # this mistake of a shared function makes no difference to this part
+        result = scoring.score(pid, seed, results)
+        assert result.fraction < 1, (pid, name)
+        assert name in result.mistakes, (pid, name, result.mistakes)
         text = scoring.format_feedback(result, 2)
         assert MISTAKES[name].description.rstrip(".") in text
-        assert "returned" in text and "expected" in text
+        assert "The first failing hidden case:" in text and "returned" in text
+        assert "expected" not in text.replace("the expected shape", "")
+        assert "Read: http" in text and "#" in text.split("Read: ", 1)[1]
 
 
 def test_catalogue_coverage():
     used = {name for part in PARTS.values() for name in part.mistakes}
     required = {"no_perspective_divide", "plus_RC", "R_instead_of_R_transpose", "row_vs_column",
-                "swapped_principal_point", "skew_wrong_entry"}
+                "swapped_principal_point", "skew_wrong_entry", "direction_w_one",
+                "reflection_accepted", "rotate_about_wrong_order", "clockwise",
+                "wrong_sign_of_C", "first_singular_vector", "not_normalised", "rq_no_sign_fix",
+                "rq_K_sign_only", "det_sign_not_fixed", "divide_by_last", "exact_comparison"}
     assert required <= used
-    assert len(used) >= 6
+    assert len(used) >= 25
     assert all(parts.mistake_description(name) == MISTAKES[name].description for name in used)
+    # R where R^T belongs, in the form students write: [R | C] for camera to world
+    G = MISTAKES["R_instead_of_R_transpose"].variants["camera_to_world"](
+        np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]), np.array([1.0, 2, 3]))
+    assert np.allclose(G[:3, 3], [1, 2, 3]) and np.allclose(G[:3, :3], [[0, -1, 0], [1, 0, 0],
+                                                                      [0, 0, 1]])
+
+
+def test_every_function_part_names_at_least_one_mistake():
+    for pid, part in PARTS.items():
+        if part.kind == "function":
+            assert part.mistakes, pid
+
+
+def test_decompose_K_enforces_the_normalisation():
+    pid = "ps5_decompose_K"
+    cases = scoring.cases_for(pid, 9)
+    scaled = [{"value": (3.0 * np.array(e["value"])).tolist()}
+              for e in scoring.expected_for(pid, cases)]
+    assert scoring.score(pid, 9, scaled).fraction == 0.0
+
+
+def test_blank_answer_says_not_answered_yet():
+    def blank(X):
+        raise NotImplementedError()
+
+    pid = "ps1_to_homogeneous"
+    result = scoring.score(pid, 4, kernel.evaluate(blank, scoring.cases_for(pid, 4)))
+    text = scoring.format_feedback(result, 1)
+    assert text.startswith(f"{pid}: not answered yet (NotImplementedError).")
+    assert "expected" not in text
+
+
+def test_booleans_show_as_true_false():
+    pid = "ps3_is_rotation"
+    wrong = MISTAKES["reflection_accepted"].variants["is_rotation"]
+    result = scoring.score(pid, 8, kernel.evaluate(wrong, scoring.cases_for(pid, 8)))
+    text = scoring.format_feedback(result)
+    assert "returned True" in text and "returned 1;" not in text
 
 
 def test_projective_comparison_accepts_any_nonzero_scale():
@@ -269,7 +330,8 @@ def test_partial_and_malformed_results():
     assert result.passed == 1 and result.total == len(cases)
     assert result.fraction == pytest.approx(1 / len(cases))
     text = scoring.format_feedback(result, 2)
-    assert "project(P=" in text and "failed: ValueError: nope" in text
+    assert "project(P=" in text and ": ValueError: nope." in text
+    assert text.count("The first failing hidden case:") == 1
     assert scoring.score(pid, 11, []).passed == 0
     assert scoring.score(pid, 11, "not a list").passed == 0
     with pytest.raises(KeyError, match="unknown part"):
@@ -285,7 +347,7 @@ def test_feedback_says_what_was_called_and_expected():
     text = scoring.format_feedback(scoring.score(pid, seed, res), 2)
     assert text.startswith(f"{pid}: 0 of {len(cases)} hidden test cases passed.")
     assert "calibration_matrix(f=" in text and "p_x=" in text
-    assert "returned [[" in text and "expected [[" in text and "up to scale" in text
+    assert "returned [[" in text and "expected [[" not in text and "up to scale" in text
     assert "swapped_principal_point" in text
     assert "Points: 0 of 2." in text
 

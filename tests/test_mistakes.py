@@ -60,6 +60,8 @@ def generic_arguments(function, rng):
         return (K, rng.uniform(0, 1000, (10, 2)))
     if function == "from_homogeneous":
         return (rng.normal(size=(10, 4)),)
+    if function == "decompose_projection":  # a negative multiple: det M < 0
+        return (-0.01 * pc.projection_matrix(K, R, C),)
     return hidden_case_arguments(function, rng)
 
 
@@ -70,6 +72,13 @@ def hidden_case_arguments(function, rng):
     (pid,) = [pid for pid, part in PARTS.items() if part.call == function]
     case = rng.choice(cases_for(pid, int(rng.integers(2**32))))
     return tuple(np.asarray(a, dtype=float) for a in case["args"])
+
+
+def flat(value):
+    """One array of a value (a tuple of arrays, as decompose_projection returns, joined)."""
+    if isinstance(value, tuple):
+        return np.concatenate([np.ravel(v) for v in value])
+    return np.asarray(value)
 
 
 def test_required_mistakes_are_catalogued():
@@ -92,9 +101,11 @@ def test_mistake_record(name):
 def test_variant_has_the_notebook_signature(name, function):
     wrong = MISTAKES[name].variants[function]
     assert callable(wrong)
-    assert inspect.signature(wrong).parameters.keys() == (
-        inspect.signature(reference_of(function)).parameters.keys()
-    )
+    mine = list(inspect.signature(wrong).parameters)
+    theirs = inspect.signature(reference_of(function)).parameters
+    # the notebook's parameters: the library's may add optional ones (atol=...) after them
+    assert mine == list(theirs)[: len(mine)]
+    assert all(p.default is not p.empty for p in list(theirs.values())[len(mine):])
 
 
 @pytest.mark.parametrize("name, function", VARIANTS)
@@ -106,7 +117,7 @@ def test_variant_is_a_solution_cell(name, function):
     namespace = {"np": np}
     exec(compile(variant_source(name, function), f"<{name}>", "exec"), namespace)
     args = generic_arguments(function, np.random.default_rng(0))
-    np.testing.assert_array_equal(namespace[function](*args), wrong(*args))
+    np.testing.assert_array_equal(flat(namespace[function](*args)), flat(wrong(*args)))
 
 
 @pytest.mark.parametrize("name, function", VARIANTS)
@@ -114,10 +125,28 @@ def test_mistake_differs_from_reference_on_generic_input(name, function):
     wrong = MISTAKES[name].variants[function]
     reference = reference_of(function)
     rng = np.random.default_rng(zlib.crc32(f"{name}/{function}".encode()))
+    if flat(reference(*generic_arguments(function, rng))).dtype == bool:
+        # a yes/no answer: the mistake must give the wrong answer on some hidden case
+        (pid,) = [pid for pid, part in PARTS.items() if part.call == function]
+        from coursecheck.scoring import cases_for
+
+        cases = cases_for(pid, 5)
+        answers = [(np.asarray(reference(*map(np.asarray, c["args"]))),
+                    np.asarray(wrong(*map(np.asarray, c["args"])))) for c in cases]
+        assert any(not np.array_equal(a, b) for a, b in answers), name
+        return
+    if function == "decompose_projection":
+        # RQ's signs depend on the input: each sign error must show on some hidden case
+        from coursecheck.scoring import cases_for
+
+        cases = [c for seed in range(3) for c in cases_for("ps5_decompose_K", seed)]
+        assert any(not np.allclose(flat(reference(np.asarray(c["args"][0]))),
+                                   flat(wrong(np.asarray(c["args"][0])))) for c in cases), name
+        return
     for _ in range(5):
         args = generic_arguments(function, rng)
-        expected = np.asarray(reference(*args))
-        got = np.asarray(wrong(*args))
+        expected = flat(reference(*args))
+        got = flat(wrong(*args))
         differs = got.shape != expected.shape or not np.allclose(got, expected, rtol=1e-6)
         assert differs, f"{name} agrees with {function} on generic input"
 

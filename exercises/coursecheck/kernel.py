@@ -84,6 +84,21 @@ def _evaluate_sympy(answer, subs: dict):
     return to_floats(answer)
 
 
+def _where(exc: BaseException) -> str:
+    """The line of the student's code that raised ``exc`` (innermost frame outside numpy and
+    this file), as `` (line N: `text`)``; empty if there is none."""
+    import traceback
+
+    here = os.path.abspath(__file__)
+    frames = [f for f in traceback.extract_tb(exc.__traceback__)
+              if os.path.abspath(f.filename) != here and "site-packages" not in f.filename]
+    if not frames:
+        return ""
+    frame = frames[-1]
+    text = f": `{frame.line.strip()}`" if frame.line else ""
+    return f" (in {frame.name}, line {frame.lineno}{text})"
+
+
 def _call(answer, args, kwargs):
     if not callable(answer):
         raise Rejected(f"expected a function, got {_type_name(answer)}")
@@ -108,7 +123,7 @@ def _evaluate_one(answer, case) -> dict:
     except RecursionError:
         return {"error": "RecursionError: maximum recursion depth exceeded"}
     except (Exception, SystemExit) as exc:  # the student's code may raise anything
-        return {"error": _short(f"{type(exc).__name__}: {exc}")}
+        return {"error": _short(f"{type(exc).__name__}: {exc}{_where(exc)}")}
 
 
 def evaluate(answer, cases):

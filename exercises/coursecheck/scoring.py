@@ -15,16 +15,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .compare import Allclose
 from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
 from .seeding import rng_for
 
-__all__ = ["PartResult", "cases_for", "expected_for", "format_feedback", "score",
+__all__ = ["PartResult", "book_link", "cases_for", "expected_for", "format_feedback", "score",
            "score_cases"]
 
-#: How many failing cases are described in detail.
-MAX_DETAILED = 2
+
+
+def book_link(part_id: str) -> str:
+    """The URL of the book section that explains a part (``$COURSE_BOOK_URL`` as its base)."""
+    import os
+
+    from .public import BOOK, BOOK_BASE
+
+    return (os.environ.get("COURSE_BOOK_URL") or BOOK_BASE) + BOOK[part_id]
 
 
 @dataclass(frozen=True)
@@ -107,27 +115,62 @@ def expected_for(part_id: str, cases: list) -> list:
     return expected
 
 
-def _fmt(value, limit: int = 160) -> str:
+def _fmt(value, boolean: bool = False) -> str:
+    """Every entry of a value (never cut), booleans as True/False."""
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
-        text = f"{float(arr):.6g}"
-    else:
-        text = np.array2string(arr, precision=4, suppress_small=True, threshold=24,
-                               edgeitems=2, max_line_width=10_000, separator=", ")
-    text = " ".join(text.split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+        v = float(arr)
+        return ("True" if v else "False") if boolean else f"{v:.6g}"
+    return "[" + ", ".join(_fmt(v, boolean) for v in arr) + "]"
 
 
 def _describe_call(part: Part, case: dict) -> str:
     if "subs" in case:
-        subs = ", ".join(f"{k}={v:.4g}" for k, v in list(case["subs"].items())[:8])
-        more = ", ..." if len(case["subs"]) > 8 else ""
-        return f"{part.call} at {subs}{more}"
+        subs = ", ".join(f"{k}={v:.6g}" for k, v in case["subs"].items())
+        return f"{part.call} at {subs}"
     names = part.arg_names or tuple(f"arg{i}" for i in range(len(case["args"])))
-    args = ", ".join(f"{n}={_fmt(a, 90)}" for n, a in zip(names, case["args"], strict=False))
+    args = ", ".join(f"{n}={_fmt(a)}" for n, a in zip(names, case["args"], strict=False))
     if part.call.startswith("lambda"):
         return f"({part.call})({args})"
     return f"{part.call}({args})"
+
+
+def _is_boolean(part: Part) -> bool:
+    return part.credit == "balanced" or part.call in ("is_at_infinity",)
+
+
+def _where_differs(part: Part, got, expected) -> str:
+    """Which entries differ (their indices, never the expected values)."""
+    g, e = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
+    if g.shape != e.shape:
+        return f"the shape is {g.shape}, the expected shape {e.shape}"
+    if g.ndim == 0:
+        return "the value differs"
+    if isinstance(part.compare, Allclose):
+        differ = ~np.isclose(g, e, rtol=part.compare.rtol, atol=part.compare.atol)
+        how = ""
+    else:
+        axis = part.compare.axis
+        flat_g = g.reshape(-1) if axis is None else g
+        flat_e = e.reshape(-1) if axis is None else e
+        den = np.sum(flat_g * flat_g, axis=-1, keepdims=True)
+        scale = np.sum(flat_g * flat_e, axis=-1, keepdims=True) / np.where(den == 0, 1, den)
+        tol = 1e-6 * np.linalg.norm(flat_e, axis=-1, keepdims=True) + part.compare.atol
+        differ = (np.abs(scale * flat_g - flat_e) > tol).reshape(e.shape)
+        how = " (after the best common scale)" if axis is None else \
+            " (after the best scale of each row)"
+    idx = [tuple(int(i) for i in ix) for ix in np.argwhere(differ)]
+    if not idx:
+        return "no single entry is off by much, but the whole is not close enough"
+    shown = ", ".join(str(ix[0]) if len(ix) == 1 else str(ix) for ix in idx)
+    return f"entr{'y' if len(idx) == 1 else 'ies'} {shown} differ{'s' if len(idx) == 1 else ''}" \
+        + how
+
+
+def _error_text(error: str) -> str:
+    if error.startswith("NotImplementedError"):
+        return "not answered yet (NotImplementedError)"
+    return error
 
 
 def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
@@ -137,6 +180,21 @@ def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
         if "value" not in res or part.compare(res["value"], expected):
             continue  # the mistake makes no difference on this case
         if part.compare(got, res["value"]):
+            names.append(name)
+    return names
+
+
+def _matching_answer_patterns(part: Part, cases: list, results: list) -> list:
+    """The mistakes of a yes/no part whose answers agree with the student's on every case (one
+    True or False matches too many mistakes to name one from a single case)."""
+    got = [_clean(results[i]) if i < len(results) else {"error": ""} for i in range(len(cases))]
+    if any("value" not in g for g in got):
+        return []
+    names = []
+    for name, wrong in part.mistakes.items():
+        theirs = evaluate(wrong, cases)
+        if all("value" in t and part.compare(g["value"], t["value"])
+               for g, t in zip(got, theirs, strict=True)):
             names.append(name)
     return names
 
@@ -204,6 +262,7 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
     if not isinstance(results, list):
         results = []
     ok, details, found = [], [], []
+    boolean = _is_boolean(part)
     for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
         res = _clean(results[i] if i < len(results) else {"error": "no result for this case"})
         passed = False
@@ -213,32 +272,42 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
             except (TypeError, ValueError):
                 passed = False
         ok.append(bool(passed))
-        if passed or len(details) >= MAX_DETAILED:
+        if passed:
             continue
-        call = _describe_call(part, case)
-        if "value" in res:
-            got_shape, exp_shape = np.shape(res["value"]), np.shape(exp["value"])
-            shapes = (f" The shape is {got_shape}, the expected shape {exp_shape}."
-                      if got_shape != exp_shape else "")
-            text = (f"{call} returned {_fmt(res['value'])}; expected {_fmt(exp['value'])} "
-                    f"(compared {part.compare.describe}).{shapes}")
+        if "value" in res and not boolean:
             for name in _matching_mistakes(part, case, res["value"], exp["value"]):
                 if name not in found:
                     found.append(name)
+        if details:
+            continue  # only the first failing case is described (never its expected value)
+        call = _describe_call(part, case)
+        if "value" in res:
+            details.append(f"The first failing hidden case: {call} returned "
+                           f"{_fmt(res['value'], boolean)}; "
+                           f"{_where_differs(part, res['value'], exp['value'])} "
+                           f"(compared {part.compare.describe}).")
         else:
-            error = res["error"]
-            text = f"{call} failed: {error}. Expected {_fmt(exp['value'])}."
-        details.append(text)
+            details.append(f"The first failing hidden case: {call}: "
+                           f"{_error_text(res['error'])}.")
+    if boolean and not all(ok):
+        found = _matching_answer_patterns(part, cases, results)
     passed, total = sum(ok), len(cases)
     fraction, why = passed / total if total else 0.0, ""
     if part.credit == "balanced" and total:
         fraction, why = _balanced_credit(expected, ok)
-    messages = [f"{part_id}: {passed} of {total} hidden test cases passed."]
-    messages += [why] if why and passed < total else []
-    messages += details
+    blank = bool(results) and all("NotImplementedError" in str(_clean(r).get("error", ""))
+                                  for r in results)
+    if blank:
+        messages = [f"{part_id}: not answered yet (NotImplementedError)."]
+    else:
+        messages = [f"{part_id}: {passed} of {total} hidden test cases passed."]
+        messages += [why] if why and passed < total else []
+        messages += details
     for name in found:
         text = mistake_description(name).rstrip(".")
         messages.append(f"This matches a classic mistake ({name}): {text}.")
+    if passed < total:
+        messages.append(f"Read: {book_link(part_id)}")
     return PartResult(fraction=fraction, passed=passed, total=total, messages=messages,
                       mistakes=found)
 

@@ -1,22 +1,65 @@
-"""Stable seeds for the hidden test cases: one integer per (student, assignment, part, attempt)."""
+"""Seeds for the hidden test cases: one integer per (student, assignment, part, attempt), keyed
+by a course secret so that nobody can draw a student's hidden cases from the public ids.
+
+The secret is 32 random bytes in ``exercises/.course_secret`` (git-ignored, mode 600, created
+with :mod:`secrets` on first use; ``$COURSECHECK_SECRET_FILE`` names another file, which is how
+the tests use their own). Only the trusted side reads it: the grading process, and the kernel of
+stock ``nbgrader autograde`` on the instructor's machine. No release ships it (the release holds
+the notebook and its public self-check data only).
+"""
 
 from __future__ import annotations
 
 import hashlib
+import hmac
+import os
+import secrets
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["seed_for", "rng_for"]
+__all__ = ["seed_for", "rng_for", "course_secret", "secret_path"]
+
+#: Where the course secret lives unless ``$COURSECHECK_SECRET_FILE`` says otherwise.
+DEFAULT_SECRET = Path(__file__).resolve().parents[1] / ".course_secret"
+
+
+def secret_path() -> Path:
+    """Return the path of the course secret (``$COURSECHECK_SECRET_FILE`` or the default)."""
+    return Path(os.environ.get("COURSECHECK_SECRET_FILE") or DEFAULT_SECRET)
+
+
+def course_secret() -> bytes:
+    """Return the course secret, creating it (mode 600) on first use.
+
+    Two processes that start at once agree: the file is created exclusively, and the loser reads
+    what the winner wrote.
+    """
+    path = secret_path()
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(fd, "w", encoding="ascii") as out:
+            out.write(secrets.token_hex(32) + "\n")
+    for _ in range(50):  # a file just created by another process may still be empty
+        text = path.read_text(encoding="ascii").strip()
+        if text:
+            return bytes.fromhex(text)
+        import time
+
+        time.sleep(0.01)
+    raise RuntimeError(f"the course secret {path} is empty")
 
 
 def seed_for(student_id: str, assignment_id: str, part_id: str, attempt: int = 0) -> int:
     """Return the seed of the hidden cases of one part for one student and attempt.
 
-    The seed is the first 8 bytes (big-endian) of the SHA-256 digest of the three ids joined by
-    the ASCII unit separator (and, for ``attempt > 0``, the attempt number after one more
-    separator), so it is the same on every machine and in every Python process (unlike
-    ``hash``), two students practically never share hidden inputs, and every attempt draws a
-    fresh variant while attempt 0 keeps the seed the course has always used.
+    The seed is the first 8 bytes (big-endian) of HMAC-SHA256, keyed by the course secret, of
+    the four ids (the attempt as a decimal number) joined by the ASCII unit separator: the same
+    on every machine of the course and in every Python process (unlike ``hash``), different for
+    every student, part and attempt, and unpredictable without the secret.
 
     Parameters
     ----------
@@ -27,7 +70,7 @@ def seed_for(student_id: str, assignment_id: str, part_id: str, attempt: int = 0
     part_id : str
         The part id, equal to the test cell's nbgrader ``grade_id``.
     attempt : int, optional (default: 0)
-        The attempt number, ``>= 0``.
+        The attempt number, ``>= 0`` (0 for the first submission).
 
     Returns
     -------
@@ -51,9 +94,8 @@ def seed_for(student_id: str, assignment_id: str, part_id: str, attempt: int = 0
             raise TypeError(f"{name} must be a str, got {type(value).__name__}")
     if type(attempt) is not int or attempt < 0:
         raise ValueError(f"attempt must be an int >= 0, got {attempt!r}")
-    ids = (student_id, assignment_id, part_id) + ((str(attempt),) if attempt else ())
-    text = "\x1f".join(ids)
-    digest = hashlib.sha256(text.encode("utf-8")).digest()
+    text = "\x1f".join((student_id, assignment_id, part_id, str(attempt)))
+    digest = hmac.new(course_secret(), text.encode("utf-8"), hashlib.sha256).digest()
     return int.from_bytes(digest[:8], "big")
 
 

@@ -14,7 +14,22 @@ translate_then_rotate_wrong_order = Mistake(
 )
 R_instead_of_R_transpose = Mistake(
     "R_instead_of_R_transpose",
-    "uses R where R^T is meant: the inverse of [R d; 0 1] is [R^T -R^T d; 0 1]",
+    "writes [R | C] for camera to world: the inverse of a rotation is its transpose, so the "
+    "block is R^T, [R^T | C]",
+)
+wrong_sign_of_C = Mistake(
+    "wrong_sign_of_C",
+    "gets the sign of the camera centre C wrong: camera to world is [R^T | +C], and C solves "
+    "M C = -p4",
+)
+reflection_accepted = Mistake(
+    "reflection_accepted",
+    "checks only R^T R = I and forgets det R = +1, so reflections (det = -1) pass as rotations",
+)
+determinant_only = Mistake(
+    "determinant_only",
+    "checks only det R = 1 and forgets R^T R = I, so shears and other volume-preserving maps "
+    "pass as rotations",
 )
 axes_as_columns = Mistake(
     "axes_as_columns",
@@ -45,8 +60,28 @@ def world_to_camera_wrong_order(R, C):
 
 @R_instead_of_R_transpose.replaces("camera_to_world")
 def camera_to_world_without_transpose(R, C):
-    d = -R @ C                  # the translation of world_to_camera
+    R, C = np.asarray(R, dtype=float), np.asarray(C, dtype=float)
     G = np.eye(4)
-    G[:3, :3] = R               # should be R.T ...
-    G[:3, 3] = -R @ d           # ... and -R.T @ d
+    G[:3, :3] = R               # should be R.T
+    G[:3, 3] = C
     return G
+
+
+@wrong_sign_of_C.replaces("camera_to_world")
+def camera_to_world_minus_C(R, C):
+    R, C = np.asarray(R, dtype=float), np.asarray(C, dtype=float)
+    G = np.eye(4)
+    G[:3, :3] = R.T
+    G[:3, 3] = -C               # should be +C
+    return G
+
+
+@reflection_accepted.replaces("is_rotation")
+def is_rotation_without_det(R):
+    R = np.asarray(R, dtype=float)
+    return bool(np.allclose(R.T @ R, np.eye(3), rtol=0.0, atol=1e-6))
+
+
+@determinant_only.replaces("is_rotation")
+def is_rotation_det_only(R):
+    return bool(np.isclose(np.linalg.det(np.asarray(R, dtype=float)), 1.0))

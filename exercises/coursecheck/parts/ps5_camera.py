@@ -84,8 +84,9 @@ NOTEBOOK.part("ps5_calibration_matrix", "calibration_matrix", _cases_calibration
 NOTEBOOK.part("ps5_projection_matrix", "projection_matrix", _cases_KRC, Projective())
 NOTEBOOK.part("ps5_pixels", "pixels", _cases_pixels, Allclose())
 NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose())
+# The task asks for K normalised (K[2, 2] = 1, positive diagonal): compared entry by entry.
 NOTEBOOK.part("ps5_decompose_K", "lambda P: decompose_projection(P)[0]", _cases_decompose,
-              Projective(rtol=1e-5))
+              Allclose(rtol=1e-5, atol=1e-7))
 NOTEBOOK.part("ps5_decompose_R", "lambda P: decompose_projection(P)[1]", _cases_decompose,
               Allclose(rtol=1e-5, atol=1e-7))
 NOTEBOOK.part("ps5_decompose_C", "lambda P: decompose_projection(P)[2]", _cases_decompose,

@@ -1,0 +1,195 @@
+"""The public self-check cases of every part, and the data file that ships with a release.
+
+The public cases of a part are the edge cases its chapter stresses (written here by hand:
+points at infinity, negative and tiny scales, the zero vector, reflections, det < 0, ...)
+followed by cases drawn like the hidden ones from a fixed public seed, which no student's
+hidden seed (an HMAC keyed by the course secret) reproduces. :func:`selfcheck_data` computes,
+in the trusted process, their expected outputs and the outputs of each catalogued mistake where
+it differs; ``build_source.py`` writes that as ``source/<assignment>/selfcheck.json`` next to
+``selfcheck.py`` (a copy of :mod:`coursecheck.selfcheck`), and nbgrader copies both into the
+release. The reference library and the hidden cases never ship.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+
+import numpy as np
+
+from .compare import Allclose
+from .kernel import evaluate
+from .mistakes import mistake_description
+from .parts import PARTS, parts_of
+from .seeding import rng_for
+
+__all__ = ["BOOK", "BOOK_BASE", "EDGE_CASES", "public_cases", "selfcheck_data"]
+
+#: Where the book is served (``make site``); ``$COURSE_BOOK_URL`` overrides it at release time.
+BOOK_BASE = "http://127.0.0.1:8000/"
+
+#: Part id -> the book section that explains it (chapter page and anchor).
+BOOK = {
+    "ps1_to_homogeneous": "homogeneous_coordinates.html#sec-2d-points",
+    "ps1_from_homogeneous": "homogeneous_coordinates.html#sec-2d-points",
+    "ps1_projectively_equal": "homogeneous_coordinates.html#sec-projective-equality",
+    "ps1_is_at_infinity": "points_at_infinity.html#walking-off-to-infinity",
+    "ps1_euclidean_distance": "homogeneous_coordinates.html#sec-projective-equality",
+    "ps1_scaled_transform": "transformations.html#sec-scale-invariance",
+    "ps2_translation_matrix": "transformations.html#sec-2d-transformations",
+    "ps2_rotation_matrix_2d": "transformations.html#sec-2d-transformations",
+    "ps2_homogeneous_from_linear": "transformations.html#sec-2d-transformations",
+    "ps2_apply_transform": "transformations.html#sec-2d-transformations",
+    "ps2_rotate_about_point": "transformations.html#sec-2d-transformations",
+    "ps2_vanishing_limit": "points_at_infinity.html#sec-vanishing-point",
+    "ps3_rotation_z": "rotations.html#orthogonality-and-the-determinant",
+    "ps3_rotation_from_axes": "rotations.html#a-rotation-from-three-axes",
+    "ps3_is_rotation": "rotations.html#sec-reflections",
+    "ps3_world_to_camera": "extrinsics.html#subtract-the-centre-then-rotate",
+    "ps3_camera_to_world": "extrinsics.html#inverting-it-camera-to-world",
+    "ps3_to_camera_coordinates": "extrinsics.html#subtract-the-centre-then-rotate",
+    "ps3_inverse_symbolic": "extrinsics.html#inverting-it-camera-to-world",
+    "ps4_perspective_matrix": "projection_matrix.html#the-division-disappears",
+    "ps4_project_homogeneous": "projection_matrix.html#the-division-disappears",
+    "ps4_project": "projection_matrix.html#the-division-disappears",
+    "ps4_camera_center": "projection_matrix.html#sec-projection-null-space",
+    "ps4_null_vector": "projection_matrix.html#sec-projection-null-space",
+    "ps4_vanishing_point": "points_at_infinity.html#sec-vanishing-point",
+    "ps4_canonical_symbolic": "canonical_camera.html#the-canonical-camera",
+    "ps5_calibration_matrix": "intrinsics.html#sec-k",
+    "ps5_projection_matrix": "finite_camera.html#the-centre-is-the-null-space",
+    "ps5_pixels": "finite_camera.html#with-the-reference-library",
+    "ps5_canonical_coordinates": "intrinsics.html#sec-k",
+    "ps5_decompose_K": "camera_models.html#sec-rq",
+    "ps5_decompose_R": "camera_models.html#sec-rq",
+    "ps5_decompose_C": "camera_models.html#sec-rq",
+    "ps5_pixel_formula": "intrinsics.html#sec-k",
+}
+
+_RZ90 = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+_SHEAR = [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+_P0 = [[3.0, 1.0, 2.0, 1.0], [0.5, 4.0, 1.0, -2.0], [0.1, 0.2, 1.0, 3.0]]
+
+
+def _args(*args) -> dict:
+    return {"args": list(args)}
+
+
+#: Part id -> hand-written public cases: the edge cases each chapter stresses.
+EDGE_CASES: dict[str, list] = {
+    "ps1_to_homogeneous": [_args([[0.0, 0.0], [-2.5, 1e-9]])],
+    "ps1_from_homogeneous": [_args([[4.0, 6.0, 2.0], [2.0, 4.0, -2.0], [1e-6, 3e-6, 1e-6]])],
+    "ps1_projectively_equal": [
+        _args([1.0, 2.0, 3.0], [-0.5, -1.0, -1.5]),        # a negative scale
+        _args([1.0, 2.0, 0.0], [-3.0, -6.0, 0.0]),         # points at infinity
+        _args([1.0, 2.0, 0.0], [1.0, 2.0, 1.0]),           # at infinity vs finite
+        _args([0.1, 0.2, 0.3], [0.3, 0.6, 0.9]),           # equal, but not in exact floats
+        _args([1e-8, 2e-8, 3e-8], [1.0, 2.0, 3.0]),        # a tiny scale
+        _args([1.0, 2.0, 3.0], [1.0, 2.0, 4.0]),
+    ],
+    "ps1_is_at_infinity": [_args([[1.0, 2.0, 0.0], [1.0, 2.0, -1.0], [0.0, 1.0, 0.0],
+                                  [3.0, 4.0, 0.25]])],
+    "ps1_euclidean_distance": [_args([[2.0, 0.0, 2.0], [3.0, 3.0, -3.0]],
+                                     [[-4.0, -4.0, -2.0], [1.0, 1.0, 1.0]])],
+    "ps2_translation_matrix": [_args([0.0, 0.0]), _args([-1.5, 2.0, -3.0])],
+    "ps2_rotation_matrix_2d": [_args(0.0), _args(float(np.pi / 2)), _args(-0.5)],
+    "ps2_homogeneous_from_linear": [_args([[1.0, 0.0], [0.0, -1.0]])],   # a reflection
+    "ps2_rotate_about_point": [_args(float(np.pi / 2), [1.0, 0.0])],
+    "ps3_rotation_z": [_args(float(np.pi / 2))],
+    "ps3_is_rotation": [
+        _args(_RZ90), _args(np.diag([1.0, 1.0, -1.0]).tolist()),       # a reflection
+        _args((-np.eye(3)).tolist()), _args(_SHEAR), _args(np.eye(3).tolist()),
+        _args((2 * np.eye(3)).tolist()),
+    ],
+    "ps3_world_to_camera": [_args(_RZ90, [1.0, 2.0, 3.0])],
+    "ps3_camera_to_world": [_args(_RZ90, [1.0, 2.0, 3.0])],
+    "ps4_vanishing_point": [_args(_P0, [1.0, 0.0, 0.0])],
+    "ps4_null_vector": [_args([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
+                               [0.0, 0.0, 0.0, 1.0]])],               # affine: centre at inf.
+    "ps5_decompose_K": [_args((-3.0 * np.asarray(_P0)).tolist())],     # det M < 0
+    "ps5_decompose_R": [_args((-3.0 * np.asarray(_P0)).tolist())],
+    "ps5_decompose_C": [_args((-3.0 * np.asarray(_P0)).tolist())],
+}
+
+
+def public_seed(part_id: str) -> int:
+    """The fixed public seed of a part's drawn public cases (not secret, not a student's)."""
+    digest = hashlib.sha256(f"public\x1f{part_id}".encode()).digest()
+    return int.from_bytes(digest[:8], "big")
+
+
+def public_cases(part_id: str) -> list:
+    """Return the public cases of a part: its edge cases, then cases drawn from the public seed.
+
+    Parameters
+    ----------
+    part_id : str
+        A key of ``coursecheck.parts.PARTS``.
+
+    Returns
+    -------
+    cases : list of dict
+        JSON-able cases, the same on every call.
+    """
+    drawn = PARTS[part_id].make_cases(rng_for(public_seed(part_id)))
+    cases = EDGE_CASES.get(part_id, []) + list(drawn)
+    return json.loads(json.dumps(cases, allow_nan=False))
+
+
+def _compare_spec(compare) -> dict:
+    if isinstance(compare, Allclose):
+        return {"type": "allclose", "rtol": compare.rtol, "atol": compare.atol}
+    return {"type": "projective", "axis": compare.axis, "rtol": compare.rtol,
+            "atol": compare.atol}
+
+
+def _is_boolean(part, case) -> bool:
+    """Whether the reference answers yes/no (shown as True/False)."""
+    if part.kind != "function":
+        return False
+    value = part.reference(*[np.array(a, dtype=float) for a in case["args"]])
+    return np.asarray(value).dtype == bool
+
+
+def part_data(part_id: str) -> dict:
+    """The public data of one part: its cases with expected and mistake outputs."""
+    part = PARTS[part_id]
+    cases = public_cases(part_id)
+    expected = evaluate(part.reference, cases)
+    out = []
+    for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
+        if "value" not in exp:
+            raise RuntimeError(f"reference of {part_id} failed on public case {i}: "
+                               f"{exp['error']}")
+        wrong = {}
+        for name, variant in part.mistakes.items():
+            (res,) = evaluate(variant, [case])
+            if "value" in res and not part.compare(res["value"], exp["value"]):
+                wrong[name] = res["value"]
+        out.append({**case, "expected": exp["value"], "mistakes": wrong})
+    return {"call": part.call, "kind": part.kind, "arg_names": list(part.arg_names),
+            "compare": _compare_spec(part.compare), "boolean": _is_boolean(part, cases[0]),
+            "book": BOOK[part_id], "cases": out}
+
+
+def selfcheck_data(assignment: str, book_base: str | None = None) -> dict:
+    """The content of an assignment's ``selfcheck.json``.
+
+    Parameters
+    ----------
+    assignment : str
+        The assignment id.
+    book_base : str, optional
+        The URL the book links start with (default: ``$COURSE_BOOK_URL`` or :data:`BOOK_BASE`).
+
+    Returns
+    -------
+    data : dict
+        ``{"assignment", "book_base", "parts": {part id: ...}, "mistakes": {name: sentence}}``.
+    """
+    base = book_base or os.environ.get("COURSE_BOOK_URL") or BOOK_BASE
+    parts = {pid: part_data(pid) for pid in parts_of(assignment)}
+    names = sorted({n for p in parts.values() for c in p["cases"] for n in c["mistakes"]})
+    return {"assignment": assignment, "book_base": base, "parts": parts,
+            "mistakes": {n: mistake_description(n).rstrip(".") for n in names}}
