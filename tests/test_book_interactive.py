@@ -53,7 +53,10 @@ def test_frustum_renders_offline_and_turns_when_dragged(browser, server):  # noq
             timeout=30000,
         )
         scripts = page.evaluate("() => Array.from(document.scripts).map(s => s.src)")
-        assert any(src.startswith(server) and src.endswith(SCRIPT) for src in scripts), scripts
+        # Sphinx appends ?v=<checksum> once the file is in _static (an incremental build)
+        assert any(
+            src.startswith(server) and src.split("?", 1)[0].endswith(SCRIPT) for src in scripts
+        ), scripts
         n_traces = page.evaluate("id => document.getElementById(id).data.length", FIGURE)
         assert n_traces >= 4
         label = page.evaluate(

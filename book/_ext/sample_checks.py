@@ -26,11 +26,12 @@ def _label_cells(app, doctree):
             continue
         para = nodes.paragraph(classes=["sample-check-label"])
         para += nodes.strong(text=LABEL)
-        para += nodes.Text(TEXT)
+        para += nodes.Text(app.config.sample_checks_text)
         cell.parent.insert(cell.parent.index(cell), para)
 
 
 def setup(app):
-    """Register the doctree transform."""
+    """Register the label's text (a change re-reads every page) and the doctree transform."""
+    app.add_config_value("sample_checks_text", TEXT, "env")
     app.connect("doctree-read", _label_cells)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
