@@ -65,7 +65,13 @@ def check_answer(source: str) -> tuple[str, str] | None:
 
 
 def selfcheck_cell(part_id: str, answer: str):
-    """The locked, ungraded self-check cell that goes before a part's test cell."""
+    """The locked, ungraded self-check cell that goes before a part's test cell (a sympy
+    answer is passed by name, so that a blank, never assigned, says so)."""
+    sys.path.insert(0, str(HERE))
+    from coursecheck.parts import PARTS
+
+    if PARTS[part_id].kind == "sympy" and answer.isidentifier():
+        answer = f'"{answer}"'
     cell = nbformat.v4.new_code_cell(
         f"{SELFCHECK_NOTE}\nfrom selfcheck import self_check\n\n"
         f'self_check("{part_id}", {answer})')

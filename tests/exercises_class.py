@@ -16,7 +16,8 @@
 and returns, per student, the expected points of every autograded part. The expectation is
 computed from the parts registry, not hard-coded: a mistake in function ``F`` loses exactly the
 points of the parts whose ``Part.uses`` contain ``F`` (checked here by scoring the mistake on
-the student's own hidden cases).
+the student's own hidden cases; a mistake right on some cases, such as dividing by w, keeps
+partial credit there).
 
 The course directory must hold ``source/<assignment>/`` and ``release/<assignment>/`` (run
 ``nbgrader generate_assignment`` first). Reused by the autograder's tests.
@@ -41,7 +42,9 @@ def _mistake_variants() -> dict:
     """assignment -> mistake -> {function: the wrong solution cell}, from the catalogue."""
     out = {}
     for assignment in ASSIGNMENTS:
-        functions = notebook_of(assignment).functions
+        functions = set(notebook_of(assignment).functions)
+        # sympy answers are notebook variables, with a solution cell of their own
+        functions |= {p.call for p in parts_of(assignment).values() if p.kind == "sympy"}
         out[assignment] = {
             m.name: {f: variant_source(m.name, f) for f in m.variants if f in functions}
             for m in MISTAKES.values() if any(f in functions for f in m.variants)
@@ -114,18 +117,26 @@ def _visible_tests_pass(nb, parts: list) -> list:
     return passed
 
 
-def _check_broken(student: str, assignment: str, mistake: str, broken: list) -> None:
-    """Refuse a class whose expectation would be wrong: the mistake must fail every hidden case
-    of every part it breaks, for this student's seed."""
+def _mistake_points(student: str, assignment: str, mistake: str, points: dict) -> dict:
+    """The points the mistake earns on every part, scored in this process on the student's own
+    hidden cases (a mistake may be right on some cases, e.g. dividing by w is right for finite
+    points); refuse a class where no part that loses points names the mistake."""
     from coursecheck.kernel import evaluate
     from coursecheck.scoring import cases_for, score
     from coursecheck.seeding import seed_for
 
-    for pid in broken:
+    out, named = {}, False
+    for pid, pts in points.items():
+        if mistake not in PARTS[pid].mistakes:
+            out[pid] = pts
+            continue
         seed = seed_for(student, assignment, pid)
         result = score(pid, seed, evaluate(PARTS[pid].mistakes[mistake], cases_for(pid, seed)))
-        if result.fraction != 0:
-            raise ValueError(f"{student}: {mistake} earns {result.fraction:.2f} of {pid}")
+        out[pid] = pts if result.fraction == 1 else round(pts * result.fraction, 4)
+        named = named or (result.fraction < 1 and mistake in result.mistakes)
+    if not named:
+        raise ValueError(f"{student}: no part that {mistake} breaks names it")
+    return out
 
 
 @dataclass
@@ -139,7 +150,7 @@ class Expected:
     mistake : str or None
         The catalogued mistake the submission contains.
     broken : list of str
-        The parts the mistake breaks (they must score 0 and, for at least one of them, the
+        The parts the mistake breaks (they lose points and, for at least one of them, the
         feedback must name the mistake).
     """
 
@@ -192,9 +203,16 @@ def _fill(release, solutions: dict, replace: dict | None = None):
 
 
 def _write(course_dir: Path, student: str, assignment: str, nb) -> None:
+    """Write a submission: the notebook and, as a student hands in the whole folder, the
+    release's other files (the self-check module and its public data)."""
+    import shutil
+
     target = Path(course_dir) / "submitted" / student / assignment
     target.mkdir(parents=True, exist_ok=True)
     nbformat.write(nb, target / f"{assignment}.ipynb")
+    for extra in sorted((Path(course_dir) / "release" / assignment).iterdir()):
+        if extra.is_file() and extra.suffix != ".ipynb":
+            shutil.copyfile(extra, target / extra.name)
 
 
 def make_class(course_dir, assignment: str) -> dict:
@@ -239,15 +257,13 @@ def make_class(course_dir, assignment: str) -> dict:
             replace[f"{function}_code"] = code
         student = f"mistake-{mistake}"
         nb = _fill(release, solutions, replace)
-        broken = [pid for pid in points if any(f in PARTS[pid].uses for f in cells)]
-        if not _visible_tests_pass(nb, broken):
+        touched = [pid for pid in points if any(f in PARTS[pid].uses for f in cells)]
+        if not _visible_tests_pass(nb, touched):
             continue  # every visible test catches it: no hidden test gets to name it
+        parts = _mistake_points(student, assignment, mistake, points)
+        broken = [pid for pid in points if parts[pid] < points[pid]]
         _write(course_dir, student, assignment, nb)
-        _check_broken(student, assignment, mistake, broken)
-        expected[student] = Expected(
-            parts={pid: (0.0 if pid in broken else pts) for pid, pts in points.items()},
-            mistake=mistake, broken=broken,
-        )
+        expected[student] = Expected(parts=parts, mistake=mistake, broken=broken)
     for student, (function, code) in PARTIAL_VARIANTS.get(assignment, {}).items():
         nb = _fill(release, solutions, {f"{function}_code": code.strip("\n")})
         _write(course_dir, student, assignment, nb)

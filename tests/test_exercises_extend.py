@@ -19,14 +19,14 @@ import numpy as np
 
 from . import Mistake
 
-appends_zero = Mistake("appends_zero", "appends a last coordinate 0 instead of 1 (a point at "
-                       "infinity instead of the point)")
+prepends_one = Mistake("prepends_one", "puts the coordinate 1 first instead of last (the "
+                       "homogeneous coordinate comes last)")
 
 
-@appends_zero.replaces("to_homogeneous")
-def to_homogeneous_appends_zero(points):
+@prepends_one.replaces("to_homogeneous")
+def to_homogeneous_prepends_one(points):
     points = np.asarray(points, dtype=float)
-    return np.hstack([points, np.zeros((points.shape[0], 1))])
+    return np.hstack([np.ones((points.shape[0], 1)), points])
 '''
 
 TOY_PARTS = '''
@@ -138,15 +138,15 @@ assert scoring.score("ps6_line_through", seed, scoring.expected_for("ps6_line_th
 
 # the toy mistake: catalogued, reaches the part that uses to_homogeneous, named in feedback,
 # and a student of the synthetic class makes it
-assert "appends_zero" in MISTAKES
+assert "prepends_one" in MISTAKES
 pid = "ps1_to_homogeneous"
-assert "appends_zero" in PARTS[pid].mistakes
+assert "prepends_one" in PARTS[pid].mistakes
 seed = seeding.seed_for("someone", "ps1_homogeneous", pid)
-wrong = MISTAKES["appends_zero"].variants["to_homogeneous"]
+wrong = MISTAKES["prepends_one"].variants["to_homogeneous"]
 result = scoring.score(pid, seed, kernel.evaluate(wrong, scoring.cases_for(pid, seed)))
-assert result.fraction == 0 and result.mistakes == ["appends_zero"], result
-assert "a point at infinity instead" in scoring.format_feedback(result)
-cell = MISTAKE_VARIANTS["ps1_homogeneous"]["appends_zero"]["to_homogeneous"]
+assert result.fraction == 0 and result.mistakes == ["prepends_one"], result
+assert "the homogeneous coordinate comes last" in scoring.format_feedback(result)
+cell = MISTAKE_VARIANTS["ps1_homogeneous"]["prepends_one"]["to_homogeneous"]
 assert cell.startswith("def to_homogeneous(points):"), cell
 print("toy ok")
 """
@@ -188,16 +188,18 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
     # the registry's own tests take both in, unchanged (the toy mistake's "own test" is theirs)
     out = run(sys.executable, "-m", "pytest", "-v", "-p", "no:cacheprovider",
               "tests/test_mistakes.py", "tests/test_exercises_parts.py")
-    assert "[appends_zero-to_homogeneous] PASSED" in out, out
+    assert "[prepends_one-to_homogeneous] PASSED" in out, out
     assert "[ps6_line_through] PASSED" in out and "[ps6_toy] PASSED" in out, out
     listed = run("make", "-s", "--no-print-directory", "--eval",
                  "show: ; @echo $(ASSIGNMENTS)", "show").split()
     assert listed[-1] == "ps6_toy" and len(listed) == 6, listed
 
-    # nothing but the three new files and the generated source notebook changed
+    # nothing but the three new files and the generated source folder changed
     after = {p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()
              and "__pycache__" not in p.parts}
-    added = {str(p) for p in after - before}
+    added = {str(p) for p in after - before} - {"exercises/.course_secret"}  # git-ignored
     assert added == {"exercises/coursecheck/mistakes/toy.py", "exercises/authoring/ps6_toy.md",
                      "exercises/coursecheck/parts/ps6_toy.py",
-                     "exercises/source/ps6_toy/ps6_toy.ipynb"}, added
+                     "exercises/source/ps6_toy/ps6_toy.ipynb",
+                     "exercises/source/ps6_toy/selfcheck.py",
+                     "exercises/source/ps6_toy/selfcheck.json"}, added

@@ -18,6 +18,7 @@ import csv
 import fcntl
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -156,8 +157,9 @@ def test_release_hides_solutions_and_hidden_tests(graded_course):
     course, _ = graded_course
     for assignment in ASSIGNMENTS:
         text = (course / "release" / assignment / f"{assignment}.ipynb").read_text()
-        for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "coursecheck", "check("):
+        for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "coursecheck"):
             assert secret not in text, (assignment, secret)
+        assert not re.search(r"(?<![\w.])check\(", text), assignment  # self_check( is public
         nb = nbformat.reads(text, as_version=4)
         assert set(part_points(nb)) == {p for p in PARTS if PARTS[p].assignment == assignment}
 
@@ -178,17 +180,18 @@ def test_mistakes_break_only_their_parts_and_are_named(graded_course, assignment
     mistakes = {s: e for s, e in state["expected"][assignment].items() if e["mistake"]}
     for student, exp in mistakes.items():
         full = state["expected"][assignment]["correct"]["parts"]
-        lost = sum(full[p] for p in exp["broken"])
         assert exp["broken"], (student, "the mistake breaks nothing")
-        assert sum(exp["parts"].values()) == pytest.approx(sum(full.values()) - lost)
+        assert all(exp["parts"][p] < full[p] for p in exp["broken"])
+        assert all(exp["parts"][p] == full[p] for p in full if p not in exp["broken"])
         outputs = _test_outputs(course, assignment, student)
         named = [p for p in exp["broken"]
                  if MISTAKES[exp["mistake"]].description.rstrip(".") in outputs[p]
                  and exp["mistake"] in outputs[p]]
         assert named, (student, {p: outputs[p][-600:] for p in exp["broken"]})
-        # feedback says what was called, what came back and what was expected
+        # feedback says what was called and what came back, never the expected values
         text = outputs[named[0]]
-        assert "returned" in text and "expected" in text and "[stderr]" not in text
+        assert "The first failing hidden case:" in text and "returned" in text
+        assert "expected [" not in text and "[stderr]" not in text
     assert len(mistakes) >= 1
 
 
@@ -255,3 +258,33 @@ def test_feedback_html_names_the_mistake(graded_course):
     html = (course / "feedback" / "mistake-plus_RC" / FEEDBACK_ASSIGNMENT
             / f"{FEEDBACK_ASSIGNMENT}.html").read_text(encoding="utf-8")
     assert "plus_RC" in html and "+RC instead of -RC" in html
+
+
+def test_release_ships_the_self_check_and_no_reference(graded_course):
+    course, _ = graded_course
+    for assignment in ASSIGNMENTS:
+        folder = course / "release" / assignment
+        assert sorted(p.name for p in folder.iterdir()) == sorted(
+            [f"{assignment}.ipynb", "selfcheck.json", "selfcheck.py"])
+        for name in ("selfcheck.py", "selfcheck.json"):
+            text = (folder / name).read_text(encoding="utf-8")
+            assert "projective_camera" not in text and "import coursecheck" not in text
+
+
+def test_self_check_fails_before_hand_in_and_names_the_mistake(graded_course):
+    """In a graded mistake notebook, the self-check cell before a broken part failed with the
+    mistake's name, and the hidden test cell after it still ran."""
+    course, state = graded_course
+    student, assignment = "mistake-divide_by_last", "ps1_homogeneous"
+    path = course / "autograded" / student / assignment / f"{assignment}.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    ids = [c.metadata.get("nbgrader", {}).get("grade_id") for c in nb.cells]
+    cell = nb.cells[ids.index("ps1_projectively_equal_selfcheck")]
+    errors = [o for o in cell.outputs if o.output_type == "error"]
+    assert errors and errors[0].ename == "SelfCheckFailed"
+    text = "\n".join(errors[0].traceback)
+    assert "(divide_by_last)" in text and "#sec-projective-equality" in text
+    assert "Traceback" not in text
+    got = state["scores"][f"{assignment}/{student}/ps1_projectively_equal"]
+    assert got == pytest.approx(state["expected"][assignment][student]["parts"][
+        "ps1_projectively_equal"]) and got > 0

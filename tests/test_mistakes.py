@@ -24,6 +24,11 @@ REQUIRED = {
 
 VARIANTS = sorted((m.name, f) for m in MISTAKES.values() for f in m.variants)
 
+#: The sympy answers (notebook variables): their variants take no parameters.
+SYMPY = {part.call: pid for pid, part in PARTS.items() if part.kind == "sympy"}
+FUNCTION_VARIANTS = [(n, f) for n, f in VARIANTS if f not in SYMPY]
+SYMPY_VARIANTS = [(n, f) for n, f in VARIANTS if f in SYMPY]
+
 
 def reference_of(function):
     """The notebook model's reference function of that name (each name in one notebook)."""
@@ -97,7 +102,7 @@ def test_mistake_record(name):
     assert any(name in part.mistakes for part in PARTS.values())
 
 
-@pytest.mark.parametrize("name, function", VARIANTS)
+@pytest.mark.parametrize("name, function", FUNCTION_VARIANTS)
 def test_variant_has_the_notebook_signature(name, function):
     wrong = MISTAKES[name].variants[function]
     assert callable(wrong)
@@ -108,7 +113,7 @@ def test_variant_has_the_notebook_signature(name, function):
     assert all(p.default is not p.empty for p in list(theirs.values())[len(mine):])
 
 
-@pytest.mark.parametrize("name, function", VARIANTS)
+@pytest.mark.parametrize("name, function", FUNCTION_VARIANTS)
 def test_variant_is_a_solution_cell(name, function):
     """What a student would write: needs nothing but np, and defines the notebook's name."""
     wrong = MISTAKES[name].variants[function]
@@ -120,7 +125,29 @@ def test_variant_is_a_solution_cell(name, function):
     np.testing.assert_array_equal(flat(namespace[function](*args)), flat(wrong(*args)))
 
 
-@pytest.mark.parametrize("name, function", VARIANTS)
+@pytest.mark.parametrize("name, variable", SYMPY_VARIANTS)
+def test_sympy_variant_is_a_solution_cell_that_differs(name, variable):
+    """A sympy variant is a cell that assigns the notebook's variable, needs nothing but sp,
+    and gives another value than the part's reference on its hidden cases."""
+    import sympy as sp
+    from coursecheck.kernel import evaluate
+    from coursecheck.scoring import cases_for
+
+    wrong = MISTAKES[name].variants[variable]
+    assert not inspect.signature(wrong).parameters
+    assert set(_names(wrong.__code__)) - set(dir(builtins)) <= {"sp"}
+    namespace = {"sp": sp}
+    exec(compile(variant_source(name, variable), f"<{name}>", "exec"), namespace)
+    assert namespace[variable] == wrong()
+    pid = SYMPY[variable]
+    cases = cases_for(pid, 3)
+    got = evaluate(namespace[variable], cases)
+    expected = evaluate(PARTS[pid].reference, cases)
+    assert all(not PARTS[pid].compare(g["value"], e["value"])
+               for g, e in zip(got, expected, strict=True)), name
+
+
+@pytest.mark.parametrize("name, function", FUNCTION_VARIANTS)
 def test_mistake_differs_from_reference_on_generic_input(name, function):
     wrong = MISTAKES[name].variants[function]
     reference = reference_of(function)

@@ -24,7 +24,8 @@ from .mistakes import mistake_description
 from .parts import PARTS, parts_of
 from .seeding import rng_for
 
-__all__ = ["BOOK", "BOOK_BASE", "EDGE_CASES", "public_cases", "selfcheck_data"]
+__all__ = ["BOOK", "BOOK_BASE", "EDGE_CASES", "book_section", "public_cases",
+           "selfcheck_data"]
 
 #: Where the book is served (``make site``); ``$COURSE_BOOK_URL`` overrides it at release time.
 BOOK_BASE = "http://127.0.0.1:8000/"
@@ -66,6 +67,14 @@ BOOK = {
     "ps5_decompose_C": "camera_models.html#sec-rq",
     "ps5_pixel_formula": "intrinsics.html#sec-k",
 }
+
+
+
+def book_section(part_id: str) -> str:
+    """The book page and anchor of a part (a new part not yet in :data:`BOOK`: the book's
+    first page)."""
+    return BOOK.get(part_id, "intro.html")
+
 
 _RZ90 = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
 _SHEAR = [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
@@ -170,7 +179,7 @@ def part_data(part_id: str) -> dict:
         out.append({**case, "expected": exp["value"], "mistakes": wrong})
     return {"call": part.call, "kind": part.kind, "arg_names": list(part.arg_names),
             "compare": _compare_spec(part.compare), "boolean": _is_boolean(part, cases[0]),
-            "book": BOOK[part_id], "cases": out}
+            "book": book_section(part_id), "cases": out}
 
 
 def selfcheck_data(assignment: str, book_base: str | None = None) -> dict:

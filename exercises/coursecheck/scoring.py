@@ -30,9 +30,9 @@ def book_link(part_id: str) -> str:
     """The URL of the book section that explains a part (``$COURSE_BOOK_URL`` as its base)."""
     import os
 
-    from .public import BOOK, BOOK_BASE
+    from .public import BOOK_BASE, book_section
 
-    return (os.environ.get("COURSE_BOOK_URL") or BOOK_BASE) + BOOK[part_id]
+    return (os.environ.get("COURSE_BOOK_URL") or BOOK_BASE) + book_section(part_id)
 
 
 @dataclass(frozen=True)

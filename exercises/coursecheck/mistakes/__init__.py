@@ -11,6 +11,9 @@ follows from that one definition:
 * the synthetic class of the tests writes the variant's source into the notebook's solution
   cell (:func:`variant_source`).
 
+A sympy answer (a variable the notebook assigns) has variants too: functions without
+parameters that build the wrong expression (:mod:`coursecheck.mistakes.symbolic`).
+
 Adding a mistake: define it in the topic module where it belongs (or a new module in this
 package; modules are found by themselves) and test it in ``tests/test_mistakes.py``::
 
@@ -97,6 +100,11 @@ def variant_source(mistake: str, function: str) -> str:
     wrong = MISTAKES[mistake].variants[function]
     lines = textwrap.dedent(inspect.getsource(wrong)).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("def "))
+    if not inspect.signature(wrong).parameters:
+        # a sympy answer: the body, run as a cell, assigns the variable instead of returning
+        body = textwrap.dedent("\n".join(lines[start + 1:])).splitlines()
+        body[-1] = body[-1].replace("return ", f"{function} = ", 1)
+        return "\n".join(body)
     lines[start] = lines[start].replace(f"def {wrong.__name__}(", f"def {function}(", 1)
     return "\n".join(lines[start:])
 

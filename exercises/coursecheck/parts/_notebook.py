@@ -176,7 +176,9 @@ class Notebook:
     def sympy_part(self, part_id: str, variable: str, expression, make_cases: Callable,
                    compare=None) -> None:
         """Register a part whose answer is the sympy expression the notebook names ``variable``."""
-        self._add(part_id, Part(expression, make_cases, compare or Allclose(rtol=1e-7), {},
+        mistakes = {m.name: m.variants[variable]() for m in MISTAKES.values()
+                     if variable in m.variants}
+        self._add(part_id, Part(expression, make_cases, compare or Allclose(rtol=1e-7), mistakes,
                                 self.assignment, variable, (), (variable,), "sympy"))
 
     def _add(self, part_id: str, part: Part) -> None:

@@ -62,7 +62,7 @@ def _cases_projectively_equal(rng):
 def _cases_is_at_infinity(rng):
     """Half of the rows of every case at infinity, in random places."""
     cases = []
-    for m, n in ((4, 3), (6, 4), (4, 3)):
+    for m, n in ((8, 3), (10, 4), (8, 3)):  # many rows: a guessed pattern rarely fits
         X = np.round(rng.uniform(-5, 5, size=(m, n)), 2)
         X[:, -1] = np.round(rng.choice([-1, 1], m) * rng.uniform(0.5, 3, m), 2)
         X[rng.permutation(m)[: m // 2], -1] = 0.0

@@ -175,6 +175,8 @@ def aligned(got, expected, compare: dict, boolean: bool = False) -> list:
     if g.shape != e.shape:
         return [f"returned (shape {g.shape}): {_show_value(g, boolean)}",
                 f"expected (shape {e.shape}): {_show_value(e, boolean)}"]
+    if g.ndim == 0:
+        return [f"returned {_num(float(g), boolean)}", f"expected {_num(float(e), boolean)}"]
     scaled = _best_scale(g, e, compare)
     if compare["type"] == "allclose":
         tol = compare["atol"] + compare["rtol"] * np.abs(e)
@@ -246,8 +248,9 @@ def self_check(part_id: str, answer, data: dict | None = None) -> None:
     ----------
     part_id : str
         The part's id (the next cell's nbgrader ``grade_id``).
-    answer : callable or sympy expression
-        What the hidden test passes to ``check``.
+    answer : callable or sympy expression or str
+        What the hidden test passes to ``check``; a sympy answer may be given by its name,
+        looked up in the caller's globals (the notebook's namespace).
     data : dict, optional
         The public data (default: :func:`load`).
 
@@ -260,6 +263,12 @@ def self_check(part_id: str, answer, data: dict | None = None) -> None:
     data = data if data is not None else load()
     part = data["parts"][part_id]
     book_base = data.get("book_base", "")
+    if isinstance(answer, str):  # a sympy answer, by the name the notebook assigns
+        namespace = sys._getframe(1).f_globals
+        if answer not in namespace:
+            raise SelfCheckFailed(f"{part_id}: not answered yet (NotImplementedError): "
+                                  f"{answer} is not defined; run the cell that assigns it")
+        answer = namespace[answer]
     for case in part["cases"]:
         try:
             with warnings.catch_warnings(), np.errstate(all="ignore"):

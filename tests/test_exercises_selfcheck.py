@@ -1,0 +1,236 @@
+"""Self-checks before hand-in (coursecheck.selfcheck, coursecheck.public): the public cases, the
+data that ships with a release, and what a student sees when an answer is wrong; attempts."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+from coursecheck import kernel, public, scoring, seeding, selfcheck
+from coursecheck.mistakes import MISTAKES
+from coursecheck.parts import ASSIGNMENTS, PARTS
+
+ROOT = Path(__file__).resolve().parents[1]
+SOURCE = ROOT / "exercises" / "source"
+
+
+def data_of(assignment: str) -> dict:
+    return json.loads((SOURCE / assignment / "selfcheck.json").read_text(encoding="utf-8"))
+
+
+def failure(pid: str, answer) -> str:
+    data = data_of(PARTS[pid].assignment)
+    with pytest.raises(selfcheck.SelfCheckFailed) as info:
+        selfcheck.self_check(pid, answer, data)
+    return str(info.value)
+
+
+def differs_publicly(pid: str, name: str) -> bool:
+    data = data_of(PARTS[pid].assignment)
+    return any(name in case["mistakes"] for case in data["parts"][pid]["cases"])
+
+
+def test_every_part_has_public_cases_that_are_not_hidden_ones():
+    for pid in PARTS:
+        cases = public.public_cases(pid)
+        assert cases == public.public_cases(pid), pid  # fixed, the same for everybody
+        assert len(cases) >= 3, pid
+        for student in ("alice", "bob"):
+            hidden = scoring.cases_for(pid, seeding.seed_for(student, PARTS[pid].assignment, pid))
+            assert not any(c in hidden for c in cases), (pid, student)
+
+
+def test_the_shipped_data_is_up_to_date_and_holds_only_public_cases():
+    for assignment in ASSIGNMENTS:
+        data = data_of(assignment)
+        assert data == json.loads(json.dumps(public.selfcheck_data(
+            assignment, book_base=data["book_base"])))
+        for pid, part in data["parts"].items():
+            plain = [{k: v for k, v in c.items() if k not in ("expected", "mistakes")}
+                     for c in part["cases"]]
+            assert plain == public.public_cases(pid)
+        module = (SOURCE / assignment / "selfcheck.py").read_text(encoding="utf-8")
+        assert module == (ROOT / "exercises" / "coursecheck" / "selfcheck.py").read_text(
+            encoding="utf-8")
+
+
+def test_chapters_edge_cases_are_public():
+    cases = {json.dumps(c["args"]) for c in public.public_cases("ps1_projectively_equal")}
+    assert json.dumps([[1.0, 2.0, 0.0], [-3.0, -6.0, 0.0]]) in cases  # at infinity, alpha < 0
+    rot = [c["args"][0] for c in public.public_cases("ps3_is_rotation")]
+    assert any(np.linalg.det(np.array(r)) < 0 and np.allclose(np.array(r).T @ r, np.eye(3))
+               for r in rot)  # a reflection
+    P = np.array(public.public_cases("ps5_decompose_K")[0]["args"][0])
+    assert np.linalg.det(P[:, :3]) < 0
+
+
+@pytest.mark.parametrize("pid", sorted(PARTS))
+def test_the_solution_passes_and_every_mistake_fails_its_self_check_named(pid, capsys):
+    part = PARTS[pid]
+    data = data_of(part.assignment)
+    selfcheck.self_check(pid, part.reference, data)
+    assert "public cases pass" in capsys.readouterr().out
+    for name, wrong in part.mistakes.items():
+        if not differs_publicly(pid, name):
+            continue  # a mistake of a shared function that this part does not show
+        text = failure(pid, wrong)
+        assert f"({name})" in text and MISTAKES[name].description.rstrip(".") in text
+        assert "Read: http" in text and data["parts"][pid]["book"] in text
+
+
+def test_every_mistake_fails_some_self_check():
+    for name in MISTAKES:
+        assert any(differs_publicly(pid, name) for pid, p in PARTS.items()
+                   if name in p.mistakes), name
+
+
+def test_projective_equality_by_dividing_by_w_fails_the_self_check():
+    def are_projectively_equal(a, b):
+        return bool(np.allclose(a / a[-1], b / b[-1]))
+
+    text = failure("ps1_projectively_equal", are_projectively_equal)
+    assert "(divide_by_last)" in text
+    assert "returned False\nexpected True" in text
+
+
+def test_the_message_aligns_rows_and_marks_the_differing_entries():
+    text = failure("ps1_from_homogeneous", lambda X: X[:, :-1])
+    lines = text.splitlines()
+    got = next(i for i, line in enumerate(lines) if "returned [" in line)
+    assert "expected [" in lines[got + 1]
+    assert lines[got].index("[") == lines[got + 1].index("[")  # aligned
+    assert "^" in lines[got + 2]
+    assert lines[got].endswith("]") and "..." not in text  # nothing cut
+
+
+def test_nothing_is_cut_in_a_large_answer():
+    big = {"parts": {"p": {"call": "f", "kind": "function", "arg_names": ["x"], "boolean": False,
+                           "compare": {"type": "allclose", "rtol": 1e-6, "atol": 1e-8},
+                           "book": "x.html#y",
+                           "cases": [{"args": [0.0], "expected": np.zeros((30, 4)).tolist(),
+                                      "mistakes": {}}]}},
+           "mistakes": {}, "book_base": ""}
+    wrong = np.zeros((30, 4))
+    wrong[29, 3] = 7.5
+    with pytest.raises(selfcheck.SelfCheckFailed) as info:
+        selfcheck.self_check("p", lambda x: wrong, big)
+    text = str(info.value)
+    assert "row 29: returned [" in text and "7.5]" in text
+
+
+def test_blank_exception_and_bad_values_say_so_in_one_sentence():
+    def blank(points):
+        raise NotImplementedError()
+
+    assert failure("ps1_to_homogeneous", blank) == (
+        "ps1_to_homogeneous: not answered yet (NotImplementedError)")
+
+    def broken(points):
+        value = points[7, 7]
+        return value
+
+    text = failure("ps1_to_homogeneous", broken)
+    assert "raised IndexError:" in text and "value = points[7, 7]" in text
+    assert "Traceback" not in text
+    for answer, words in ((lambda X: None, "returned None"),
+                          (lambda X: np.full((len(X), 3), np.nan), "NaN"),
+                          (lambda X: sp.Matrix([[1, 2]]), "sympy object"),
+                          (lambda X: "hello", "string")):
+        text = failure("ps1_to_homogeneous", answer)
+        assert words in text and text.count("\n") == 1, text  # one sentence and the link
+    text = failure("ps1_to_homogeneous", lambda X: np.ones((len(X), 7)))
+    assert "shape" in text
+    text = failure("ps1_scaled_transform", lambda: 1)
+    assert "function" in text
+
+
+def test_no_traceback_in_ipython():
+    exc = selfcheck.SelfCheckFailed("ps1_x: not answered yet (NotImplementedError)")
+    assert exc._render_traceback_() == [
+        "Self-check failed: ps1_x: not answered yet (NotImplementedError)"]
+
+
+def test_the_shipped_module_needs_only_numpy_and_sympy(tmp_path):
+    """Run from a copy of the release folder, with the reference library and coursecheck
+    impossible to import."""
+    folder = tmp_path / "ps1_homogeneous"
+    folder.mkdir()
+    for name in ("selfcheck.py", "selfcheck.json"):
+        (folder / name).write_bytes((SOURCE / "ps1_homogeneous" / name).read_bytes())
+    script = """
+import builtins, sys
+real = builtins.__import__
+def guard(name, *a, **k):
+    if name.split(".")[0] in ("projective_camera", "coursecheck", "scipy"):
+        raise ImportError(name)
+    return real(name, *a, **k)
+builtins.__import__ = guard
+import numpy as np
+from selfcheck import self_check, SelfCheckFailed
+self_check("ps1_to_homogeneous", lambda X: np.hstack([X, np.ones((len(X), 1))]))
+try:
+    self_check("ps1_from_homogeneous", lambda X: X[:, :-1])
+except SelfCheckFailed as exc:
+    print("FAILED", "(drop_w_without_dividing)" in str(exc))
+"""
+    out = subprocess.run([sys.executable, "-c", script], cwd=folder, capture_output=True,
+                         text=True, check=True, env={"PATH": "/usr/bin"})
+    assert "FAILED True" in out.stdout, out.stdout + out.stderr
+
+
+def test_every_book_link_points_at_a_section_of_the_book():
+    def slug(title: str) -> str:
+        return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-")
+
+    for pid in PARTS:
+        page, anchor = public.BOOK[pid].split("#")
+        text = (ROOT / "book" / page.replace(".html", ".md")).read_text(encoding="utf-8")
+        # Sphinx writes a label's anchor in lower case
+        labels = {x.lower() for x in re.findall(r"^\(([\w-]+)\)=", text, re.M)}
+        headings = {slug(t) for t in re.findall(r"^#+ (.+)$", text, re.M)}
+        assert anchor in labels or anchor in headings, (pid, anchor)
+
+
+def test_attempts_draw_new_cases_and_copied_values_earn_nothing(tmp_path, monkeypatch):
+    """A resubmission that hard-codes attempt 0's hidden cases and their expected outputs (more
+    than the feedback shows) earns nothing on attempt 1 (with this test's own course secret)."""
+    secret = tmp_path / "secret"
+    secret.write_text("00" * 32 + "\n")
+    monkeypatch.setenv("COURSECHECK_SECRET_FILE", str(secret))
+    for pid, part in PARTS.items():
+        if part.kind != "function":
+            continue
+        seed0 = seeding.seed_for("carol", part.assignment, pid, attempt=0)
+        seed1 = seeding.seed_for("carol", part.assignment, pid, attempt=1)
+        assert seed0 != seed1
+        cases0 = scoring.cases_for(pid, seed0)
+        table = {json.dumps(c["args"]): e["value"]
+                 for c, e in zip(cases0, scoring.expected_for(pid, cases0), strict=True)}
+        assert scoring.cases_for(pid, seed0) == cases0  # regrading an attempt: the same
+
+        fallback = next(iter(table.values()))
+
+        def pasted(*args, table=table, fallback=fallback):
+            key = json.dumps([np.asarray(a).tolist() for a in args])
+            return np.asarray(table.get(key, fallback))
+
+        assert scoring.score(pid, seed0, kernel.evaluate(pasted, cases0)).fraction == 1.0
+        result = scoring.score(pid, seed1, kernel.evaluate(pasted, scoring.cases_for(pid, seed1)))
+        assert result.fraction == 0.0, (pid, result.messages)
+
+
+def test_a_sympy_answer_by_name_blank_or_given():
+    data = data_of("ps1_homogeneous")
+    with pytest.raises(selfcheck.SelfCheckFailed, match="not answered yet"):
+        selfcheck.self_check("ps1_scaled_transform", "e_of_scaled_never_assigned", data)
+    globals()["e_of_scaled"] = PARTS["ps1_scaled_transform"].reference
+    try:
+        selfcheck.self_check("ps1_scaled_transform", "e_of_scaled", data)
+    finally:
+        del globals()["e_of_scaled"]
