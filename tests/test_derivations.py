@@ -8,9 +8,9 @@ import sympy as sp
 from projective_camera import derivations as d
 
 ROOT = Path(__file__).resolve().parent.parent
-# The two lecture notes the course is built from are not part of the repository; they
-# sit in the course's seeds directory next to the checkout (or where COURSE_NOTES says).
-NOTES = Path(os.environ.get("COURSE_NOTES", ROOT.parent / "shared" / "seeds"))
+# The two lecture notes the course is built from, kept verbatim as test data so that every
+# erratum's quote is checked against the text it quotes (COURSE_NOTES points elsewhere).
+NOTES = Path(os.environ.get("COURSE_NOTES", ROOT / "tests" / "data" / "notes"))
 
 IDENTITIES = d.all_identities()
 ERRATA = d.errata()
