@@ -234,3 +234,18 @@ def test_a_sympy_answer_by_name_blank_or_given():
         selfcheck.self_check("ps1_scaled_transform", "e_of_scaled", data)
     finally:
         del globals()["e_of_scaled"]
+
+
+def test_the_student_guide_shows_a_real_self_check_message():
+    """book/students.md quotes the self-check of an are_projectively_equal that divides by w
+    exactly as the shipped self-check prints it."""
+    def are_projectively_equal(a, b):
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        return bool(np.allclose(a / a[-1], b / b[-1]))
+
+    data = data_of("ps1_homogeneous")
+    with pytest.raises(selfcheck.SelfCheckFailed) as info:
+        selfcheck.self_check("ps1_projectively_equal", are_projectively_equal, data)
+    message = "\n".join(info.value._render_traceback_())
+    guide = (ROOT / "book" / "students.md").read_text(encoding="utf-8")
+    assert f"```text\n{message}\n```" in guide

@@ -20,6 +20,7 @@ from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
 from .seeding import rng_for
+from .selfcheck import differing
 
 __all__ = ["PartResult", "book_link", "cases_for", "expected_for", "format_feedback", "score",
            "score_cases"]
@@ -145,20 +146,15 @@ def _where_differs(part: Part, got, expected) -> str:
     if g.shape != e.shape:
         return f"the shape is {g.shape}, the expected shape {e.shape}"
     if g.ndim == 0:
-        return "the value differs"
+        return "which is wrong"
     if isinstance(part.compare, Allclose):
-        differ = ~np.isclose(g, e, rtol=part.compare.rtol, atol=part.compare.atol)
-        how = ""
+        spec, how = {"type": "allclose", "rtol": part.compare.rtol,
+                     "atol": part.compare.atol}, ""
     else:
-        axis = part.compare.axis
-        flat_g = g.reshape(-1) if axis is None else g
-        flat_e = e.reshape(-1) if axis is None else e
-        den = np.sum(flat_g * flat_g, axis=-1, keepdims=True)
-        scale = np.sum(flat_g * flat_e, axis=-1, keepdims=True) / np.where(den == 0, 1, den)
-        tol = 1e-6 * np.linalg.norm(flat_e, axis=-1, keepdims=True) + part.compare.atol
-        differ = (np.abs(scale * flat_g - flat_e) > tol).reshape(e.shape)
-        how = " (after the best common scale)" if axis is None else \
-            " (after the best scale of each row)"
+        spec = {"type": "projective", "axis": part.compare.axis, "rtol": part.compare.rtol,
+                "atol": part.compare.atol}
+        how = " (at the scale that makes the most entries agree)"
+    differ = differing(g, e, spec)
     idx = [tuple(int(i) for i in ix) for ix in np.argwhere(differ)]
     if not idx:
         return "no single entry is off by much, but the whole is not close enough"
@@ -282,10 +278,11 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
             continue  # only the first failing case is described (never its expected value)
         call = _describe_call(part, case)
         if "value" in res:
+            how = "" if boolean else f" (compared {part.compare.describe})"
+            sep = ", " if np.ndim(res["value"]) == 0 else "; "
             details.append(f"The first failing hidden case: {call} returned "
-                           f"{_fmt(res['value'], boolean)}; "
-                           f"{_where_differs(part, res['value'], exp['value'])} "
-                           f"(compared {part.compare.describe}).")
+                           f"{_fmt(res['value'], boolean)}{sep}"
+                           f"{_where_differs(part, res['value'], exp['value'])}{how}.")
         else:
             details.append(f"The first failing hidden case: {call}: "
                            f"{_error_text(res['error'])}.")

@@ -139,17 +139,36 @@ def same(got, expected, compare: dict) -> bool:
     return bool(np.allclose(x, sign * y, rtol=compare["rtol"], atol=compare["atol"]))
 
 
-def _best_scale(got, expected, compare: dict):
-    """``got`` rescaled (least squares) to ``expected``'s scale, for a projective comparison."""
+def _scale_that_fits(g, e, rtol: float):
+    """The scale c for which c g matches e in the most entries (tried: the ratios e_i / g_i of
+    the first 32 non-zero entries, which bounds the work on a huge answer), so that the marks
+    fall on the entries that are really wrong."""
+    best, best_count = 1.0, -1
+    tol = rtol * max(float(np.max(np.abs(e))), 1e-300) if e.size else 0.0
+    nonzero = np.flatnonzero(np.abs(g.ravel()) > 1e-300)[:32]
+    for gi, ei in zip(g.ravel()[nonzero], e.ravel()[nonzero], strict=True):
+        c = ei / gi
+        count = int(np.sum(np.abs(c * g - e) <= tol))
+        if count > best_count:
+            best, best_count = c, count
+    return best
+
+
+def differing(got, expected, compare: dict):
+    """A boolean array: the entries of ``got`` that differ from ``expected`` (for a comparison
+    up to scale, after the scale that makes the most entries agree; per row for row points)."""
     g, e = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
-    if compare["type"] == "allclose" or g.shape != e.shape:
-        return g
-    if compare["axis"] is None:
-        den = float(np.sum(g * g))
-        return g * (float(np.sum(g * e)) / den) if den else g
-    den = np.sum(g * g, axis=-1, keepdims=True)
-    return g * np.where(den == 0, 1.0, np.sum(g * e, axis=-1, keepdims=True) / np.where(
-        den == 0, 1.0, den))
+    if compare["type"] == "allclose":
+        return ~np.isclose(g, e, rtol=compare["rtol"], atol=compare["atol"])
+    rtol = max(compare["rtol"], 1e-9) * 10
+    if compare["axis"] is None or g.ndim < 2:
+        c = _scale_that_fits(g, e, rtol)
+        return np.abs(c * g - e) > rtol * max(float(np.max(np.abs(e))), 1e-12)
+    out = np.zeros(g.shape, dtype=bool)
+    for i in range(g.shape[0]):
+        c = _scale_that_fits(g[i], e[i], rtol)
+        out[i] = np.abs(c * g[i] - e[i]) > rtol * max(float(np.max(np.abs(e[i]))), 1e-12)
+    return out
 
 
 def _num(v: float, boolean: bool) -> str:
@@ -177,14 +196,7 @@ def aligned(got, expected, compare: dict, boolean: bool = False) -> list:
                 f"expected (shape {e.shape}): {_show_value(e, boolean)}"]
     if g.ndim == 0:
         return [f"returned {_num(float(g), boolean)}", f"expected {_num(float(e), boolean)}"]
-    scaled = _best_scale(g, e, compare)
-    if compare["type"] == "allclose":
-        tol = compare["atol"] + compare["rtol"] * np.abs(e)
-    else:
-        tol = compare["atol"] + 1e-6 * np.linalg.norm(e.reshape(-1) if compare["axis"] is None
-                                                      else e, axis=-1, keepdims=True)
-        tol = np.broadcast_to(tol, e.shape) if e.ndim else tol
-    differ = np.abs(scaled - e) > tol
+    differ = differing(g, e, compare)
     g2, e2, d2 = (np.atleast_2d(x) for x in (g, e, differ))
     if g.ndim == 1:
         g2, e2, d2 = g2, e2, d2
@@ -201,8 +213,8 @@ def aligned(got, expected, compare: dict, boolean: bool = False) -> list:
         if d2[i].any():
             lines.append(f"{pad}          {marks}".rstrip())
     if compare["type"] != "allclose":
-        lines.append("(compared up to scale: ^ marks the entries that differ even after "
-                     "rescaling what you returned to the expected scale)")
+        lines.append("(compared up to scale: ^ marks the entries that differ at the scale "
+                     "that makes the most entries agree)")
     return lines
 
 
@@ -217,13 +229,31 @@ def _call_text(part: dict, case: dict) -> str:
     return f"({call})({args})" if call.startswith("lambda") else f"{call}({args})"
 
 
+def _yes_no_pattern(answer, part: dict) -> list | None:
+    """The mistakes of a yes/no part whose answers agree with ``answer``'s on every public case
+    (one True or False fits too many mistakes to name one from a single case)."""
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            got = [_run(answer, part, case) for case in part["cases"]]
+    except Exception:  # noqa: BLE001 - then name from the failing case alone
+        return None
+    names = {n for case in part["cases"] for n in case.get("mistakes", {})}
+    return sorted(n for n in names if all(
+        same(g, case["mistakes"].get(n, case["expected"]), part["compare"])
+        for g, case in zip(got, part["cases"], strict=True)))
+
+
 def describe_failure(part_id: str, part: dict, case: dict, got, mistakes: dict,
-                     book_base: str) -> str:
-    """The message for a public case that ``got`` gets wrong."""
+                     book_base: str, pattern: list | None = None) -> str:
+    """The message for a public case that ``got`` gets wrong (``pattern``: for a yes/no part,
+    the mistakes whose answers agree on every public case)."""
     lines = [f"{part_id} (not graded: the hidden tests in the next cell run anyway)",
              f"call: {_call_text(part, case)}"]
     lines += aligned(got, case["expected"], part["compare"], part.get("boolean", False))
     for name, wrong in case.get("mistakes", {}).items():
+        if pattern is not None and name not in pattern:
+            continue
         if same(got, wrong, part["compare"]) or (
                 np.shape(got) == np.shape(wrong) and np.allclose(got, wrong)):
             lines.append(f"This matches a classic mistake ({name}): {mistakes[name]}.")
@@ -285,7 +315,8 @@ def self_check(part_id: str, answer, data: dict | None = None) -> None:
                                   f"{_student_line(exc)}\nRead: {book_base}{part['book']}"
                                   ) from None
         if not same(got, case["expected"], part["compare"]):
+            pattern = _yes_no_pattern(answer, part) if part.get("boolean") else None
             raise SelfCheckFailed(describe_failure(part_id, part, case, got, data["mistakes"],
-                                                   book_base))
+                                                   book_base, pattern))
     print(f"{part_id}: all {len(part['cases'])} public cases pass (the hidden tests grade).",
           file=sys.stdout)
