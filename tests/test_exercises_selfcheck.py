@@ -249,3 +249,23 @@ def test_the_student_guide_shows_a_real_self_check_message():
     message = "\n".join(info.value._render_traceback_())
     guide = (ROOT / "book" / "students.md").read_text(encoding="utf-8")
     assert f"```text\n{message}\n```" in guide
+
+
+def test_stock_check_draws_the_attempt_from_the_environment(monkeypatch, capsys):
+    from coursecheck import check
+
+    pid = "ps1_to_homogeneous"
+    monkeypatch.setenv("COURSECHECK_STUDENT", "dora")
+    monkeypatch.setenv("COURSECHECK_ASSIGNMENT", "ps1_homogeneous")
+    monkeypatch.delenv("COURSECHECK_MODE", raising=False)
+    calls = []
+    monkeypatch.setattr(scoring, "cases_for",
+                        lambda part, seed, real=scoring.cases_for: calls.append(seed)
+                        or real(part, seed))
+    for attempt in ("0", "2"):
+        monkeypatch.setenv("COURSECHECK_ATTEMPT", attempt)
+        check(pid, lambda X: np.hstack([X, np.ones((len(X), 1))]), points=1)
+    seeds = sorted(set(calls), key=calls.index)
+    assert seeds == [seeding.seed_for("dora", "ps1_homogeneous", pid, attempt=0),
+                     seeding.seed_for("dora", "ps1_homogeneous", pid, attempt=2)]
+    assert "4 of 4" in capsys.readouterr().out

@@ -5,9 +5,10 @@ whose part id equals the cell's nbgrader ``grade_id`` and whose ``points`` equal
 nbgrader points.
 
 * Stock nbgrader (``COURSECHECK_MODE`` unset): ``check`` draws the hidden cases for this
-  student, evaluates the answer, scores it against the reference library, prints the feedback to
-  stdout, raises ``AssertionError`` when the answer earns nothing, returns the partial points
-  (as the cell's value) when it earns some and ``None`` when all cases pass.
+  student (and attempt, ``$COURSECHECK_ATTEMPT``, default 0), evaluates the answer, scores it
+  against the reference library, prints the feedback to stdout, raises ``AssertionError`` when
+  the answer earns nothing, returns the partial points (as the cell's value) when it earns some
+  and ``None`` when all cases pass.
 * Hardened grader (``COURSECHECK_MODE=emit``): ``check`` only evaluates the answer on the cases
   in ``$COURSECHECK_CASES`` and appends the results to ``$COURSECHECK_RESULTS``
   (see :func:`coursecheck.kernel.emit`); the kernel then sees only ``kernel.py``, a
@@ -63,6 +64,12 @@ def identify(part_id: str | None = None, cwd: str | os.PathLike | None = None) -
     return student, assignment
 
 
+def _attempt() -> int:
+    """The attempt being graded in stock mode: ``$COURSECHECK_ATTEMPT`` (default 0)."""
+    text = os.environ.get("COURSECHECK_ATTEMPT", "").strip()
+    return int(text) if text.isdigit() else 0
+
+
 def check(part_id: str, answer, points: float):
     """Check an answer on hidden cases drawn for this student; the body of a hidden test cell.
 
@@ -103,7 +110,7 @@ def check(part_id: str, answer, points: float):
     from .scoring import cases_for, format_feedback, score
 
     student, assignment = identify(part_id)
-    seed = seed_for(student, assignment, part_id)
+    seed = seed_for(student, assignment, part_id, attempt=_attempt())
     with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
         warnings.simplefilter("ignore")
         cases = cases_for(part_id, seed)
