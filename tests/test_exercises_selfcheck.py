@@ -269,3 +269,18 @@ def test_stock_check_draws_the_attempt_from_the_environment(monkeypatch, capsys)
     assert seeds == [seeding.seed_for("dora", "ps1_homogeneous", pid, attempt=0),
                      seeding.seed_for("dora", "ps1_homogeneous", pid, attempt=2)]
     assert "4 of 4" in capsys.readouterr().out
+
+
+def test_a_huge_answer_is_shown_by_its_shape_and_its_wrong_entries():
+    pid = "ps1_to_homogeneous"
+    cases = scoring.cases_for(pid, 3)
+    text = scoring.format_feedback(scoring.score_cases(
+        pid, cases, kernel.evaluate(lambda X: np.zeros((5000, 3)), cases)))
+    assert "an array of shape (5000, 3)" in text and len(text) < 2000
+    pid = "ps2_apply_transform"
+    cases = scoring.cases_for(pid, 3)
+    expected = scoring.expected_for(pid, cases)
+    wrong = [{"value": (np.asarray(e["value"]) + (np.arange(np.size(e["value"])) % 2).reshape(
+        np.shape(e["value"]))).tolist()} for e in expected]
+    text = scoring.format_feedback(scoring.score_cases(pid, cases, wrong))
+    assert "entries (0, 1)" in text and "(0, 0)" not in text  # only the wrong ones

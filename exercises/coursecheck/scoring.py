@@ -116,9 +116,16 @@ def expected_for(part_id: str, cases: list) -> list:
     return expected
 
 
+#: A returned value with more entries than this is shown by its shape (the differing entries
+#: are still listed by index), so that feedback stays readable.
+MAX_SHOWN = 200
+
+
 def _fmt(value, boolean: bool = False) -> str:
     """Every entry of a value (never cut), booleans as True/False."""
     arr = np.asarray(value, dtype=float)
+    if arr.size > MAX_SHOWN:
+        return f"an array of shape {arr.shape}"
     if arr.ndim == 0:
         v = float(arr)
         return ("True" if v else "False") if boolean else f"{v:.6g}"
@@ -158,7 +165,8 @@ def _where_differs(part: Part, got, expected) -> str:
     idx = [tuple(int(i) for i in ix) for ix in np.argwhere(differ)]
     if not idx:
         return "no single entry is off by much, but the whole is not close enough"
-    shown = ", ".join(str(ix[0]) if len(ix) == 1 else str(ix) for ix in idx)
+    more = f" and {len(idx) - 50} more" if len(idx) > 50 else ""
+    shown = ", ".join(str(ix[0]) if len(ix) == 1 else str(ix) for ix in idx[:50]) + more
     return f"entr{'y' if len(idx) == 1 else 'ies'} {shown} differ{'s' if len(idx) == 1 else ''}" \
         + how
 
