@@ -600,17 +600,20 @@ async def _main(settings, out, log_fd):
     with os.fdopen(fd, "w", encoding="utf-8") as handle:
         json.dump(cases, handle)
     started = time.monotonic()
-    nb, statuses, events = await runner.execute(job)
-    await runner.shutdown()
-    results = {}
+    # Phase 2 needs nothing from phase 1: it runs meanwhile, in the time phase 1 spends
+    # waiting on its kernel (both share the jail's one-CPU cgroup).
     callable_parts = {p: a for p, a in job.get("answers", {}).items() if a.get("answer")}
+    phase2_events, scoring = [], None
     if phase2 is not None and callable_parts:
-        job = {**job, "answers": callable_parts}  # its own notebook_timeout, like phase 1
         cells = _script_cells(job["notebook"], set(job["test_cells"]))
-        results = await asyncio.get_running_loop().run_in_executor(
-            None, phase2.run, job, cells, events)
+        scoring = asyncio.get_running_loop().run_in_executor(
+            None, phase2.run, {**job, "answers": callable_parts}, cells, phase2_events)
     elif phase2 is not None:
         phase2.kill()
+    nb, statuses, events = await runner.execute(job)
+    await runner.shutdown()
+    results = await scoring if scoring is not None else {}
+    events.extend(phase2_events)
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
                 "seconds": round(time.monotonic() - started, 3)}
     _answer(out, response)
