@@ -20,6 +20,9 @@ from pathlib import Path, PurePosixPath
 from .course import Course, CourseError, grade_id_of, valid_student_id
 from .notebooks import MAX_NOTEBOOK_BYTES, BadNotebook, read_student_notebook
 from .protocol import clean_text
+from .stamps import read_attempt, stamp_path
+
+__all__ = ["collect", "Report", "stamp_path", "collection_time"]
 
 MAX_ENTRIES = 20_000
 MAX_TOTAL_BYTES = 1024**3
@@ -124,11 +127,6 @@ def _iter_folder(path: Path, report: Report):
             yield list(rel), read
 
 
-def stamp_path(course: Course, assignment: str, student: str) -> Path:
-    """Where the collector keeps a submission's time: the course's state, not submitted/."""
-    return course.state / "stamps" / assignment / f"{student}.json"
-
-
 def collection_time(student: str, assignment: str):
     """Return the default stamp, now (naive UTC); an LMS importer passes its own ``stamps``."""
     return dt.datetime.now(dt.UTC).replace(tzinfo=None)
@@ -150,7 +148,8 @@ def collect(course: Course, assignment: str, source, progress: bool = True,
         Show a progress bar.
     stamps : callable, optional
         ``stamps(student, assignment) -> datetime (naive UTC) or None``: the submission time
-        from an LMS's own metadata. Default (and for None): the time of collection. A
+        from an LMS's own metadata. Default (and for None): the time of collection (kept
+        from the first collection when the same notebooks are collected again). A
         ``timestamp.txt`` inside the upload is never read.
 
     Returns
@@ -265,12 +264,22 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
     staging.mkdir(parents=True)
     for name, (_, data, _) in accepted.items():
         (staging / f"{name}.ipynb").write_bytes(data)
-    when = stamps(student, assignment) or collection_time(student, assignment)
+    target = course.step("submitted", student, assignment)
+    path = stamp_path(course, assignment, student)
+    attempt, unchanged = 0, target.exists() and _same_notebooks(staging, target)
+    if target.exists():
+        # A resubmission draws new hidden cases (the next attempt); the same notebooks
+        # collected again (the same download twice) keep their attempt and their cases.
+        attempt = read_attempt(course, assignment, student)
+        attempt += 0 if unchanged else 1
+    given = stamps(student, assignment)
+    # The time of collection of the same notebooks again is not a new submission time.
+    old = _old_time(path) if unchanged and stamps is collection_time else None
+    when = old or given or collection_time(student, assignment)
     stamp = when.strftime("%Y-%m-%d %H:%M:%S.%f UTC")
     # nbgrader's own tools read timestamp.txt; the autograder reads only the stamp file below,
     # which lives in the course's state, where no upload can put anything.
     (staging / "timestamp.txt").write_text(stamp + "\n", encoding="utf-8")
-    target = course.step("submitted", student, assignment)
     if target.exists():
         keep = (course.state / "replaced" / dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%f")
                 / student)
@@ -278,14 +287,37 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
         os.replace(target, keep)
     target.parent.mkdir(parents=True, exist_ok=True)
     os.replace(staging, target)
-    path = stamp_path(course, assignment, student)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps({"timestamp": stamp, "source": getattr(stamps, "__name__", "")}),
-                   encoding="utf-8")
+    tmp.write_text(json.dumps({"timestamp": stamp, "source": getattr(stamps, "__name__", ""),
+                               "attempt": attempt}), encoding="utf-8")
     os.replace(tmp, path)
     note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
+    if unchanged:
+        note += f"; the same notebooks as collected before (attempt {attempt} kept)"
+    elif attempt:
+        note += f"; resubmission: attempt {attempt}"
     report.add(student, "accepted", note)
+
+
+def _old_time(path: Path):
+    """Return the time of the stamp already collected (None if it cannot be read)."""
+    from .stamps import _parse_stamp
+
+    try:
+        return _parse_stamp(json.loads(path.read_text(encoding="utf-8"))["timestamp"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _same_notebooks(staging: Path, target: Path) -> bool:
+    """Whether the staged notebooks are byte for byte those already in submitted/."""
+    new = {p.name: p.read_bytes() for p in staging.glob("*.ipynb")}
+    try:
+        old = {p.name: p.read_bytes() for p in target.glob("*.ipynb")}
+    except OSError:
+        return False
+    return new == old
 
 
 def _log(course, assignment, report):

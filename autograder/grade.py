@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import datetime as dt
-import hashlib
 import json
 import math
 import os
@@ -54,6 +53,7 @@ from .course import (
 from .gradebook import GradebookWriter, SchemaError, backup, check_schema, expected_schema
 from .results import score_part, validated, why_not_ok
 from .sandbox import SandboxError, SandboxPool, SandboxSettings, Zygote, sandbox_available
+from .stamps import read_attempt, read_stamp, stamp_bytes, submission_digest
 
 
 @dataclass
@@ -69,6 +69,7 @@ class SubmissionResult:
     score: float = 0.0
     max_score: float = 0.0
     seeds: dict = field(default_factory=dict)
+    attempt: int = 0
     status: list = field(default_factory=list)
     failed: str | None = None  # grading itself failed: nothing is recorded, a rerun retries
 
@@ -153,61 +154,6 @@ def sandbox_settings(checker, options) -> SandboxSettings:
                            forbidden_modules=list(checker.trusted_modules), **common)
 
 
-def submission_digest(fingerprint: str, folder: Path, structures, stamp: bytes = b"") -> str:
-    """Digest of a submission's notebooks, its collector stamp and what grading depends on."""
-    digest = hashlib.sha256(fingerprint.encode())
-    digest.update(b"stamp\0" + stamp + b"\0")
-    for structure in structures:
-        path = folder / f"{structure.name}.ipynb"
-        digest.update(structure.name.encode() + b"\0")
-        try:
-            digest.update(path.read_bytes() if path.is_file() else b"<missing>")
-        except OSError:
-            digest.update(b"<unreadable>")
-    return digest.hexdigest()
-
-
-def _parse_stamp(text: str):
-    try:
-        stamp = nbutils.parse_utc(text)
-    except (ValueError, TypeError, OverflowError):
-        return None
-    return stamp if 1970 <= stamp.year <= 9999 else None
-
-
-def _stamp_bytes(course, assignment, student) -> bytes:
-    from .collect import stamp_path
-
-    try:
-        return stamp_path(course, assignment, student).read_bytes()[:1000]
-    except OSError:
-        return b""
-
-
-def read_stamp(course: Course, assignment: str, student: str, folder: Path):
-    """Return ``(timestamp, note)``: the collector's stamp of a submission, never the student's.
-
-    ``autograder collect`` writes the stamp into the course's state (``.autograder/stamps/``),
-    where no upload can put anything. A submission put into ``submitted/`` by hand has no
-    stamp: the newest modification time of its notebooks is taken, and the note says so.
-    """
-    from .collect import stamp_path
-
-    path = stamp_path(course, assignment, student)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        stamp = _parse_stamp(doc["timestamp"])
-        if stamp is not None:
-            return stamp, None
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
-    times = [p.stat().st_mtime for p in folder.glob("*.ipynb") if p.is_file()]
-    if not times:
-        return None, "no collector stamp"
-    stamp = dt.datetime.fromtimestamp(max(times), dt.UTC).replace(tzinfo=None)
-    return stamp, "not collected by `autograder collect`: submission time from the files"
-
-
 class Grader:
     """Grades the submissions of one assignment.
 
@@ -248,6 +194,7 @@ class Grader:
         result = SubmissionResult(student=student, digest=digest)
         try:
             result.timestamp, note = read_stamp(self.course, self.assignment, student, folder)
+            result.attempt = read_attempt(self.course, self.assignment, student)
             if note:
                 result.status.append(note)
             for structure in self.structures:
@@ -285,7 +232,8 @@ class Grader:
                                 "be scored"]
                 continue
             with _SCORING:
-                seeds[part], cases[part] = self.checker.cases(student, self.assignment, part)
+                seeds[part], cases[part] = self.checker.cases(student, self.assignment, part,
+                                                              result.attempt)
             answers[part] = {"answer": spec.answer, "kind": spec.kind,
                              "cases": list(cases[part])}
         result.seeds.update(seeds)
@@ -489,7 +437,7 @@ class Grader:
             if wanted is not None and student not in wanted:
                 continue
             digest = submission_digest(self.fingerprint, folder, self.structures,
-                                       _stamp_bytes(self.course, self.assignment, student))
+                                       stamp_bytes(self.course, self.assignment, student))
             if not force and journal.get(student, (None,))[0] == digest:
                 rows.append({"student": student, "result": "skipped",
                              "status": "already graded (journal)", "score": None,
@@ -621,7 +569,8 @@ class Grader:
         return SubmissionResult(
             student=result.student, digest=result.digest, timestamp=result.timestamp,
             notebooks={}, max_score=sum(st.max_score for st in self.structures),
-            seeds=result.seeds, grades=grades, comments=comments, status=[status])
+            seeds=result.seeds, attempt=result.attempt, grades=grades, comments=comments,
+            status=[status])
 
     def _write(self, writer, result: SubmissionResult, run_id: str) -> dict:
         course = self.course
@@ -648,7 +597,8 @@ class Grader:
                              f"{result.timestamp.isoformat(' ')}\n".encode())
             writer.record(self.assignment, result.student, result.timestamp, grades, comments,
                           {"digest": result.digest, "run_id": run_id, "score": score,
-                           "max_score": max_score, "status": status, "seeds": seeds})
+                           "max_score": max_score, "status": status, "seeds": seeds,
+                           "attempt": result.attempt})
         except BaseException:
             remove_tree(staging)
             raise
@@ -661,7 +611,7 @@ class Grader:
         else:
             remove_tree(staging)
         return {"student": result.student, "result": "graded", "status": status,
-                "score": score, "max_score": max_score}
+                "score": score, "max_score": max_score, "attempt": result.attempt}
 
 
 def _no_result(part: str, events) -> str:

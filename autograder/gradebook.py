@@ -32,6 +32,23 @@ CREATE TABLE IF NOT EXISTS autograder_journal (
 )
 """
 
+#: One row per graded attempt (the journal holds the latest): which attempt of a submission
+#: was graded, with which seeds and score. A table of its own, so that a gradebook journaled
+#: before attempts existed keeps a journal of the same schema.
+ATTEMPTS_DDL = """
+CREATE TABLE IF NOT EXISTS autograder_attempts (
+    assignment TEXT NOT NULL,
+    student TEXT NOT NULL,
+    attempt INTEGER NOT NULL,
+    digest TEXT NOT NULL,
+    score REAL NOT NULL,
+    max_score REAL NOT NULL,
+    seeds TEXT NOT NULL,
+    graded_at TEXT NOT NULL,
+    PRIMARY KEY (assignment, student, attempt)
+)
+"""
+
 
 #: As nbgrader.api.Gradebook creates it in a new gradebook.
 _ALEMBIC_DDL = "CREATE TABLE alembic_version (version_num VARCHAR(32) NOT NULL)"
@@ -72,6 +89,7 @@ def expected_schema() -> dict:
             with engine.begin() as con:
                 con.execute(text(_ALEMBIC_DDL))
                 con.execute(text(JOURNAL_DDL))
+                con.execute(text(ATTEMPTS_DDL))
         finally:
             engine.dispose()
         con = sqlite3.connect(path)
@@ -180,6 +198,7 @@ class GradebookWriter:
         self.gb = api.Gradebook(course.db_url, course_id=course_id_of(course))
         with self.gb.engine.begin() as con:
             con.execute(text(JOURNAL_DDL))
+            con.execute(text(ATTEMPTS_DDL))
 
     def close(self):
         """Release the database."""
@@ -206,6 +225,38 @@ class GradebookWriter:
         """Create the student if the gradebook does not know them yet (commits)."""
         self.gb.update_or_create_student(student)
 
+    @staticmethod
+    def _new_submission(db, assignment_row, student_row):
+        """Mirror Gradebook.add_submission, without its intermediate commit.
+
+        Each new object is added to the session as it is made, before it is linked to an
+        object already in the session: SQLAlchemy 2 no longer cascades an object into the
+        session along a backref, and warns (``SAWarning: Object of type
+        <SubmittedAssignment> not in session``) when an autoflush, set off by loading the
+        notebooks' cells, meets one that is not there yet.
+        """
+        notebooks = [(nb, list(nb.grade_cells), list(nb.solution_cells), list(nb.task_cells))
+                     for nb in assignment_row.notebooks]
+        with db.no_autoflush:
+            submission = api.SubmittedAssignment()
+            db.add(submission)
+            submission.assignment = assignment_row
+            submission.student = student_row
+            for notebook, grade_cells, solution_cells, task_cells in notebooks:
+                nb = api.SubmittedNotebook()
+                db.add(nb)
+                nb.notebook = notebook
+                nb.assignment = submission
+                for cell in grade_cells:
+                    db.add(api.Grade(cell_id=cell.id, notebook=nb))
+                for cell in solution_cells:
+                    db.add(api.Comment(cell_id=cell.id, notebook=nb))
+                for cell in task_cells:
+                    db.add(api.Comment(cell_id=cell.id, notebook=nb))
+                    db.add(api.Grade(cell_id=cell.id, notebook=nb))
+        db.flush()
+        return submission
+
     def record(self, assignment, student, timestamp, grades, comments, journal):
         """Store one graded submission and its journal row in one transaction.
 
@@ -222,7 +273,8 @@ class GradebookWriter:
         comments : dict
             Notebook name -> {grade_id: auto_comment or None}.
         journal : dict
-            ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds``.
+            ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds`` and
+            ``attempt`` (also a row of ``autograder_attempts``).
 
         """
         db = self.gb.db
@@ -237,20 +289,7 @@ class GradebookWriter:
                 api.SubmittedAssignment.student_id == student,
             ).one_or_none()
             if submission is None:
-                # Mirrors Gradebook.add_submission, without its intermediate commit.
-                submission = api.SubmittedAssignment(assignment=assignment_row,
-                                                     student=student_row)
-                for notebook in assignment_row.notebooks:
-                    nb = api.SubmittedNotebook(notebook=notebook, assignment=submission)
-                    for cell in notebook.grade_cells:
-                        api.Grade(cell_id=cell.id, notebook=nb)
-                    for cell in notebook.solution_cells:
-                        api.Comment(cell_id=cell.id, notebook=nb)
-                    for cell in notebook.task_cells:
-                        api.Comment(cell_id=cell.id, notebook=nb)
-                        api.Grade(cell_id=cell.id, notebook=nb)
-                db.add(submission)
-                db.flush()
+                submission = self._new_submission(db, assignment_row, student_row)
             submission.timestamp = timestamp
             for nb in submission.notebooks:
                 scores = grades.get(nb.name, {})
@@ -265,6 +304,7 @@ class GradebookWriter:
                 for comment in nb.comments:
                     if comment.name in texts:
                         comment.auto_comment = texts[comment.name]
+            now = dt.datetime.now(dt.UTC).isoformat()
             db.execute(text(
                 "INSERT OR REPLACE INTO autograder_journal (assignment, student, digest, run_id,"
                 " score, max_score, status, seeds, graded_at) VALUES (:assignment, :student,"
@@ -274,7 +314,17 @@ class GradebookWriter:
                 "digest": journal["digest"], "run_id": journal["run_id"],
                 "score": journal["score"], "max_score": journal["max_score"],
                 "status": journal["status"], "seeds": json.dumps(journal["seeds"]),
-                "graded_at": dt.datetime.now(dt.UTC).isoformat(),
+                "graded_at": now,
+            })
+            db.execute(text(
+                "INSERT OR REPLACE INTO autograder_attempts (assignment, student, attempt, "
+                "digest, score, max_score, seeds, graded_at) VALUES (:assignment, :student, "
+                ":attempt, :digest, :score, :max_score, :seeds, :graded_at)"
+            ), {
+                "assignment": assignment, "student": student,
+                "attempt": int(journal.get("attempt", 0)), "digest": journal["digest"],
+                "score": journal["score"], "max_score": journal["max_score"],
+                "seeds": json.dumps(journal["seeds"]), "graded_at": now,
             })
             db.commit()
         except Exception:
