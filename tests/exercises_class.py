@@ -117,15 +117,15 @@ def _visible_tests_pass(nb, parts: list) -> list:
     return passed
 
 
-def _mistake_points(student: str, assignment: str, mistake: str, points: dict) -> dict:
-    """The points the mistake earns on every part, scored in this process on the student's own
-    hidden cases (a mistake may be right on some cases, e.g. dividing by w is right for finite
-    points); refuse a class where no part that loses points names the mistake."""
+def _mistake_points(student: str, assignment: str, mistake: str, points: dict):
+    """The points the mistake earns on every part when its hidden tests run, scored in this
+    process on the student's own hidden cases (a mistake may be right on some cases, e.g.
+    dividing by w is right for finite points), and the parts whose feedback names it."""
     from coursecheck.kernel import evaluate
     from coursecheck.scoring import cases_for, score
     from coursecheck.seeding import seed_for
 
-    out, named = {}, False
+    out, named = {}, []
     for pid, pts in points.items():
         if mistake not in PARTS[pid].mistakes:
             out[pid] = pts
@@ -133,10 +133,9 @@ def _mistake_points(student: str, assignment: str, mistake: str, points: dict) -
         seed = seed_for(student, assignment, pid)
         result = score(pid, seed, evaluate(PARTS[pid].mistakes[mistake], cases_for(pid, seed)))
         out[pid] = pts if result.fraction == 1 else round(pts * result.fraction, 4)
-        named = named or (result.fraction < 1 and mistake in result.mistakes)
-    if not named:
-        raise ValueError(f"{student}: no part that {mistake} breaks names it")
-    return out
+        if result.fraction < 1 and mistake in result.mistakes:
+            named.append(pid)
+    return out, named
 
 
 @dataclass
@@ -257,11 +256,13 @@ def make_class(course_dir, assignment: str) -> dict:
             replace[f"{function}_code"] = code
         student = f"mistake-{mistake}"
         nb = _fill(release, solutions, replace)
-        touched = [pid for pid in points if any(f in PARTS[pid].uses for f in cells)]
-        if not _visible_tests_pass(nb, touched):
-            continue  # every visible test catches it: no hidden test gets to name it
-        parts = _mistake_points(student, assignment, mistake, points)
+        parts, named = _mistake_points(student, assignment, mistake, points)
         broken = [pid for pid in points if parts[pid] < points[pid]]
+        visible = _visible_tests_pass(nb, broken)
+        if not set(visible) & set(named):
+            continue  # the visible tests catch it wherever it could be named
+        for pid in set(broken) - set(visible):
+            parts[pid] = 0.0  # a failing visible assert costs the part (stock nbgrader)
         _write(course_dir, student, assignment, nb)
         expected[student] = Expected(parts=parts, mistake=mistake, broken=broken)
     for student, (function, code) in PARTIAL_VARIANTS.get(assignment, {}).items():
