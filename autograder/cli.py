@@ -48,10 +48,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", type=Path, help="where to write the zip")
 
     p = sub.add_parser("collect", help="import submissions into submitted/",
-                       description="Import submissions from a folder laid out "
-                                   "STUDENT_ID/ASSIGNMENT/*.ipynb or a zip of it, validating "
-                                   "ids and notebooks; each rejected file is reported.")
+                       description="Import submissions from a folder or a zip: nbgrader's "
+                                   "STUDENT_ID/ASSIGNMENT/*.ipynb (also under one wrapping "
+                                   "folder), Canvas, Moodle, GitHub Classroom or flat "
+                                   "STUDENT_ID.ipynb (LMS ids mapped by the roster). Exit "
+                                   "status 0 only if nothing was rejected and something was "
+                                   "imported.")
     p.add_argument("assignment")
+    p.add_argument("path", type=Path)
+
+    p = sub.add_parser("roster", help="import the class list (maps LMS ids to student ids)",
+                       description="Import a roster CSV (columns id, first name, last name, "
+                                   "email; optional canvas id, moodle id, github) into "
+                                   "nbgrader's students; collect maps LMS downloads with it. "
+                                   "A roster with a problem is refused whole.")
+    p.add_argument("action", choices=["import"])
     p.add_argument("path", type=Path)
 
     p = sub.add_parser("grade", help="grade every submission in sandboxes, in parallel",
@@ -100,6 +111,14 @@ def main(argv=None) -> int:
             print(report.table())
             print(f"\n{len(report.accepted)} submission(s) imported, "
                   f"{len(report.rejected)} file(s) rejected")
+            if not report.accepted:
+                print("autograder: error: nothing was imported", file=sys.stderr)
+            return 0 if report.ok else 1
+        elif args.command == "roster":
+            from .roster import import_roster
+
+            count = import_roster(course, args.path)
+            print(f"roster: {count} student(s) imported into the gradebook")
         elif args.command == "grade":
             return _grade(course, args, progress)
         elif args.command == "feedback":

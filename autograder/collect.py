@@ -1,8 +1,12 @@
 """``autograder collect``: import submissions into nbgrader's ``submitted/``, validating all.
 
-Input is a folder laid out ``STUDENT_ID/ASSIGNMENT/*.ipynb`` or a zip of that layout. Every
-problem is reported with its reason and the next file goes on; nothing already collected is
-lost (a replaced submission is moved to ``.autograder/replaced/``).
+Input is a folder or a zip in one of the layouts of :mod:`autograder.layouts` (nbgrader's
+``STUDENT_ID/ASSIGNMENT/*.ipynb`` under at most one wrapping folder, Canvas, Moodle, GitHub
+Classroom, flat ``STUDENT_ID.ipynb``). Every file is reported with what was done with it and
+why; a student's submission is imported whole or not at all; nothing already collected is
+lost (a replaced submission is moved to ``.autograder/replaced/``). :attr:`Report.ok` is the
+exit status's rule: every file imported or ignored for a reason that is not an error, and at
+least one submission imported.
 """
 
 from __future__ import annotations
@@ -18,8 +22,10 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
 from .course import Course, CourseError, grade_id_of, valid_student_id
+from .layouts import place
 from .notebooks import MAX_NOTEBOOK_BYTES, BadNotebook, read_student_notebook
 from .protocol import clean_text
+from .roster import load_roster
 from .stamps import read_attempt, stamp_path
 
 __all__ = ["collect", "Report", "stamp_path", "collection_time"]
@@ -49,6 +55,11 @@ class Report:
     def rejected(self):
         """Rows of rejected files or submissions."""
         return [r for r in self.rows if r["outcome"] == "rejected"]
+
+    @property
+    def ok(self) -> bool:
+        """Whether nothing was rejected and something was imported (exit status 0)."""
+        return bool(self.accepted) and not self.rejected
 
     def table(self) -> str:
         """Return a readable table of the rows."""
@@ -187,30 +198,38 @@ def _collect(course, assignment, source, progress, stamps, expected):
     report = Report()
     entries = (_iter_zip(source, report) if source.is_file()
                else _iter_folder(source, report))
+    if source.is_file() and not zipfile.is_zipfile(source):
+        raise CourseError(f"{source} is not a zip file (collect reads a folder or a zip)")
     staging_root = course.state / "tmp" / f"collect-{uuid.uuid4().hex}"
     students = {}
     try:
+        roster = load_roster(course)
         for parts, read in _progress(entries, progress):
             where = "/".join(parts)
-            if len(parts) < 3:
-                report.add(where, "rejected", "not in STUDENT_ID/ASSIGNMENT/ layout")
+            placed = place(parts, assignment, expected, roster)
+            if placed.student is None:
+                report.add(where, placed.outcome, placed.reason)
                 continue
-            student, assign, rest = parts[0], parts[1], parts[2:]
+            student, rest = placed.student, placed.rest
             reason = valid_student_id(student)
             if reason:
                 report.add(where, "rejected", f"bad student id {student!r}: {reason}")
                 continue
-            if assign != assignment:
-                report.add(where, "ignored", f"not for {assignment}")
-                continue
-            entry = students.setdefault(student, {"notebooks": {}})
+            entry = students.setdefault(student, {"notebooks": {}, "notes": set(),
+                                                  "twice": {}})
+            if placed.note not in ("", "nbgrader", "flat"):
+                entry["notes"].add(placed.note)
             if len(rest) == 1 and rest[0] == "timestamp.txt":
                 # The submission time is the collector's (or the LMS's), never the student's.
                 report.add(where, "ignored", "a timestamp inside the upload is not used; the "
                            "time of collection is")
                 continue
             if len(rest) != 1 or not rest[0].endswith(".ipynb"):
-                report.add(where, "ignored", "not a notebook of the assignment's folder")
+                if placed.note in ("nbgrader", "GitHub Classroom"):
+                    report.add(where, "ignored", "not a notebook of the assignment's folder")
+                else:  # what a student handed in to an LMS: not a notebook is their mistake
+                    report.add(where, "rejected", f"{rest[-1]!r} is not a notebook "
+                               f"(expected: {', '.join(n + '.ipynb' for n in expected)})")
                 continue
             data = read()
             try:
@@ -218,7 +237,12 @@ def _collect(course, assignment, source, progress, stamps, expected):
             except BadNotebook as exc:
                 report.add(where, "rejected", str(exc))
                 continue
-            entry["notebooks"][rest[0][: -len(".ipynb")]] = (where, data, nb)
+            name = rest[0][: -len(".ipynb")]
+            if name in entry["notebooks"]:
+                # Two files for one notebook of one student: which one counts is not ours to
+                # guess; neither is imported.
+                entry["twice"].setdefault(name, [entry["notebooks"][name][0]]).append(where)
+            entry["notebooks"][name] = (where, data, nb)
         for student in sorted(students):
             _finish(course, assignment, student, students[student], expected, report,
                     staging_root, stamps)
@@ -239,6 +263,13 @@ def _collect(course, assignment, source, progress, stamps, expected):
 
 def _finish(course, assignment, student, entry, expected, report, staging_root, stamps):
     """Match names, then move one student's accepted notebooks into submitted/."""
+    if entry.get("twice"):
+        for name, wheres in entry["twice"].items():
+            for where in wheres:
+                report.add(where, "rejected", f"{len(wheres)} files for {student}'s "
+                           f"{name}.ipynb in one download; none of them imported")
+        report.add(student, "rejected", "two files for one notebook; nothing imported")
+        return
     found = entry["notebooks"]
     accepted = {}
     unknown = []
@@ -293,6 +324,8 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
                                "attempt": attempt}), encoding="utf-8")
     os.replace(tmp, path)
     note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
+    if entry.get("notes"):
+        note += f" ({', '.join(sorted(entry['notes']))})"
     if unchanged:
         note += f"; the same notebooks as collected before (attempt {attempt} kept)"
     elif attempt:

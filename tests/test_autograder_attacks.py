@@ -213,9 +213,11 @@ def graded(tmp_path_factory):
     inbox = root / "inbox"
     build_submissions(release_nb, inbox)
     bad = _bad_inputs(inbox, release_nb)
-    collected = autograder(course, "collect", T.ASSIGNMENT, str(inbox))
+    # Rejected files: collect imports the rest and says so with exit status 1.
+    collected = autograder(course, "collect", T.ASSIGNMENT, str(inbox), check=False)
     zipped = _bad_zip(root / "bad.zip", release_nb)
-    collected_zip = autograder(course, "collect", T.ASSIGNMENT, str(zipped))
+    collected_zip = autograder(course, "collect", T.ASSIGNMENT, str(zipped), check=False)
+    assert (collected.returncode, collected_zip.returncode) == (1, 1), collected.stderr
     # A notebook put into submitted/ by hand, bypassing collect, that is not JSON.
     manual = course / "submitted" / "handmade" / T.ASSIGNMENT
     manual.mkdir(parents=True)

@@ -29,7 +29,14 @@ def autograder(course, *args):
     proc = subprocess.run(
         [sys.executable, "-m", "autograder", "--course", str(course), "--no-progress", *args],
         capture_output=True, text=True, env={**os.environ, "PATH": PATH}, timeout=900)
+    if args[0] == "collect":
+        # Exit status 1 exactly when a file was rejected (the class holds a bad notebook).
+        rejected = "  rejected  " in proc.stdout
+        assert proc.returncode == (1 if rejected else 0), f"{proc.stdout}\n{proc.stderr}"
+        return proc.stdout
     assert proc.returncode == 0, f"autograder {args}:\n{proc.stdout}\n{proc.stderr}"
+    # A normal run is quiet: no SAWarning or other Warning on stderr.
+    assert "Warning" not in proc.stderr, proc.stderr
     return proc.stdout
 
 

@@ -1,0 +1,121 @@
+"""How the downloads instructors get are laid out: each file to (student, path in the folder).
+
+``autograder collect`` reads, as a folder or a zip:
+
+* nbgrader's ``STUDENT/ASSIGNMENT/*.ipynb``, also under one wrapping folder
+  (``ps1_submissions/STUDENT/ASSIGNMENT/...``);
+* Canvas's "Download submissions": flat files ``<name>_[late_]<user id>_<submission id>_<file>``
+  (Canvas's ``-1``, ``-2`` suffixes on a re-uploaded file name are dropped);
+* Moodle's "Download all submissions": a folder per student
+  ``<Full Name>_<participant id>_assignsubmission_file_`` holding the file;
+* GitHub Classroom: a folder of clones ``<assignment>-<github user>``;
+* a flat folder of ``<student id>.ipynb`` (for an assignment of one notebook).
+
+LMS ids are mapped to student ids by the imported roster (:mod:`autograder.roster`) only;
+a file that no roster row matches is rejected by name, never imported under a guessed id.
+"""
+
+from __future__ import annotations
+
+import re
+
+from .course import valid_student_id
+
+__all__ = ["place"]
+
+CANVAS = re.compile(r"^(?P<name>[^_/]+)_(?:(?P<late>late)_)?(?P<uid>\d+)_(?P<sid>\d+)_"
+                    r"(?P<file>.+)$", re.IGNORECASE)
+CANVAS_COPY = re.compile(r"^(?P<stem>.+?)-\d+(?P<ext>\.ipynb)$")
+MOODLE = re.compile(r"^(?P<name>.+)_(?P<id>\d+)_assign(?:submission|feedback)_\w*$")
+
+
+class Placed:
+    """Where one file of a download goes (``student`` None: rejected or ignored)."""
+
+    def __init__(self, student=None, rest=(), outcome="", reason="", note=""):
+        self.student, self.rest = student, list(rest)
+        self.outcome, self.reason, self.note = outcome, reason, note
+
+
+def _canvas_file(name: str) -> str:
+    match = CANVAS_COPY.match(name)
+    return match["stem"] + match["ext"] if match else name
+
+
+def _github(parts, assignment):
+    prefix = f"{assignment}-"
+    for index, part in enumerate(parts[:-1]):
+        if part.startswith(prefix) and len(part) > len(prefix):
+            return index, part[len(prefix):]
+    return None
+
+
+def place(parts, assignment: str, notebooks, roster) -> Placed:
+    """Say where the file at ``parts`` (path components in the download) goes.
+
+    Parameters
+    ----------
+    parts : list of str
+        The file's path in the download (a wrapping folder included).
+    assignment : str
+        The assignment collected.
+    notebooks : collection of str
+        The assignment's notebook names (without ``.ipynb``).
+    roster : autograder.roster.Roster
+        LMS ids -> student ids.
+
+    Returns
+    -------
+    Placed
+
+    """
+    name = parts[-1]
+    if name.lower().endswith(".zip"):
+        return Placed(outcome="rejected", reason="a zip inside the download: unzip it and "
+                      "collect its folder (nested archives are not opened)")
+    if any(p == ".git" for p in parts[:-1]) or name.startswith("."):
+        return Placed(outcome="ignored", reason="version control or hidden file")
+    for part in parts[:-1]:
+        match = MOODLE.match(part)
+        if match:
+            student = roster.find("moodle_id", match["id"])
+            if student is None:
+                return Placed(outcome="rejected", reason=f"Moodle participant "
+                              f"{match['name']!r} (id {match['id']}) is not in the roster "
+                              "(`autograder roster import`); not imported")
+            return Placed(student, [name], note="Moodle")
+    found = _github(parts, assignment)
+    if found is not None:
+        _, user = found
+        student = roster.find("github", user)
+        if student is None:
+            return Placed(outcome="rejected", reason=f"GitHub user {user!r} is not in the "
+                          "roster's github column (`autograder roster import`); not imported")
+        if not name.endswith(".ipynb"):
+            return Placed(outcome="ignored", reason="not a notebook (a file of the clone)")
+        return Placed(student, [name], note="GitHub Classroom")
+    for wrap in (0, 1):
+        if len(parts) >= wrap + 3 and parts[wrap + 1] == assignment:
+            return Placed(parts[wrap], parts[wrap + 2:], note="nbgrader")
+    if len(parts) <= 2:
+        match = CANVAS.match(name)
+        if match:
+            student = roster.find("canvas_id", match["uid"])
+            if student is None:
+                return Placed(outcome="rejected", reason=f"Canvas user {match['name']!r} (id "
+                              f"{match['uid']}) is not in the roster's canvas id column "
+                              "(`autograder roster import`); not imported")
+            note = "Canvas, marked late" if match["late"] else "Canvas"
+            return Placed(student, [_canvas_file(match["file"])], note=note)
+        if name.endswith(".ipynb"):
+            stem = name[: -len(".ipynb")]
+            if len(notebooks) == 1 and stem not in notebooks and not valid_student_id(stem):
+                return Placed(stem, [f"{next(iter(notebooks))}.ipynb"], note="flat")
+            return Placed(outcome="rejected", reason="a notebook outside any student's folder "
+                          "(expected STUDENT/" + assignment + "/*.ipynb, an LMS download or "
+                          "STUDENT_ID.ipynb)")
+    if len(parts) in (3, 4) and parts[-2] != assignment:
+        return Placed(outcome="ignored", reason=f"not for {assignment}")
+    return Placed(outcome="rejected", reason="not in a layout collect reads (nbgrader's "
+                  f"STUDENT/{assignment}/, Canvas, Moodle, GitHub Classroom or "
+                  "STUDENT_ID.ipynb)")
