@@ -325,7 +325,7 @@ class Runner:
         for sock in sockets:
             if sock is not None:
                 with contextlib.suppress(Exception):
-                    sock.setsockopt(zmq.SNDTIMEO, 5000)
+                    sock.setsockopt(zmq.SNDTIMEO, 1000)  # a live local kernel takes it at once
                     sock.setsockopt(zmq.LINGER, 0)
 
     async def responsive(self, grace):
@@ -353,7 +353,7 @@ class Runner:
         if kc is not None:  # joins the channel threads: never on the event loop's thread
             threading.Thread(target=kc.stop_channels, daemon=True).start()
         with contextlib.suppress(Exception):
-            await asyncio.wait_for(km.shutdown_kernel(now=True), 10)
+            await asyncio.wait_for(km.shutdown_kernel(now=True), 3)
 
     async def execute(self, job):
         """Execute the job's notebook (phase 1); return statuses and events."""
