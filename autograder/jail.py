@@ -198,7 +198,9 @@ def build_image(forbidden_modules=(), hidden=()) -> Path:
         info = os.stat(path)
         digest.update(f"{path}\0{info.st_size}\0{info.st_mtime_ns}\n".encode())
     image = IMAGES / digest.hexdigest()[:32]
+    _forget_old_images(keep=image)
     if image.is_dir():
+        os.utime(image)  # in use: the clean-up above goes by this time
         return image
     tmp = IMAGES / f".build-{os.getpid()}-{uuid.uuid4().hex[:8]}"
     os.mkdir(tmp, 0o755)
@@ -244,6 +246,16 @@ def build_image(forbidden_modules=(), hidden=()) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return image
+
+
+def _forget_old_images(keep: Path, days: float = 7.0):
+    """Remove jail images no run has used for ``days`` (each environment change makes one)."""
+    import time
+
+    cutoff = time.time() - days * 86400
+    for path in IMAGES.iterdir():
+        if path != keep and not path.name.startswith(".") and path.stat().st_mtime < cutoff:
+            shutil.rmtree(path, ignore_errors=True)
 
 
 def make_boot(files: dict) -> Path:
