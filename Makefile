@@ -39,8 +39,11 @@ book: release
 book-clean: release
 	$(BIN)/python book/build.py --clean
 
+# A second server on the same port would end in a traceback: say so, and how to pick another.
 site: book
-	@echo "Serving the course at http://127.0.0.1:$(PORT)/ (Ctrl-C to stop)"
+	@$(BIN)/python -c "import socket, sys; sys.exit(socket.socket().connect_ex(('127.0.0.1', $(PORT))) == 0)" \
+	  || { echo "make site: port $(PORT) is already in use (is the site already being served?); try: make site PORT=$$(( $(PORT) + 1 ))" >&2; exit 1; }
+	@echo "Serving the course at http://127.0.0.1:$(PORT)/ (Ctrl-C to stop; PORT=N for another port)"
 	$(BIN)/python -m http.server $(PORT) --bind 127.0.0.1 --directory _build/html
 
 lint: setup

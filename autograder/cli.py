@@ -1,4 +1,4 @@
-"""The ``autograder`` command: release, collect, grade, feedback, export."""
+"""The ``autograder`` command: release, roster, collect, grade, status, feedback, export."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     original = sub.add_parser
 
     def add_parser(name, **kwargs):
-        return original(name, parents=[common], **kwargs)
+        return original(name, parents=[common, *kwargs.pop("parents", [])], **kwargs)
 
     sub.add_parser = add_parser
 
@@ -78,17 +78,35 @@ def build_parser() -> argparse.ArgumentParser:
         "(c.Autograder.NAME); a flag given here overrides it for this run.")
     add_arguments(limits)
 
-    p = sub.add_parser("feedback", help="per-student HTML feedback",
-                       description="Generate feedback/STUDENT/ASSIGNMENT/*.html with nbgrader; "
-                                   "hidden tests are not shown, each check's message is.")
+    p = sub.add_parser("status", help="per student: autograded, written parts waiting, "
+                                      "manually graded, feedback",
+                       description="List every student of the assignment: submitted, "
+                                   "autograded (which attempt), how many grades a person "
+                                   "gave, feedback generated, and the written parts that "
+                                   "wait for a person in formgrader.")
     p.add_argument("assignment")
 
-    p = sub.add_parser("export", help="grades CSV and class report",
-                       description="Write the grades CSV (nbgrader's columns plus one per "
-                                   "part) and an HTML class report with pass rates and a "
-                                   "score histogram.")
+    final = argparse.ArgumentParser(add_help=False)
+    final.add_argument("--final", action="store_true",
+                       help="count written answers nobody graded yet as 0 (by default they "
+                            "are shown as not graded yet, not as 0)")
+    p = sub.add_parser("feedback", help="per-student HTML feedback", parents=[final],
+                       description="Generate feedback/STUDENT/ASSIGNMENT/*.html with nbgrader; "
+                                   "hidden tests are not shown, each check's message is; math "
+                                   "is typeset offline (feedback/_static).")
     p.add_argument("assignment")
-    p.add_argument("--output", type=Path, help="CSV path (default: COURSE/grades-ASSIGNMENT.csv)")
+
+    p = sub.add_parser("export", help="grades CSV (nbgrader, Canvas, Moodle) and class report",
+                       parents=[final],
+                       description="Write the grades CSV (nbgrader's columns plus one per "
+                                   "part, or Canvas's or Moodle's grade import) and the class "
+                                   "report (pass rates, named mistakes, histogram, links to "
+                                   "the feedback), one offline HTML page.")
+    p.add_argument("assignment")
+    p.add_argument("--format", choices=["nbgrader", "canvas", "moodle"], default="nbgrader",
+                   dest="fmt", help="CSV format (default: nbgrader's)")
+    p.add_argument("--output", type=Path,
+                   help="CSV path (default: COURSE/grades-ASSIGNMENT[-FORMAT].csv)")
     p.add_argument("--report-dir", type=Path,
                    help="report folder (default: COURSE/reports/ASSIGNMENT)")
     return parser
@@ -121,20 +139,51 @@ def main(argv=None) -> int:
             print(f"roster: {count} student(s) imported into the gradebook")
         elif args.command == "grade":
             return _grade(course, args, progress)
+        elif args.command == "status":
+            from .manual import format_status, formgrader_hint, status_rows
+
+            rows = status_rows(course, args.assignment)
+            print(format_status(rows))
+            hint = formgrader_hint(course, sum(1 for r in rows if r["waiting"]))
+            if hint:
+                print(hint)
         elif args.command == "feedback":
-            from .export import feedback
+            from .feedback import feedback
 
-            pages = feedback(course, args.assignment, progress=progress)
+            pages = feedback(course, args.assignment, progress=progress, final=args.final)
             print(f"{len(pages)} feedback page(s) in {course.root / 'feedback'}")
+            _say_waiting(course, args.assignment, args.final, "feedback says "
+                         "'not graded yet' for them")
         elif args.command == "export":
-            from .export import class_report, export_csv
+            from .export import export_csv
+            from .report import class_report
 
-            print(f"grades: {export_csv(course, args.assignment, args.output)}")
-            print(f"report: {class_report(course, args.assignment, args.report_dir)}")
+            path, _ = export_csv(course, args.assignment, args.output, args.fmt, args.final)
+            print(f"grades: {path}")
+            print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
+            _say_waiting(course, args.assignment, args.final, "their cells are empty in the "
+                         "CSV and left out of the report's pass rates")
     except CourseError as exc:
         print(f"autograder: error: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def _say_waiting(course, assignment, final, what):
+    """Print how many submissions have written answers waiting (unless ``--final``)."""
+    if final:
+        return
+    from nbgrader import api
+
+    from .gradebook import course_id_of
+    from .manual import formgrader_hint, waiting
+
+    with api.Gradebook(course.db_url, course_id=course_id_of(course)) as gb:
+        count = len(waiting(gb, assignment))
+    if count:
+        print(f"{count} submission(s) have written answers not graded yet: {what}; "
+              "--final counts them as 0.")
+        print(formgrader_hint(course, count))
 
 
 def _grade(course, args, progress) -> int:
@@ -159,4 +208,10 @@ def _grade(course, args, progress) -> int:
     print(f"\n{graded} graded, {skipped} already graded, {failed} failed (rerun to retry)")
     if args.json:
         args.json.write_text(rows_json(rows), encoding="utf-8")
+    from .manual import formgrader_hint, status_rows
+
+    hint = formgrader_hint(course, sum(1 for r in status_rows(course, args.assignment)
+                                       if r["waiting"]))
+    if hint:
+        print(hint)
     return 1 if failed else 0

@@ -70,6 +70,7 @@ class SubmissionResult:
     max_score: float = 0.0
     seeds: dict = field(default_factory=dict)
     attempt: int = 0
+    mistakes: dict = field(default_factory=dict)  # part -> named mistakes
     status: list = field(default_factory=list)
     failed: str | None = None  # grading itself failed: nothing is recorded, a rerun retries
 
@@ -266,6 +267,8 @@ class Grader:
                                      cases.get(part, []), results, status, missing,
                                      problems.get(part, ()), seeds.get(part, 0))
             grades[part] = outcome.score
+            if outcome.mistakes:
+                result.mistakes[part] = outcome.mistakes
             result.score += outcome.score
             if outcome.problems:
                 result.status.append(f"{part}: 0 ({'; '.join(outcome.problems)})")
@@ -598,7 +601,7 @@ class Grader:
             writer.record(self.assignment, result.student, result.timestamp, grades, comments,
                           {"digest": result.digest, "run_id": run_id, "score": score,
                            "max_score": max_score, "status": status, "seeds": seeds,
-                           "attempt": result.attempt})
+                           "attempt": result.attempt, "mistakes": result.mistakes})
         except BaseException:
             remove_tree(staging)
             raise

@@ -33,8 +33,10 @@ CREATE TABLE IF NOT EXISTS autograder_journal (
 """
 
 #: One row per graded attempt (the journal holds the latest): which attempt of a submission
-#: was graded, with which seeds and score. A table of its own, so that a gradebook journaled
-#: before attempts existed keeps a journal of the same schema.
+#: was graded, with which seeds and score, and the named mistakes per part (JSON part ->
+#: [mistake names], from the checker's Score.mistakes; the class report counts them). A table
+#: of its own, so that a gradebook journaled before attempts existed keeps its journal's
+#: schema.
 ATTEMPTS_DDL = """
 CREATE TABLE IF NOT EXISTS autograder_attempts (
     assignment TEXT NOT NULL,
@@ -44,6 +46,7 @@ CREATE TABLE IF NOT EXISTS autograder_attempts (
     score REAL NOT NULL,
     max_score REAL NOT NULL,
     seeds TEXT NOT NULL,
+    mistakes TEXT NOT NULL,
     graded_at TEXT NOT NULL,
     PRIMARY KEY (assignment, student, attempt)
 )
@@ -184,6 +187,28 @@ def course_id_of(course) -> str:
     return course.course_id
 
 
+def latest_attempts(db, assignment: str) -> dict:
+    """Student -> (attempt, mistakes) of the attempt in the journal (the one graded last)."""
+    try:
+        rows = db.execute(text(
+            "SELECT a.student, a.attempt, a.mistakes FROM autograder_attempts a JOIN "
+            "autograder_journal j ON a.assignment = j.assignment AND a.student = j.student "
+            "AND a.digest = j.digest WHERE a.assignment = :a"), {"a": assignment}).fetchall()
+    except Exception:  # noqa: BLE001 - a gradebook graded before attempts existed
+        db.rollback()
+        return {}
+    db.commit()
+    found = {}
+    for student, attempt, mistakes in rows:
+        try:
+            named = json.loads(mistakes)
+        except ValueError:
+            named = {}
+        if student not in found or attempt > found[student][0]:
+            found[student] = (attempt, named if isinstance(named, dict) else {})
+    return found
+
+
 class GradebookWriter:
     """The parent process's only handle on the gradebook during a run.
 
@@ -211,6 +236,10 @@ class GradebookWriter:
         except api.MissingEntry:
             return False
         return True
+
+    def latest_attempts(self, assignment: str) -> dict:
+        """Student -> (attempt, {part: [mistake names]}) of each student's graded attempt."""
+        return latest_attempts(self.gb.db, assignment)
 
     def journal(self, assignment: str) -> dict:
         """Student -> (digest, run_id) of the submissions already graded."""
@@ -273,8 +302,8 @@ class GradebookWriter:
         comments : dict
             Notebook name -> {grade_id: auto_comment or None}.
         journal : dict
-            ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds`` and
-            ``attempt`` (also a row of ``autograder_attempts``).
+            ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds``;
+            ``attempt`` and ``mistakes`` go, with the score, into ``autograder_attempts``.
 
         """
         db = self.gb.db
@@ -318,13 +347,15 @@ class GradebookWriter:
             })
             db.execute(text(
                 "INSERT OR REPLACE INTO autograder_attempts (assignment, student, attempt, "
-                "digest, score, max_score, seeds, graded_at) VALUES (:assignment, :student, "
-                ":attempt, :digest, :score, :max_score, :seeds, :graded_at)"
+                "digest, score, max_score, seeds, mistakes, graded_at) VALUES (:assignment, "
+                ":student, :attempt, :digest, :score, :max_score, :seeds, :mistakes, "
+                ":graded_at)"
             ), {
                 "assignment": assignment, "student": student,
                 "attempt": int(journal.get("attempt", 0)), "digest": journal["digest"],
                 "score": journal["score"], "max_score": journal["max_score"],
-                "seeds": json.dumps(journal["seeds"]), "graded_at": now,
+                "seeds": json.dumps(journal["seeds"]),
+                "mistakes": json.dumps(journal.get("mistakes", {})), "graded_at": now,
             })
             db.commit()
         except Exception:

@@ -29,6 +29,7 @@ class PartOutcome:
     seed: int = 0
     feedback: str = ""
     problems: list = field(default_factory=list)
+    mistakes: list = field(default_factory=list)  # the checker's named mistakes
 
 
 def validated(raw):
@@ -105,6 +106,7 @@ def score_part(checker, assignment: str, part: str, points: float, cases, result
         return outcome
     raw = checker.score(assignment, part, cases, results if results is not None else [])
     score = check_score(raw, part)
+    outcome.mistakes = [protocol.clean_text(m, 200) for m in score.mistakes][:20]
     if results is None:
         reason = why_missing or "no answer was recorded"
         outcome.problems.append(reason)

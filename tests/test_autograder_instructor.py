@@ -1,0 +1,202 @@
+"""The instructor's week end to end with the hardened grader: roster, collect, a quiet grade run,
+manual grading as a step (status, gating, a grade entered through nbgrader's Gradebook API as
+formgrader does, ``--final``), Canvas and Moodle exports checked against their documented
+headers with a round trip of the values, and the feedback pages and the class report opened
+offline in Chromium (math typeset from the local MathJax, no request leaves the files).
+"""
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbgrader import api
+
+from autograder import testing as T
+from autograder.export import CANVAS_COLUMNS, MOODLE_COLUMNS
+
+PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
+CHROMIUM = "/usr/bin/chromium"
+LAUNCH_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+               "--disable-component-update"]
+ROSTER = ("id,first name,last name,email,canvas id,moodle id\n"
+          "writer,Élodie,Dupont,elodie@uni.example,5001,801\n"
+          "mistaken,Ana María,López,ana@uni.example,5002,802\n"
+          "blank,Bo,Ek,bo@uni.example,5003,803\n"
+          "absent,Al,Sent,al@uni.example,5004,804\n")
+WRITTEN = "A point at infinity has $w = 0$: it is the direction $(x, y, 0)$."
+
+
+def cli(course, *args, status=0):
+    proc = subprocess.run(
+        [sys.executable, "-m", "autograder", "--course", str(course), "--no-progress", *args],
+        capture_output=True, text=True, env={**os.environ, "PATH": PATH}, timeout=600)
+    assert proc.returncode == status, f"{args}:\n{proc.stdout}\n{proc.stderr}"
+    return proc
+
+
+@pytest.fixture(scope="module")
+def week(tmp_path_factory):
+    root = tmp_path_factory.mktemp("week")
+    course = T.make_course(root / "course")
+    cli(course, "release", T.ASSIGNMENT)
+    (root / "roster.csv").write_text(ROSTER, encoding="utf-8")
+    cli(course, "roster", "import", str(root / "roster.csv"))
+    release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
+    answers = {"writer": dict(T.CORRECT, written_answer=WRITTEN),
+               # Its written answer left as released: an automatic 0, nothing waits.
+               "mistaken": {"to_homogeneous_answer": T.CORRECT[
+                   "to_homogeneous_answer"], "from_homogeneous_answer": T.MISTAKE_DROP_W},
+               "blank": {}}
+    # A Canvas download: the roster maps Canvas user ids to student ids.
+    inbox = root / "canvas"
+    inbox.mkdir()
+    for uid, (student, given) in zip((5001, 5002, 5003), answers.items(), strict=True):
+        nb = T.student_notebook(release_nb, given)
+        nbformat.write(nb, inbox / f"{student}name_{uid}_{uid + 100}_{T.NOTEBOOK}.ipynb")
+    cli(course, "collect", T.ASSIGNMENT, str(inbox))
+    graded = cli(course, "grade", T.ASSIGNMENT, "--jobs", "2")
+    return {"course": course, "root": root, "grade": graded}
+
+
+def _csv(path):
+    with open(path, newline="", encoding="utf-8") as handle:
+        return list(csv.reader(handle))
+
+
+def test_a_grade_run_is_quiet_and_ends_with_the_formgrader_step(week):
+    graded = week["grade"]
+    assert "Warning" not in graded.stderr, graded.stderr
+    assert "1 submission(s) have written answers waiting" in graded.stdout
+    assert f"`cd {week['course']} && jupyter lab`, menu Nbgrader > Formgrader" in graded.stdout
+
+
+def test_manual_grading_is_a_step(week):
+    course, root = week["course"], week["root"]
+    status = cli(course, "status", T.ASSIGNMENT).stdout
+    lines = {line.split()[0]: line for line in status.splitlines()[2:] if line.strip()}
+    assert "written_answer" in lines["writer"] and "attempt 0" in lines["writer"]
+    assert lines["blank"].rstrip().endswith("-")  # an unanswered written cell does not wait
+    assert lines["absent"].split()[1] == "no"
+
+    # Before a person grades it: not shown as 0 anywhere.
+    out = cli(course, "export", T.ASSIGNMENT).stdout
+    assert "1 submission(s) have written answers not graded yet" in out
+    rows = {r["student_id"]: r for r in csv.DictReader(open(course / f"grades-{T.ASSIGNMENT}.csv"))}
+    assert rows["writer"]["written_answer"] == "" and rows["blank"]["written_answer"] == "0.0"
+    cli(course, "export", T.ASSIGNMENT, "--format", "canvas")
+    canvas = {r[1]: r for r in _csv(course / f"grades-{T.ASSIGNMENT}-canvas.csv")[1:]}
+    assert canvas["5001"][-1] == ""  # no partial total pushed to the LMS
+    assert float(canvas["5002"][-1]) == 2.0
+    cli(course, "feedback", T.ASSIGNMENT)
+    page = (course / "feedback" / "writer" / T.ASSIGNMENT / f"{T.NOTEBOOK}.html").read_text()
+    assert "not graded yet" in page.lower() and "Score: 0.0 / 1.0" not in page
+    report = (course / "reports" / T.ASSIGNMENT / "index.html").read_text()
+    assert "not graded yet" in report
+
+    # --final counts it as 0 on purpose.
+    cli(course, "export", T.ASSIGNMENT, "--final", "--output", str(root / "final.csv"))
+    final = {r["student_id"]: r for r in csv.DictReader(open(root / "final.csv"))}
+    assert float(final["writer"]["written_answer"]) == 0.0
+
+    # A person grades it, through nbgrader's Gradebook API as formgrader does.
+    with api.Gradebook(f"sqlite:///{course / 'gradebook.db'}", course_id="testcourse") as gb:
+        grade = gb.find_grade("written_answer", T.NOTEBOOK, T.ASSIGNMENT, "writer")
+        grade.manual_score = 1.0
+        grade.needs_manual_grade = False
+        gb.db.commit()
+    status = cli(course, "status", T.ASSIGNMENT).stdout
+    assert "0 with written answers waiting" in status
+    out = cli(course, "export", T.ASSIGNMENT).stdout
+    assert "not graded yet" not in out
+    rows = {r["student_id"]: r for r in csv.DictReader(open(course / f"grades-{T.ASSIGNMENT}.csv"))}
+    assert float(rows["writer"]["written_answer"]) == 1.0
+    assert float(rows["writer"]["score"]) == 6.0
+
+
+def test_lms_exports_have_the_documented_headers_and_round_trip(week):
+    course = week["course"]
+    with api.Gradebook(f"sqlite:///{course / 'gradebook.db'}", course_id="testcourse") as gb:
+        truth = {}
+        for student in gb.students:
+            try:
+                score = gb.find_submission(T.ASSIGNMENT, student.id).score
+            except api.MissingEntry:
+                score = None
+            truth[student.id] = (student.lms_user_id, student.email, score)
+    cli(course, "export", T.ASSIGNMENT, "--format", "canvas", "--final")
+    table = _csv(course / f"grades-{T.ASSIGNMENT}-canvas.csv")
+    assert table[0] == CANVAS_COLUMNS + [T.ASSIGNMENT]
+    assert CANVAS_COLUMNS == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
+    by_id = {row[2]: row for row in table[1:]}
+    assert set(by_id) == set(truth)
+    for student, (lms_id, email, score) in truth.items():
+        row = by_id[student]
+        assert (row[1], row[3]) == (lms_id, email)
+        assert float(row[-1]) == pytest.approx(score or 0.0)
+    assert by_id["writer"][0] == "Dupont, Élodie"
+
+    cli(course, "export", T.ASSIGNMENT, "--format", "moodle", "--final")
+    table = _csv(course / f"grades-{T.ASSIGNMENT}-moodle.csv")
+    assert table[0] == MOODLE_COLUMNS + [T.ASSIGNMENT]
+    by_email = {row[0]: row for row in table[1:]}
+    for student, (_, email, score) in truth.items():
+        assert by_email[email][1] == student
+        assert float(by_email[email][2]) == pytest.approx(score or 0.0)
+
+
+def _chromium():
+    assert Path(CHROMIUM).exists(), f"{CHROMIUM} is missing: apt-get install -y chromium"
+    from playwright.sync_api import sync_playwright
+
+    return sync_playwright()
+
+
+def _open_offline(browser, path):
+    """Open a file:// page; return (page, every URL requested, errors)."""
+    context = browser.new_context(offline=True)
+    page = context.new_page()
+    requested, errors = [], []
+    page.on("request", lambda r: requested.append(r.url))
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.on("requestfailed", lambda r: errors.append(f"failed {r.url}"))
+    page.goto(path.as_uri())
+    return page, requested, errors
+
+
+def test_feedback_and_report_work_offline_in_chromium(week):
+    course = week["course"]
+    cli(course, "feedback", T.ASSIGNMENT)
+    cli(course, "export", T.ASSIGNMENT)
+    feedback = course / "feedback" / "writer" / T.ASSIGNMENT / f"{T.NOTEBOOK}.html"
+    report = course / "reports" / T.ASSIGNMENT / "index.html"
+    assert "cdnjs" not in feedback.read_text() and "mathjax" in feedback.read_text().lower()
+    with _chromium() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=LAUNCH_ARGS, headless=True)
+        try:
+            page, requested, errors = _open_offline(browser, feedback)
+            page.wait_for_function("window.MathJax && MathJax.startup && MathJax.startup.promise"
+                                   " && document.querySelectorAll('mjx-container').length > 0",
+                                   timeout=30_000)
+            page.evaluate("MathJax.startup.promise")
+            assert page.locator("mjx-container").count() >= 2  # $w = 0$ and $(x, y, 0)$
+            assert "$w = 0$" not in page.inner_text("body")
+            assert all(u.startswith(("file://", "data:")) for u in requested), requested
+            assert not errors, errors
+
+            page, requested, errors = _open_offline(browser, report)
+            page.wait_for_load_state("load")
+            assert all(u.startswith(("file://", "data:")) for u in requested), requested
+            assert not errors, errors
+            assert page.evaluate("document.getElementById('histogram').naturalWidth") > 0
+            text = page.inner_text("#parts")
+            assert "drop_w_without_dividing" in text and "1 of 3" in text
+            links = page.eval_on_selector_all("#students a", "els => els.map(e => e.href)")
+            assert len(links) == 3
+            for link in links:
+                assert Path(link[len("file://"):]).is_file(), link
+        finally:
+            browser.close()
