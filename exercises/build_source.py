@@ -202,6 +202,15 @@ def build(assignment: str) -> str:
     return nbformat.writes(nb) + "\n"
 
 
+#: The ``nbgrader_config.py`` that ships next to the notebook: ``nbgrader validate``, run in
+#: the notebook's folder, then lists a failing self-check cell (locked, not graded) too.
+STUDENT_CONFIG = '''"""nbgrader settings: `nbgrader validate` here lists failing self-checks."""
+
+c = get_config()  # noqa: F821 - nbgrader provides get_config
+c.Validator.validate_all = True
+'''
+
+
 def release_files(assignment: str) -> dict[str, str]:
     """The files that go next to the notebook (and into the release): the self-check module
     and its public data, computed here in the trusted process."""
@@ -212,7 +221,8 @@ def release_files(assignment: str) -> dict[str, str]:
 
     data = json.dumps(selfcheck_data(assignment), indent=1, sort_keys=True, allow_nan=False)
     module = (HERE / "coursecheck" / "selfcheck.py").read_text(encoding="utf-8")
-    return {"selfcheck.py": module, "selfcheck.json": data + "\n"}
+    return {"selfcheck.py": module, "selfcheck.json": data + "\n",
+            "nbgrader_config.py": STUDENT_CONFIG}
 
 
 def assignments() -> list[str]:

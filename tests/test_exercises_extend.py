@@ -202,4 +202,5 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
                      "exercises/coursecheck/parts/ps6_toy.py",
                      "exercises/source/ps6_toy/ps6_toy.ipynb",
                      "exercises/source/ps6_toy/selfcheck.py",
+                     "exercises/source/ps6_toy/nbgrader_config.py",
                      "exercises/source/ps6_toy/selfcheck.json"}, added

@@ -265,7 +265,7 @@ def test_release_ships_the_self_check_and_no_reference(graded_course):
     for assignment in ASSIGNMENTS:
         folder = course / "release" / assignment
         assert sorted(p.name for p in folder.iterdir()) == sorted(
-            [f"{assignment}.ipynb", "selfcheck.json", "selfcheck.py"])
+            [f"{assignment}.ipynb", "nbgrader_config.py", "selfcheck.json", "selfcheck.py"])
         for name in ("selfcheck.py", "selfcheck.json"):
             text = (folder / name).read_text(encoding="utf-8")
             assert "projective_camera" not in text and "import coursecheck" not in text
@@ -288,3 +288,22 @@ def test_self_check_fails_before_hand_in_and_names_the_mistake(graded_course):
     got = state["scores"][f"{assignment}/{student}/ps1_projectively_equal"]
     assert got == pytest.approx(state["expected"][assignment][student]["parts"][
         "ps1_projectively_equal"]) and got > 0
+
+
+def test_validate_shows_the_self_check_message(tmp_path, tool_env):
+    """``nbgrader validate`` on a notebook with a wrong answer lists the failing self-check
+    with its message: the named mistake and the book link, no traceback."""
+    folder = tmp_path / "ps1_homogeneous"
+    shutil.copytree(ROOT / "exercises" / "source" / "ps1_homogeneous", folder)
+    path = folder / "ps1_homogeneous.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == "are_projectively_equal_code":
+            cell.source = ("def are_projectively_equal(a, b):\n"
+                           "    return bool(np.allclose(a / a[-1], b / b[-1]))")
+    nbformat.write(nb, path)
+    out = subprocess.run(["nbgrader", "validate", str(path)], capture_output=True, text=True,
+                         cwd=folder, env=dict(tool_env), timeout=600)
+    text = out.stdout + out.stderr
+    assert "Self-check failed: ps1_projectively_equal" in text, text
+    assert "(divide_by_last)" in text and "#sec-projective-equality" in text
