@@ -86,6 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
                                    "wait for a person in formgrader.")
     p.add_argument("assignment")
 
+    p = sub.add_parser("formgrader", help="JupyterLab on the course for manual grading",
+                       description="Start JupyterLab in the course directory with formgrader's "
+                                   "math typeset by a local MathJax; then open the menu "
+                                   "Nbgrader > Formgrader. Arguments after -- go to Jupyter "
+                                   "(e.g. -- --no-browser --port 8890).")
+    p.add_argument("jupyter_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+
     final = argparse.ArgumentParser(add_help=False)
     final.add_argument("--final", action="store_true",
                        help="count written answers nobody graded yet as 0 (by default they "
@@ -139,6 +146,11 @@ def main(argv=None) -> int:
             print(f"roster: {count} student(s) imported into the gradebook")
         elif args.command == "grade":
             return _grade(course, args, progress)
+        elif args.command == "formgrader":
+            from .formgrader import run
+
+            extra = [a for a in args.jupyter_args if a != "--"]
+            return run(course, extra)
         elif args.command == "status":
             from .manual import format_status, formgrader_hint, status_rows
 

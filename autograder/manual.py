@@ -26,7 +26,7 @@ FORMGRADER_MENU = "Nbgrader > Formgrader"
 
 def formgrader_command(course: Course) -> str:
     """Return the command that starts JupyterLab on the course (then the menu item)."""
-    return f"cd {course.root} && jupyter lab"
+    return f"autograder --course {course.root} formgrader"
 
 
 def formgrader_hint(course: Course, count: int) -> str:

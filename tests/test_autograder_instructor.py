@@ -7,8 +7,12 @@ offline in Chromium (math typeset from the local MathJax, no request leaves the 
 
 import csv
 import os
+import signal
+import socket
 import subprocess
 import sys
+import time
+import urllib.request
 from pathlib import Path
 
 import nbformat
@@ -71,7 +75,8 @@ def test_a_grade_run_is_quiet_and_ends_with_the_formgrader_step(week):
     graded = week["grade"]
     assert "Warning" not in graded.stderr, graded.stderr
     assert "1 submission(s) have written answers waiting" in graded.stdout
-    assert f"`cd {week['course']} && jupyter lab`, menu Nbgrader > Formgrader" in graded.stdout
+    assert (f"`autograder --course {week['course']} formgrader`, menu Nbgrader > Formgrader"
+            in graded.stdout)
 
 
 def test_manual_grading_is_a_step(week):
@@ -200,3 +205,50 @@ def test_feedback_and_report_work_offline_in_chromium(week):
                 assert Path(link[len("file://"):]).is_file(), link
         finally:
             browser.close()
+
+
+def test_formgrader_typesets_math_offline(week):
+    """Formgrader started the way the README says renders a submission with local MathJax."""
+    course = week["course"]
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    token = "formgrader-test"
+    server = subprocess.Popen(
+        [sys.executable, "-m", "autograder", "--course", str(course), "formgrader", "--",
+         "server", "--no-browser", f"--port={port}", "--ServerApp.ip=127.0.0.1",
+         f"--IdentityProvider.token={token}", "--ServerApp.allow_root=True"],
+        env={**os.environ, "PATH": PATH}, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL, start_new_session=True)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 90
+        while True:
+            try:
+                urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2)
+                break
+            except OSError:
+                assert time.monotonic() < deadline and server.poll() is None, "no server"
+                time.sleep(0.5)
+        with api.Gradebook(f"sqlite:///{course / 'gradebook.db'}",
+                           course_id="testcourse") as gb:
+            notebook_id = gb.find_submission_notebook(T.NOTEBOOK, T.ASSIGNMENT, "writer").id
+        with _chromium() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=LAUNCH_ARGS,
+                                         headless=True)
+            try:
+                context = browser.new_context()
+                outside = []
+                context.route("**/*", lambda route: route.continue_()
+                              if route.request.url.startswith((base, "data:"))
+                              else (outside.append(route.request.url), route.abort()))
+                page = context.new_page()
+                page.goto(f"{base}/formgrader/submissions/{notebook_id}/?token={token}")
+                page.wait_for_function("document.querySelectorAll('mjx-container').length >= 2",
+                                       timeout=60_000)
+                assert not outside, outside
+            finally:
+                browser.close()
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=30)

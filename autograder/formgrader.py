@@ -1,0 +1,83 @@
+"""``autograder formgrader``: JupyterLab on the course, with formgrader's math typeset offline.
+
+nbgrader's formgrader renders a submission with nbconvert's ``mathjax()`` macro, which loads
+MathJax 2 from a CDN. This command starts ``jupyter lab`` in the course directory with
+
+* ``JUPYTER_PATH`` led by ``.autograder/jupyter``, holding a ``base/mathjax.html.j2`` that
+  nbconvert finds before its own: the macro loads MathJax 3 from the server itself;
+* the installed MathJax (``sphinx-mathjax-offline``) served by Jupyter at ``static/mathjax/``
+  (``ServerApp.extra_static_paths``).
+
+Then open formgrader from JupyterLab's menu Nbgrader > Formgrader (the course is the folder the
+server started in; "Formgrader (local)" is not needed).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from .course import Course, atomic_write
+from .feedback import mathjax_source
+
+__all__ = ["MACRO", "prepare", "command", "run"]
+
+#: nbconvert's mathjax() macro, served locally: the script's URL is found from the page's own
+#: (everything before /formgrader/), so any base_url works.
+MACRO = """{%- macro mathjax(url="") -%}
+<script>
+window.MathJax = {
+  loader: {load: ["ui/safe"]},
+  tex: {inlineMath: [["$", "$"], ["\\\\(", "\\\\)"]],
+        displayMath: [["$$", "$$"], ["\\\\[", "\\\\]"]],
+        processEscapes: true, processEnvironments: true, tags: "ams"},
+  options: {enableMenu: false}
+};
+(function () {
+  var base = window.location.pathname.split("/formgrader/")[0].replace(/\\/$/, "");
+  var script = document.createElement("script");
+  script.id = "MathJax-script";
+  script.src = base + "/static/mathjax/tex-chtml.js";
+  document.head.appendChild(script);
+})();
+</script>
+{%- endmacro %}
+"""
+
+
+def prepare(course: Course) -> Path:
+    """Write the template override; return the folder to put first on ``JUPYTER_PATH``."""
+    root = course.state / "jupyter"
+    target = root / "nbconvert" / "templates" / "base" / "mathjax.html.j2"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(target, MACRO.encode("utf-8"))
+    return root
+
+
+def command(course: Course, extra=()) -> tuple:
+    """Return ``(argv, env)`` of the JupyterLab server (``app``: ``lab`` or ``server``)."""
+    app, *rest = list(extra) or ["lab"]
+    if app not in ("lab", "server"):
+        app, rest = "lab", list(extra)
+    path = prepare(course)
+    env = dict(os.environ)
+    env["JUPYTER_PATH"] = os.pathsep.join(p for p in (str(path), env.get("JUPYTER_PATH"))
+                                          if p)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    static = mathjax_source().parent
+    argv = [sys.executable, "-m", "jupyter", app, f"--ServerApp.root_dir={course.root}",
+            f"--ServerApp.extra_static_paths=['{static}']", *rest]
+    return argv, env
+
+
+def run(course: Course, extra=()) -> int:
+    """Start the server in the course directory (until Ctrl-C); return its exit status."""
+    argv, env = command(course, extra)
+    print(f"formgrader: open JupyterLab's menu Nbgrader > Formgrader ({' '.join(argv[2:4])})",
+          file=sys.stderr)
+    try:
+        return subprocess.call(argv, cwd=course.root, env=env)
+    except KeyboardInterrupt:
+        return 130
