@@ -73,6 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="regrade submissions already graded")
     p.add_argument("--student", action="append", help="grade only this student (repeatable)")
     p.add_argument("--json", type=Path, help="also write the table as JSON to this file")
+    p.add_argument("--verbose", action="store_true",
+                   help="print each submission's details in full (cut at 300 characters)")
     limits = p.add_argument_group(
         "limits and timeouts", "Each is a traitlets option of the course's nbgrader_config.py "
         "(c.Autograder.NAME); a flag given here overrides it for this run.")
@@ -213,7 +215,7 @@ def _grade(course, args, progress) -> int:
         sys.stderr.flush()
         # Worker threads may still be returning from killed jails; none of them writes.
         os._exit(130)
-    print(format_table(rows))
+    print(format_table(rows, args.verbose))
     graded = sum(r["result"] == "graded" for r in rows)
     failed = sum(r["result"] == "failed" for r in rows)
     skipped = sum(r["result"] == "skipped" for r in rows)

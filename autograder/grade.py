@@ -655,16 +655,19 @@ def _progress(total, enabled):
                 dynamic_ncols=True)
 
 
-def format_table(rows) -> str:
-    """Format the run's table: one line per submission with its score or why it failed."""
+def format_table(rows, verbose: bool = False) -> str:
+    """Format the run's table: one line per submission with its score or why it failed.
+
+    Details longer than 300 characters are cut unless ``verbose``.
+    """
     width = max([len("student")] + [len(r["student"]) for r in rows])
     lines = [f"{'student':<{width}}  {'score':>13}  result   details", "-" * (width + 40)]
     for row in rows:
         score = ("" if row["score"] is None
                  else f"{row['score']:g} / {row['max_score']:g}")
         details = row["status"]
-        if len(details) > 300:
-            details = details[:297] + "..."
+        if len(details) > 300 and not verbose:
+            details = details[:297] + "... (--verbose for all)"
         lines.append(f"{row['student']:<{width}}  {score:>13}  {row['result']:<7}  {details}")
     return "\n".join(lines)
 

@@ -354,7 +354,8 @@ def test_feedback_shows_messages_not_hidden_tests(graded):
     page = (course / "feedback" / "mistake-drop-w" / T.ASSIGNMENT /
             f"{T.NOTEBOOK}.html").read_text()
     assert "hidden test cases passed" in page
-    assert "expected" in page
+    # Issue 13: the first failing hidden case is described, never its expected value.
+    assert "first failing hidden case" in page
     assert "drop_w_without_dividing" in page  # the catalogued mistake is named
     for secret in ("BEGIN HIDDEN TESTS", "check(&quot;ps1_from", 'check("ps1_from'):
         assert secret not in page
