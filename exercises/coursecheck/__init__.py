@@ -19,6 +19,7 @@ nbgrader points.
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 from . import kernel, seeding
@@ -117,7 +118,10 @@ def check(part_id: str, answer, points: float):
         results = evaluate(answer, cases)
         result = score(part_id, seed, results)
     text = format_feedback(result, points)
-    print(text, flush=True)
+    # One write, then a flush: a print's text and its newline can reach the notebook as two
+    # stream outputs under load, which made two gradings of one notebook differ.
+    sys.stdout.write(text + "\n")
+    sys.stdout.flush()
     if result.fraction == 0:
         raise AssertionError(text)
     if result.fraction < 1:
