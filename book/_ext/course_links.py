@@ -2,13 +2,17 @@
 
 ``{assignment} ps1_homogeneous`` renders a "Problem set" admonition with a
 download link to ``exercises/release/ps1_homogeneous/ps1_homogeneous.ipynb``
-(produced by ``nbgrader generate_assignment`` before the book build).  When the
+(produced by ``nbgrader generate_assignment`` before the book build) and to a zip of the
+whole release folder (the notebook with the self-check files it imports), written to
+``exercises/handout/ps1_homogeneous.zip`` with fixed timestamps so that it only changes when
+the release does.  When the
 notebook does not exist the directive renders nothing, so the site never has a
 dead link.  A page is rebuilt when a notebook appears, disappears or changes.
 """
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 from docutils import nodes
@@ -16,6 +20,29 @@ from sphinx import addnodes
 from sphinx.util.docutils import SphinxDirective
 
 RELEASE = "exercises/release/{name}/{name}.ipynb"
+HANDOUT = "exercises/handout/{name}.zip"
+
+
+def _write_handout(srcdir: str | Path, name: str) -> str:
+    """Zip ``release/<name>/`` (``<name>/`` as its root) unless the zip is already current."""
+    folder = Path(srcdir) / "exercises" / "release" / name
+    target = Path(srcdir) / HANDOUT.format(name=name)
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and not any(
+        part.startswith(".") or part == "__pycache__" for part in p.relative_to(folder).parts))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(target.name + ".tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+        for path in files:
+            # a fixed date: the same release gives the same bytes, and no rebuild
+            info = zipfile.ZipInfo(f"{name}/{path.relative_to(folder).as_posix()}",
+                                   date_time=(2026, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            archive.writestr(info, path.read_bytes())
+    if target.is_file() and target.read_bytes() == tmp.read_bytes():
+        tmp.unlink()
+    else:
+        tmp.replace(target)
+    return HANDOUT.format(name=name)
 
 
 def _release_path(srcdir: str | Path, name: str) -> Path:
@@ -39,23 +66,33 @@ class AssignmentDirective(SphinxDirective):
         self.env.note_dependency(rel)
         title = nodes.title(text=f"Problem set: {name}")
         para = nodes.paragraph()
-        para += nodes.Text("Practise this chapter with the graded notebook ")
+        para += nodes.Text("Practise this chapter with the graded problem set ")
+        handout = _write_handout(self.env.srcdir, name)
+        self.env.note_dependency(handout)
         ref = addnodes.download_reference(
             "",
             "",
-            reftarget="/" + rel,
+            reftarget="/" + handout,
             refdoc=self.env.docname,
             refdomain="",
             reftype="download",
             refexplicit=True,
             refwarn=True,
         )
-        ref += nodes.literal(text=f"{name}.ipynb")
+        ref += nodes.literal(text=f"{name}.zip")
         para += ref
         para += nodes.Text(
-            " (download it, open it in Jupyter, and keep the cell structure intact: "
-            "the hidden tests of the autograder look for the answer cells by name)."
+            ": unzip it and open the notebook in Jupyter; keep the files next to it "
+            "(its self-checks read them) and keep the cell structure intact: the hidden "
+            "tests of the autograder look for the answer cells by name. The notebook alone: "
         )
+        alone = addnodes.download_reference(
+            "", "", reftarget="/" + rel, refdoc=self.env.docname, refdomain="",
+            reftype="download", refexplicit=True, refwarn=True,
+        )
+        alone += nodes.literal(text=f"{name}.ipynb")
+        para += alone
+        para += nodes.Text(".")
         admonition = nodes.admonition(classes=["tip", "assignment"])
         admonition += title
         admonition += para

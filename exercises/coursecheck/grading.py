@@ -45,8 +45,11 @@ class CourseChecker:
 
     evaluator = "coursecheck.kernel:evaluate"
     preimport = ["numpy", "sympy"]
+    # everything that knows the reference or the hidden cases; the self-test proves that a
+    # jail can import none of them
     trusted_modules = ["projective_camera", "coursecheck.scoring", "coursecheck.parts",
-                       "coursecheck.seeding", "coursecheck.grading"]
+                       "coursecheck.seeding", "coursecheck.grading", "coursecheck.mistakes",
+                       "coursecheck.compare", "coursecheck.generators", "coursecheck.public"]
 
     def parts(self, assignment: str) -> dict:
         """Part id -> PartSpec(answer, kind) of an assignment's autograded parts."""
