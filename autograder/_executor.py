@@ -1,8 +1,8 @@
 """The sandbox executor: one per jail, root only until it has set the jail up.
 
 The trusted parent starts one *zygote* per run (``python -m autograder._executor --zygote
-FD``), which imports nbclient and jupyter_client once and forks an executor per submission.
-The fork, still root:
+FD``), which imports nbclient and jupyter_client once and forks an executor per submission,
+which, still root:
 
 1. joins the jail's cgroup, unshares a network namespace (only ``lo``, brought up: the
    kernel's ZMQ sockets; nothing of the host is reachable) and a mount namespace in which a
@@ -13,15 +13,13 @@ The fork, still root:
    no-new-privileges, not dumpable) *before* any kernel exists. From then on nothing of the
    jail runs as root.
 
-As that uid it starts the IPython kernel through ``bwrap`` (:mod:`autograder.jail`): an
-unprivileged user namespace, every namespace unshared but the (empty) network one, no
-capability, a seccomp filter, its own pid namespace (the kernel cannot see or signal the
-executor). A restart is a new bwrap; the old one's pid namespace dies with it. It also
-pre-boots phase 2, a second bwrap with :mod:`autograder._harness`, in a network namespace of
-its own, and keeps it waiting on its stdin until phase 1 is over.
+As that uid it starts the IPython kernel through ``bwrap`` (:mod:`autograder.jail`): every
+namespace unshared but the (empty) network one, no capability, a seccomp filter, its own pid
+namespace (the kernel cannot see or signal the executor). A restart is a new bwrap; the old
+one's pid namespace dies with it. It also pre-boots phase 2, a second bwrap with
+:mod:`autograder._harness` in a network namespace of its own, waiting on its stdin.
 
-The executor talks to the parent over the pipes it was handed, one JSON document per line:
-the settings line, ``{"ready": true}``, the job line, the response line.
+It talks to the parent over its pipes, one JSON document per line: settings, ready, job, response.
 """
 
 import asyncio
