@@ -164,7 +164,9 @@ def feedback(course: Course, assignment: str, progress: bool = True,
     if proc.returncode != 0:
         tail = "".join(output[-15:])
         raise CourseError(f"nbgrader generate_feedback failed:\n{tail}")
-    pages = [p for p in expected if p.exists()]
+    # a page left from an earlier run does not count as written by this one
+    pages = [p for p in expected if p.exists() and p.stat().st_mtime >= started - 1]
+    missing = [p for p in expected if p not in pages]
     static = course.root / "feedback" / "_static"
     _install_mathjax(static / "mathjax")
     waits = {} if final else _waiting(course, assignment)
@@ -173,4 +175,8 @@ def feedback(course: Course, assignment: str, progress: bool = True,
         text = _offline_math(page.read_text(encoding="utf-8"), src)
         text = _not_graded_yet(text, waits.get(page.parent.parent.name, []))
         page.write_text(text, encoding="utf-8")
+    if missing:
+        names = ", ".join(f"{p.parent.parent.name}/{p.name}" for p in missing)
+        raise CourseError(f"nbgrader wrote {len(pages)} of {len(expected)} feedback pages; "
+                          f"none for {names} (the others are in {course.root / 'feedback'})")
     return pages
