@@ -54,9 +54,10 @@ pytest: setup chromium bwrap
 
 test: lint book-clean pytest
 
-bench: setup
+bench: setup bwrap
 	$(BIN)/python tests/bench/bench_project.py
 	$(BIN)/python tests/bench/bench_grade.py
+	$(BIN)/python tests/bench/bench_learning_loop.py
 
 clean:
 	rm -rf _build exercises/release exercises/submitted exercises/autograded exercises/feedback exercises/gradebook.db
