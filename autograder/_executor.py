@@ -13,11 +13,18 @@ which, still root:
    no-new-privileges, not dumpable) *before* any kernel exists. From then on nothing of the
    jail runs as root.
 
-As that uid it starts the IPython kernel through ``bwrap`` (:mod:`autograder.jail`): every
-namespace unshared but the (empty) network one, no capability, a seccomp filter, its own pid
-namespace (the kernel cannot see or signal the executor). A restart is a new bwrap; the old
-one's pid namespace dies with it. It also pre-boots phase 2, a second bwrap with
-:mod:`autograder._harness` in a network namespace of its own, waiting on its stdin.
+As that uid it starts the IPython kernel through ``bwrap`` (:mod:`autograder.jail`): an
+unprivileged user namespace, every namespace unshared but the (empty) network one, no
+capability, a seccomp filter, its own pid namespace (the kernel cannot see or signal the
+executor). A restart is a new bwrap; the old one's pid namespace dies with it.
+
+Phase 2 runs first, in the kernel's own jail, from the kernel's own boot (one interpreter,
+numpy and sympy imported once per submission; see :mod:`autograder.jail_boot`): the boot
+process waits for the phase-2 job on the kernel's stdin and writes the result lines on its
+stdout (pipes only it holds), then clears the jail of everything phase 2 left and becomes
+the IPython kernel. The first phase-1 cell is sent only after phase 2's last line, so no
+phase-1 code exists while phase 2 runs. If phase 2 took the kernel with it (the student's
+code may kill its own jail's processes), phase 1 runs in a fresh jail.
 
 It talks to the parent over its pipes, one JSON document per line: settings, ready, job, response.
 """
@@ -145,8 +152,8 @@ def setup_as_root(settings):
         os.close(fd)
     os.chmod(VIEW, 0o755)
     os.mkdir(PRIVATE, 0o700)
-    for sub in ("work1", "work2", "io", "runtime", "home"):
-        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub in ("work1", "work2", "io") else 0o700)
+    for sub in ("work1", "io", "runtime", "home"):
+        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub in ("work1", "io") else 0o700)
         os.chown(f"{PRIVATE}/{sub}", uid, uid)
     fd = os.open(f"{PRIVATE}/seccomp.bpf", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     os.write(fd, jail.seccomp_program())
@@ -281,7 +288,7 @@ class Runner:
                              "COURSECHECK_CASES": f"{IO_DIR}/cases.json",
                              "COURSECHECK_RESULTS": "/tmp/.results.jsonl"})
         boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
-                           "connection": CONNECTION})
+                           "evaluator": settings["evaluator"], "connection": CONNECTION})
         argv = jail_command(settings, f"{PRIVATE}/work1", True, env, [
             "--ro-bind", "{connection_file}", CONNECTION,
             "--ro-bind", f"{PRIVATE}/io", IO_DIR,
@@ -298,7 +305,12 @@ class Runner:
         self.progress = None
 
     async def start(self, nb):
-        """Start a fresh kernel (a fresh jail) and its client for notebook ``nb``."""
+        """Start a fresh kernel (a fresh jail, no phase 2) and its client for notebook ``nb``."""
+        await self.launch(nb, phase2=False)
+        await self.connect()
+
+    async def launch(self, nb, phase2=True):
+        """Start a fresh jail whose boot waits for a phase-2 job (``phase2``) or goes on."""
         km = jupyter_client.manager.AsyncKernelManager(
             kernel_name="sandbox", kernel_spec_manager=self.ksm)
         self.starts += 1
@@ -313,7 +325,17 @@ class Runner:
             raise_on_iopub_timeout=False, kernel_name="sandbox",
             resources={"metadata": {"path": PRIVATE}}, budget=self.budget,
         )
-        await self.client.async_start_new_kernel(cwd=PRIVATE)
+        await self.client.async_start_new_kernel(cwd=PRIVATE, stdin=subprocess.PIPE,
+                                                 stdout=subprocess.PIPE)
+        process = km.provisioner.process
+        if not phase2:  # end of file: the boot goes on to the kernel at once
+            process.stdin.close()
+            process.stdout.close()
+        return process
+
+    async def connect(self):
+        """Wait until the launched kernel answers; set up its client."""
+        km = self.client.km
         kc = await self.client.async_start_new_kernel_client()
         # A kernel that wrecks its own ZMQ connections (garbage written into their file
         # descriptors) leaves a DEALER socket with no peer, whose send would block forever.
@@ -430,17 +452,11 @@ class Runner:
 
 
 class Phase2:
-    """The pre-booted phase-2 jail: a fresh interpreter running :mod:`autograder._harness`."""
+    """Phase 2's channels: the first kernel's stdin (the job) and stdout (result lines)."""
 
-    def __init__(self, settings, log_fd):
+    def __init__(self, settings, process):
         self.settings = settings
-        env = jail.jail_env({"MPLBACKEND": "Agg"})
-        boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
-                           "evaluator": settings["evaluator"]})
-        argv = jail_command(settings, f"{PRIVATE}/work2", False, env) + [
-            f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/harness.py", boot]
-        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=log_fd, close_fds=True, cwd=PRIVATE)
+        self.proc = process
         self.fd = self.proc.stdout.fileno()
         os.set_blocking(self.fd, False)
 
@@ -488,7 +504,8 @@ class Phase2:
         results = {}
         request = {"cells": cells, "answers": job["answers"],
                    "cell_timeout": job["cell_timeout"],
-                   "notebook_timeout": job["notebook_timeout"]}
+                   "notebook_timeout": job["notebook_timeout"],
+                   "env": jail.jail_env({"MPLBACKEND": "Agg"})}
         try:
             self.proc.stdin.write(json.dumps(request).encode() + b"\n")
             self.proc.stdin.close()
@@ -520,17 +537,18 @@ class Phase2:
             elif "event" in document:
                 events.append(f"phase 2: {str(document['event'])[:300]}")
             elif document.get("done"):
-                done = True
+                done = True  # the boot process goes on to the kernel: no end of file
+                break
         if not done:
             events.append("phase 2: the grader's interpreter ended before it finished")
-        self.kill()
-        return results
+        self.close()
+        return results, done
 
-    def kill(self):
-        with contextlib.suppress(OSError):
-            self.proc.kill()
-        with contextlib.suppress(Exception):
-            self.proc.wait(5)
+    def close(self):
+        """Close the channels: without a job the boot goes on to the kernel."""
+        for pipe in (self.proc.stdin, self.proc.stdout):
+            with contextlib.suppress(OSError):
+                pipe.close()
 
 
 def _watch_parent():
@@ -575,10 +593,12 @@ def _script_cells(nb, test_cells):
 
 async def _main(settings, out, log_fd):
     runner = Runner(settings)
-    phase2 = Phase2(settings, log_fd) if settings.get("phase2", True) else None
-    await runner.start(nbformat.v4.new_notebook())
-    if phase2 is not None and not phase2.wait_ready(settings.get("startup_timeout", 60)):
-        raise RuntimeError("the phase-2 interpreter did not start")
+    phase2 = Phase2(settings, await runner.launch(nbformat.v4.new_notebook()))
+    if not phase2.wait_ready(settings.get("startup_timeout", 60)):
+        raise RuntimeError("the jail's interpreter did not start")
+    if not settings.get("phase2", True):
+        phase2.close()
+        phase2 = None
     out.write(json.dumps({"ready": True}) + "\n")
     out.flush()
     line = await asyncio.get_running_loop().run_in_executor(None, sys.stdin.readline)
@@ -590,27 +610,34 @@ async def _main(settings, out, log_fd):
     limit = 2 * job["notebook_timeout"] + 30 * (job.get("max_restarts", 2) + 1)
     threading.Thread(target=_watchdog, args=(runner, out, limit), daemon=True).start()
     files = job.get("files", {})
-    # Written before any student code ran: the kernel has only run the boot script.
+    # Written before any student code ran: the jail has only run the boot script.
     safe_write_files(f"{PRIVATE}/work1", files)
-    safe_write_files(f"{PRIVATE}/work2", files)
     cases = {part: spec.get("cases", []) for part, spec in job.get("answers", {}).items()}
     fd = os.open(f"{PRIVATE}/io/cases.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
     with os.fdopen(fd, "w", encoding="utf-8") as handle:
         json.dump(cases, handle)
     started = time.monotonic()
-    # Phase 2 needs nothing from phase 1: it runs meanwhile, in the time phase 1 spends
-    # waiting on its kernel (both share the jail's one-CPU cgroup).
+    # Phase 2 needs nothing from phase 1: it runs first, to its last line, before the
+    # kernel exists (the boot process becomes the kernel only after it).
     callable_parts = {p: a for p, a in job.get("answers", {}).items() if a.get("answer")}
-    phase2_events, scoring = [], None
+    phase2_events, results, done = [], {}, True
     if phase2 is not None and callable_parts:
         cells = _script_cells(job["notebook"], set(job["test_cells"]))
-        scoring = asyncio.get_running_loop().run_in_executor(
+        results, done = await asyncio.get_running_loop().run_in_executor(
             None, phase2.run, {**job, "answers": callable_parts}, cells, phase2_events)
     elif phase2 is not None:
-        phase2.kill()
+        phase2.close()
+    if done:
+        try:
+            await runner.connect()
+        except Exception:  # noqa: BLE001 - phase 2's code took the kernel with it
+            done = False
+    if not done:
+        await runner.hard_kill()
+        phase2_events.append("phase 2 ended its jail's kernel; phase 1 ran in a fresh jail")
+        await runner.start(runner.client.nb)
     nb, statuses, events = await runner.execute(job)
     await runner.shutdown()
-    results = await scoring if scoring is not None else {}
     events.extend(phase2_events)
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
                 "seconds": round(time.monotonic() - started, 3)}

@@ -228,31 +228,39 @@ def parent(job, pid, channel, out, protocol):
         emit({"done": True})
 
 
-def main():
-    """Boot (limits, imports), wait for the job, then fork and drive the child."""
-    settings = json.loads(sys.argv[1])
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import kernel_boot
-
-    out = os.fdopen(os.dup(1), "wb")
-    kernel_boot.apply_limits(settings["limits"])
-    kernel_boot.preimport(settings.get("preimport", []))
+def load(settings):
+    """Import ``autograder.protocol`` and the course's evaluator (before any student code)."""
     protocol = importlib.import_module("autograder.protocol")
     module, _, function = settings["evaluator"].partition(":")
     evaluate = getattr(importlib.import_module(module), function)
-    sys.path.pop(0)
-    out.write(b'{"ready": true}\n')
-    out.flush()
-    job = json.loads(sys.stdin.buffer.readline())
+    return protocol, evaluate
+
+
+def _close_all_but(keep):
+    """Close every descriptor above 2 but ``keep`` (the child inherits none of the parent's)."""
+    low = 3
+    for fd in sorted(keep):
+        os.closerange(low, fd)
+        low = fd + 1
+    os.closerange(low, 65536)
+
+
+def run(job, evaluate, protocol, out):
+    """Fork the child, drive it and write the result lines on ``out``; return when done.
+
+    The caller (this file's :func:`main`, or the kernel's boot script, which becomes the
+    IPython kernel afterwards) has already applied the limits and imported everything.
+    """
     ctypes.CDLL(None).prctl(PR_SET_DUMPABLE, 0, 0, 0, 0)
     to_child = os.pipe()
     to_parent = os.pipe()
     pid = os.fork()
     if pid == 0:
-        os.close(to_child[1])
-        os.close(to_parent[0])
-        out.close()
         try:
+            _close_all_but({to_child[0], to_parent[1]})
+            if job.get("env") is not None:
+                os.environ.clear()
+                os.environ.update(job["env"])
             child(job, evaluate, Channel(to_child[0], to_parent[1], protocol.MAX_LINE))
         finally:
             os._exit(0)
@@ -266,6 +274,27 @@ def main():
             os.kill(pid, signal.SIGKILL)
         except OSError:
             pass
+        os.close(to_parent[0])
+        os.close(to_child[1])
+
+
+def main():
+    """Boot (limits, imports), wait for the job, then fork and drive the child."""
+    settings = json.loads(sys.argv[1])
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import kernel_boot
+
+    out = os.fdopen(os.dup(1), "wb")
+    kernel_boot.apply_limits(settings["limits"])
+    kernel_boot.preimport(settings.get("preimport", []))
+    protocol, evaluate = load(settings)
+    sys.path.pop(0)
+    out.write(b'{"ready": true}\n')
+    out.flush()
+    job = json.loads(sys.stdin.buffer.readline())
+    try:
+        run(job, evaluate, protocol, out)
+    finally:
         os._exit(0)
 
 
