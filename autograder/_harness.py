@@ -1,9 +1,10 @@
-"""Phase 2: the grader's own calls of the graded names, in a fresh interpreter in a fresh jail.
+"""Phase 2: the grader's own calls of the graded names, before any phase-1 code exists.
 
-Copied into the jail as ``/opt/boot/harness.py`` and run by the executor in a bwrap jail of
-its own (same view and limits as the kernel's, no network at all). It imports nothing of the
-grader but ``autograder.protocol`` and the course's evaluator (``module:function``), both
-before any student code exists.
+Copied into the jail as ``/opt/boot/harness.py``. The kernel jail's boot
+(:mod:`autograder.jail_boot`) imports it after its pre-imports and calls :func:`run` before
+it becomes the kernel (one interpreter per submission); :func:`main` runs it on its own. It
+imports nothing of the grader but ``autograder.protocol`` and the course's evaluator
+(``module:function``), both before any student code exists.
 
 1. The harness process (the *parent*, which never runs student code) applies the limits,
    pre-imports, says ``{"ready": true}`` and waits for its job on stdin: the notebook's
