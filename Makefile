@@ -15,7 +15,7 @@ export PATH := $(BIN):$(PATH)
 $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[course,test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[course,cluster,test]'
 	touch $@
 
 setup: $(VENV)/.installed
