@@ -42,6 +42,19 @@ def _canvas_file(name: str) -> str:
     return match["stem"] + match["ext"] if match else name
 
 
+def _from_roster(roster, column: str, lms_id: str, who: str, file_name: str, note: str):
+    """Place the file under the student whose roster ``column`` is ``lms_id``, or reject it.
+
+    An id that no roster row holds is never imported under a guessed student id: the reason
+    names the LMS's own name for the person and the roster column to fill.
+    """
+    student = roster.find(column, lms_id)
+    if student is None:
+        return Placed(outcome="rejected", reason=f"{who} is not in the roster's {column} "
+                      "column (`autograder roster import`); not imported")
+    return Placed(student, [file_name], note=note)
+
+
 def _github(parts, assignment):
     prefix = f"{assignment}-"
     for index, part in enumerate(parts[:-1]):
@@ -78,35 +91,26 @@ def place(parts, assignment: str, notebooks, roster) -> Placed:
     for part in parts[:-1]:
         match = MOODLE.match(part)
         if match:
-            student = roster.find("moodle_id", match["id"])
-            if student is None:
-                return Placed(outcome="rejected", reason=f"Moodle participant "
-                              f"{match['name']!r} (id {match['id']}) is not in the roster "
-                              "(`autograder roster import`); not imported")
-            return Placed(student, [name], note="Moodle")
+            return _from_roster(roster, "moodle_id", match["id"], f"Moodle participant "
+                                f"{match['name']!r} (id {match['id']})", name, "Moodle")
     found = _github(parts, assignment)
     if found is not None:
         _, user = found
-        student = roster.find("github", user)
-        if student is None:
-            return Placed(outcome="rejected", reason=f"GitHub user {user!r} is not in the "
-                          "roster's github column (`autograder roster import`); not imported")
-        if not name.endswith(".ipynb"):
+        placed = _from_roster(roster, "github", user, f"GitHub user {user!r}", name,
+                              "GitHub Classroom")
+        if placed.student is not None and not name.endswith(".ipynb"):
             return Placed(outcome="ignored", reason="not a notebook (a file of the clone)")
-        return Placed(student, [name], note="GitHub Classroom")
+        return placed
     for wrap in (0, 1):
         if len(parts) >= wrap + 3 and parts[wrap + 1] == assignment:
             return Placed(parts[wrap], parts[wrap + 2:], note="nbgrader")
     if len(parts) <= 2:
         match = CANVAS.match(name)
         if match:
-            student = roster.find("canvas_id", match["uid"])
-            if student is None:
-                return Placed(outcome="rejected", reason=f"Canvas user {match['name']!r} (id "
-                              f"{match['uid']}) is not in the roster's canvas id column "
-                              "(`autograder roster import`); not imported")
             note = "Canvas, marked late" if match["late"] else "Canvas"
-            return Placed(student, [_canvas_file(match["file"])], note=note)
+            return _from_roster(roster, "canvas_id", match["uid"], f"Canvas user "
+                                f"{match['name']!r} (id {match['uid']})",
+                                _canvas_file(match["file"]), note)
         if name.endswith(".ipynb"):
             stem = name[: -len(".ipynb")]
             if len(notebooks) == 1 and stem not in notebooks and not valid_student_id(stem):
