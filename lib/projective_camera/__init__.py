@@ -1,13 +1,22 @@
 """Reference mathematics of the course: homogeneous coordinates and the projective camera.
 
 One module per concept (``homogeneous``, ``transforms``, ``rotations``, ``extrinsics``,
-``intrinsics``, ``camera``, ``canonical``); their public functions are
-re-exported here. ``projective_camera.derivations`` (sympy) is not imported by this package so
-that importing the numerical library stays fast: import it explicitly.
+``intrinsics``, ``camera``, ``canonical``, ``two_view``, ``calibration``); their public
+functions are re-exported here. ``projective_camera.derivations`` (sympy) is not imported by
+this package so that importing the numerical library stays fast: import it explicitly.
 """
 
 from __future__ import annotations
 
+from .calibration import (
+    calibrate_camera,
+    dlt_projection,
+    normalization_matrix,
+    normalize_points,
+    reprojection_errors,
+    rms_reprojection_error,
+    rq_decomposition,
+)
 from .camera import (
     PRINCIPAL_PLANE_RTOL,
     camera_center,
@@ -68,6 +77,14 @@ from .transforms import (
     shear_matrix_3d,
     translation_matrix,
 )
+from .two_view import (
+    back_project,
+    ray_midpoint,
+    relative_pose,
+    rotation_homography,
+    transfer_pixels,
+    triangulate,
+)
 
 __all__ = [
     "homogeneous",
@@ -123,9 +140,25 @@ __all__ = [
     "PRINCIPAL_PLANE_RTOL",
     "canonical_image_coordinates",
     "pixels_from_canonical",
+    "two_view",
+    "relative_pose",
+    "rotation_homography",
+    "transfer_pixels",
+    "back_project",
+    "ray_midpoint",
+    "triangulate",
+    "calibration",
+    "normalization_matrix",
+    "normalize_points",
+    "dlt_projection",
+    "reprojection_errors",
+    "rms_reprojection_error",
+    "rq_decomposition",
+    "calibrate_camera",
 ]
 
 from . import (  # the modules themselves, after their functions
+    calibration,
     camera,
     canonical,
     extrinsics,
@@ -133,4 +166,5 @@ from . import (  # the modules themselves, after their functions
     intrinsics,
     rotations,
     transforms,
+    two_view,
 )
