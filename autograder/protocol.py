@@ -1,7 +1,8 @@
 """The one wire format between a jailed kernel and the trusted grader, with one set of limits.
 
 A kernel answers each graded part with one JSON line ``{"part": str, "results": [...]}``; each
-result is ``{"value": finite float or regular nesting of them}`` or ``{"error": str}``. Both
+result is ``{"value": finite float or regular nesting of them}``, ``{"expr": tree}`` (a symbolic
+answer, see :func:`check_expr`) or ``{"error": str}``. Both
 sides use this module: the jail encodes what the student's code returned with
 :func:`encode_value` and writes :func:`result_line`; the trusted side reads with
 :func:`parse_line` or re-validates a results list with :func:`check_results`, because whatever
@@ -30,7 +31,8 @@ import struct
 __all__ = [
     "MAX_NUMBERS", "MAX_DEPTH", "MAX_MESSAGE", "MAX_LINE", "MAX_RESULTS",
     "Rejected", "Malformed", "encode_value", "result_line", "parse_line", "check_results",
-    "clean_text",
+    "clean_text", "EXPR_NODES", "MAX_EXPR_NODES", "MAX_EXPR_DEPTH", "MAX_EXPR_INT", "SYMBOL_NAME",
+    "check_expr",
 ]
 
 #: Largest number of numbers in one returned value (one case's result).
@@ -54,6 +56,21 @@ _MAX_INT = 2**1023
 _MAX_INT_DIGITS = 310
 # struct codes of the buffer formats that hold real numbers (bool, integers, floats).
 _NUMERIC_CODES = frozenset("?bBhHiIlLqQnNefd")
+#: The node names a symbolic answer's tree may use, with their number of arguments (None: any
+#: number, at least two). The trusted side rebuilds a tree from exactly these constructors.
+EXPR_NODES = {
+    "Add": None, "Mul": None, "Pow": 2, "Symbol": 1, "Rational": 2, "Float": 1, "Integer": 1,
+    "pi": 0, "E": 0, "sin": 1, "cos": 1, "tan": 1, "exp": 1, "log": 1, "Abs": 1,
+    "Matrix": None,
+}
+#: Largest number of nodes (every list and every leaf) in one symbolic answer.
+MAX_EXPR_NODES = 20_000
+#: Deepest nesting of one symbolic answer's tree.
+MAX_EXPR_DEPTH = 200
+#: Largest integer in a symbolic tree (a numerator, a denominator, an exponent, a matrix size).
+MAX_EXPR_INT = 10**40
+#: A symbol's name: an identifier that does not start with an underscore, at most 40 characters.
+SYMBOL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,39}")
 _SURROGATE = re.compile("[\ud800-\udfff]")
 _CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
 
@@ -340,14 +357,118 @@ def _check_value(value, depth: int, budget: list):
     raise Malformed(f"not a number: {t.__name__}")
 
 
+def _expr_int(value, what: str) -> int:
+    if type(value) is not int or abs(value) > MAX_EXPR_INT:
+        raise Malformed(f"expression: {what} must be an integer of at most 40 digits")
+    return value
+
+
+def _check_node(node, depth: int, budget: list):
+    """Return a clean copy of one node of a symbolic tree, counting nodes against budget[0]."""
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise Malformed(f"expression: more than {MAX_EXPR_NODES} nodes")
+    if depth > MAX_EXPR_DEPTH:
+        raise Malformed(f"expression: nested deeper than {MAX_EXPR_DEPTH}")
+    t = type(node)
+    if t is int:
+        return _expr_int(node, "a number")
+    if t is float:
+        if not math.isfinite(node):
+            raise Malformed("expression: non-finite number")
+        return node
+    if t is not list or not node or type(node[0]) is not str:
+        raise Malformed("expression: a node must be a number or a list [name, ...]")
+    name, args = node[0], node[1:]
+    if name not in EXPR_NODES:
+        raise Malformed(f"expression: unknown node {clean_text(name, 40)!r}")
+    arity = EXPR_NODES[name]
+    if arity is not None and len(args) != arity:
+        raise Malformed(f"expression: {name} takes {arity} argument(s), got {len(args)}")
+    if name == "Symbol":
+        if type(args[0]) is not str or not SYMBOL_NAME.fullmatch(args[0]):
+            raise Malformed("expression: a symbol's name must be an identifier that does not "
+                            "start with an underscore")
+        return [name, args[0]]
+    if name == "Rational":
+        p, q = _expr_int(args[0], "a numerator"), _expr_int(args[1], "a denominator")
+        if q == 0:
+            raise Malformed("expression: a Rational with denominator 0")
+        return [name, p, q]
+    if name == "Integer":
+        return [name, _expr_int(args[0], "an Integer")]
+    if name == "Float":
+        if type(args[0]) is not float or not math.isfinite(args[0]):
+            raise Malformed("expression: a Float must hold a finite float")
+        return [name, args[0]]
+    if name == "Matrix":
+        if depth:
+            raise Malformed("expression: a Matrix only at the top")
+        if len(args) < 2:
+            raise Malformed("expression: Matrix needs rows and columns")
+        rows, cols = _expr_int(args[0], "rows"), _expr_int(args[1], "columns")
+        if not 0 < rows <= 64 or not 0 < cols <= 64 or len(args) != 2 + rows * cols:
+            raise Malformed("expression: Matrix needs rows * columns entries (at most 64 x 64)")
+        return [name, rows, cols, *(_check_node(a, depth + 1, budget) for a in args[2:])]
+    if arity is None and len(args) < 2:
+        raise Malformed(f"expression: {name} takes at least two arguments")
+    return [name, *(_check_node(a, depth + 1, budget) for a in args)]
+
+
+def check_expr(tree):
+    """Validate a symbolic answer's tree from a hostile process; return a clean copy.
+
+    Parameters
+    ----------
+    tree : object
+        A number (int of at most 40 digits, or finite float), or a list ``[name, arg, ...]``
+        whose name is a key of :data:`EXPR_NODES`: ``["Symbol", name]`` (an identifier not
+        starting with ``_``), ``["Integer", n]``, ``["Rational", p, q]``, ``["Float", x]``,
+        ``["pi"]``, ``["E"]``, ``["Add", a, b, ...]``, ``["Mul", a, b, ...]``, ``["Pow", a,
+        b]``, ``["sin", a]`` ... and, at the top only, ``["Matrix", rows, cols, entry, ...]``
+        (row by row). At most :data:`MAX_EXPR_NODES` nodes, nested at most
+        :data:`MAX_EXPR_DEPTH` deep.
+
+    Returns
+    -------
+    tree : int or float or list
+        The same tree, rebuilt from validated parts.
+
+    Raises
+    ------
+    Malformed
+        For anything else, saying what is wrong.
+
+    Examples
+    --------
+    >>> check_expr(["Add", ["Symbol", "x"], ["Rational", 1, 2]])
+    ['Add', ['Symbol', 'x'], ['Rational', 1, 2]]
+    >>> check_expr(["Symbol", "__import__"])
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Malformed: expression: a symbol's name must be an identifier that does \
+not start with an underscore
+    >>> check_expr(["eval", "1"])
+    Traceback (most recent call last):
+    ...
+    autograder.protocol.Malformed: expression: unknown node 'eval'
+
+    """
+    try:
+        return _check_node(tree, 0, [MAX_EXPR_NODES])
+    except RecursionError:
+        raise Malformed("expression: nested too deeply") from None
+
+
 def check_results(results):
     r"""Validate a results list from a hostile process; return a clean copy.
 
     Parameters
     ----------
     results : object
-        Should be a list of ``{"value": number or nested list of numbers}`` or
-        ``{"error": str}``, at most ``MAX_RESULTS`` entries.
+        Should be a list of ``{"value": number or nested list of numbers}``,
+        ``{"expr": tree}`` (see :func:`check_expr`) or ``{"error": str}``, at most
+        ``MAX_RESULTS`` entries.
 
     Returns
     -------
@@ -392,6 +513,8 @@ def check_results(results):
                 if before - total[0] > MAX_NUMBERS:
                     raise Malformed("too many numbers")
                 clean.append({"value": value})
+            elif "expr" in item:
+                clean.append({"expr": check_expr(item["expr"])})
             elif "error" in item and type(item["error"]) is str:
                 clean.append({"error": clean_text(item["error"], MAX_MESSAGE)})
             else:

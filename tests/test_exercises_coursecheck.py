@@ -216,7 +216,8 @@ def test_different_students_get_different_cases():
 def test_reference_scores_full_marks(pid):
     seed = seeding.seed_for("instructor", PARTS[pid].assignment, pid)
     cases = scoring.cases_for(pid, seed)
-    assert 3 <= len(cases) <= 10
+    # a part graded by symbolic equivalence has one case: the expression itself
+    assert 3 <= len(cases) <= 10 or [list(c) for c in cases] == [["expr"]]
     result = scoring.score(pid, seed, scoring.expected_for(pid, cases))
     assert (result.fraction, result.passed, result.total) == (1.0, len(cases), len(cases))
     assert result.mistakes == []
@@ -231,15 +232,16 @@ def test_every_mistake_loses_points_is_named_and_expected_values_stay_hidden(pid
     for name, wrong in part.mistakes.items():
         assert name in MISTAKES, name
         results = kernel.evaluate(wrong, cases)
-        if all(part.compare(r["value"], e["value"]) for r, e in zip(results, expected,
-                                                                    strict=True)):
+        key = "expr" if "expr" in cases[0] else "value"
+        if all(part.compare(r[key], e[key]) for r, e in zip(results, expected, strict=True)):
             continue  # this mistake of a shared function makes no difference to this part
         result = scoring.score(pid, seed, results)
         assert result.fraction < 1, (pid, name)
         assert name in result.mistakes, (pid, name, result.mistakes)
         text = scoring.format_feedback(result, 2)
         assert MISTAKES[name].description.rstrip(".") in text
-        assert "The first failing hidden case:" in text and "returned" in text
+        assert "The first failing hidden case:" in text
+        assert "returned" in text or "your expression" in text
         assert "expected" not in text.replace("the expected shape", "")
         assert "Read: http" in text and "#" in text.split("Read: ", 1)[1]
 

@@ -63,7 +63,7 @@ def test_yes_no_parts_are_balanced_and_cannot_be_guessed(pid):
 def test_every_part_that_answers_yes_or_no_has_balanced_credit():
     for pid, part in PARTS.items():
         seed = seeding.seed_for("alice", part.assignment, pid)
-        values = [e["value"] for e in scoring.expected_for(pid, scoring.cases_for(pid, seed))]
+        values = [e.get("value") for e in scoring.expected_for(pid, scoring.cases_for(pid, seed))]
         boolean = all(isinstance(v, float) and v in (0.0, 1.0) for v in values)
         assert boolean == (part.credit == "balanced"), pid
 

@@ -143,7 +143,8 @@ def test_sympy_variant_is_a_solution_cell_that_differs(name, variable):
     cases = cases_for(pid, 3)
     got = evaluate(namespace[variable], cases)
     expected = evaluate(PARTS[pid].reference, cases)
-    assert all(not PARTS[pid].compare(g["value"], e["value"])
+    key = "expr" if "expr" in cases[0] else "value"  # graded by symbolic equivalence, or values
+    assert all(not PARTS[pid].compare(g[key], e[key])
                for g, e in zip(got, expected, strict=True)), name
 
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from projective_camera.homogeneous import projectively_equal
 
-__all__ = ["Allclose", "Projective"]
+__all__ = ["Allclose", "NotEquivalent", "Projective", "Symbolic", "rebuild"]
 
 
 @dataclass(frozen=True)
@@ -87,3 +87,274 @@ class Projective:
             return bool(np.all(same))
         except ValueError:  # an all-zero vector represents no projective point
             return False
+
+
+#: The constructors a symbolic tree is rebuilt from (the protocol's node names); nothing else
+#: is ever called on a student's tree: no sympify, no parse_expr, no eval.
+def _constructors():
+    import sympy as sp
+
+    return {"Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow, "sin": sp.sin, "cos": sp.cos,
+            "tan": sp.tan, "exp": sp.exp, "log": sp.log, "Abs": sp.Abs}
+
+
+#: Largest |integer exponent| (and denominator of a rational one) in a symbolic answer: more
+#: than any answer of this course needs, few enough that expanding stays cheap.
+MAX_EXPONENT = 64
+
+
+class NotEquivalent(ValueError):
+    """A symbolic answer that cannot be the expected one; the message is for the student."""
+
+
+def rebuild(tree, symbols: dict):
+    """Rebuild a validated symbolic tree with whitelisted sympy constructors only.
+
+    Parameters
+    ----------
+    tree : int or float or list
+        A tree as :func:`autograder.protocol.check_expr` returns it.
+    symbols : dict
+        Name -> sympy Symbol carrying the part's stated assumptions; a name not in it is
+        refused (the question defines every symbol the answer may use).
+
+    Returns
+    -------
+    sympy expression or sympy ImmutableMatrix
+
+    Raises
+    ------
+    NotEquivalent
+        For an undefined symbol or an exponent beyond :data:`MAX_EXPONENT`.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", positive=True)
+    >>> rebuild(["Pow", ["Symbol", "x"], ["Rational", 1, 2]], {"x": x}) == sp.sqrt(x)
+    True
+    """
+    import sympy as sp
+
+    made = _constructors()
+
+    def node(t):
+        if type(t) is int:
+            return sp.Integer(t)
+        if type(t) is float:
+            return sp.Rational(repr(t))  # 0.5 -> 1/2 exactly as written, not its binary value
+        name, args = t[0], t[1:]
+        if name == "Symbol":
+            if args[0] not in symbols:
+                raise NotEquivalent(f"it uses the symbol {args[0]}, which the question does "
+                                    f"not define (defined: {', '.join(sorted(symbols))})")
+            return symbols[args[0]]
+        if name in ("Integer", "Float"):
+            return node(args[0])
+        if name == "Rational":
+            return sp.Rational(args[0], args[1])
+        if name == "pi":
+            return sp.pi
+        if name == "E":
+            return sp.E
+        if name == "Matrix":
+            rows, cols = args[0], args[1]
+            return sp.ImmutableMatrix(rows, cols, [node(a) for a in args[2:]])
+        built = [node(a) for a in args]
+        if name == "Pow" and built[1].is_Rational and (
+                abs(built[1].p) > MAX_EXPONENT or built[1].q > MAX_EXPONENT):
+            raise NotEquivalent(f"it has the exponent {built[1]}; this part accepts exponents "
+                                f"up to {MAX_EXPONENT}")
+        return made[name](*built)
+
+    return node(tree)
+
+
+def _entries(value) -> tuple:
+    import sympy as sp
+
+    if isinstance(value, sp.MatrixBase):
+        return value.shape, list(value)
+    return (), [value]
+
+
+def _number(expr, point: dict):
+    import sympy as sp
+
+    value = expr.evalf(30, subs=point) if expr.free_symbols else expr.evalf(30)
+    if value.has(sp.nan, sp.zoo, sp.oo, -sp.oo) or not value.is_number:
+        return None
+    re, im = value.as_real_imag()
+    if abs(im) > 1e-20 * max(1.0, abs(re)):
+        return None
+    return float(re)
+
+
+def _judge(got, expected, spec: dict) -> tuple:
+    """In the child process: (True or False, message). See :meth:`Symbolic.verdict`."""
+    import numpy as np
+    import sympy as sp
+
+    symbols = {}
+    for name, (low, _high, signed) in spec["ranges"].items():
+        positive = low > 0 and not signed
+        symbols[name] = sp.Symbol(name, positive=True) if positive else sp.Symbol(name, real=True)
+    try:
+        mine = rebuild(got, symbols)
+    except NotEquivalent as exc:
+        return False, str(exc)
+    theirs = rebuild(expected, symbols)
+    (shape, a), (want, b) = _entries(mine), _entries(theirs)
+    if shape != want:
+        what = f"a Matrix of shape {shape}" if shape else "a single expression"
+        return False, f"it is {what}, not the Matrix of shape {want} the question asks for"
+    rng = np.random.default_rng(spec["seed"])
+    for _ in range(spec["samples"]):
+        point = {}
+        for name, (low, high, signed) in spec["ranges"].items():
+            v = rng.uniform(low, high) * (rng.choice([-1, 1]) if signed else 1)
+            point[symbols[name]] = sp.Float(float(v), 30)
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            want_value = _number(y, point)
+            if want_value is None:
+                continue  # the reference is not defined here: no test at this point
+            got_value = _number(x, point)
+            shown = ", ".join(f"{s}={float(v):.4g}" for s, v in point.items())
+            where = f"entry {i}" if shape else "the expression"
+            if got_value is None:
+                return False, f"{where} is not a finite real number at {shown}"
+            if abs(got_value - want_value) > spec["rtol"] * max(1.0, abs(want_value)):
+                return False, (f"{where} is another function of the symbols: at {shown} it "
+                               f"evaluates to {got_value:.6g}, which is wrong")
+    if spec.get("numeric_only"):
+        return True, ""
+    for i, (x, y) in enumerate(zip(a, b, strict=True)):
+        difference = x - y
+        if not any(step(difference) == 0 for step in (
+                lambda d: d, sp.cancel, lambda d: sp.expand(sp.together(d)), sp.trigsimp,
+                sp.simplify)):
+            where = f"entry {i}" if shape else "the expression"
+            return False, (f"{where} agrees with the reference at the sample points, but "
+                           "sympy cannot reduce its difference from the reference to 0: it is "
+                           "another expression")
+    return True, ""
+
+
+def _child(connection, got, expected, spec):  # pragma: no cover - runs in a forked child
+    import resource
+
+    limit = spec["memory"]
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    try:
+        connection.send(_judge(got, expected, spec))
+    except (MemoryError, RecursionError):
+        connection.send((None, "too large"))
+    except Exception as exc:  # noqa: BLE001 - a sympy failure on a student's tree is a 0
+        connection.send((False, f"sympy could not work with it ({type(exc).__name__})"))
+    finally:
+        connection.close()
+
+
+@dataclass(frozen=True)
+class Symbolic:
+    """Comparison of sympy answers by symbolic equivalence, bounded in time and memory.
+
+    Both answers arrive as protocol trees (``{"expr": tree}``) and are rebuilt with
+    :func:`rebuild` in a child process with every symbol given the part's stated assumptions
+    (positive where its range is positive, real otherwise). The child first evaluates both
+    at random points of the ranges (a fast way to reject a wrong answer), then tries to reduce
+    ``student - reference`` to 0 with ``cancel``, ``expand``, ``trigsimp`` and ``simplify``.
+    A child that runs out of time or memory means the answer is too complex: no credit.
+
+    Parameters
+    ----------
+    ranges : tuple
+        ``((name, low, high, signed), ...)``: the symbols, where the sample points lie, and
+        whether a value may take either sign.
+    timeout : float, optional (default: 20.0)
+        Seconds the child may take.
+    samples : int, optional (default: 5)
+        Random points of the numeric pre-check.
+    rtol : float, optional (default: 1e-9)
+        Relative tolerance of the numeric pre-check (30-digit arithmetic).
+    memory : int, optional (default: 2 GiB)
+        Address-space limit of the child, in bytes.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from coursecheck.kernel import encode_expr
+    >>> x = sp.Symbol("x")
+    >>> same = Symbolic.from_ranges({"x": (0.5, 2.0)})
+    >>> same(encode_expr(sp.sqrt(x**2)), encode_expr(x))
+    True
+    >>> same(encode_expr(x + sp.Rational(1, 10**20)), encode_expr(x))
+    False
+    """
+
+    ranges: tuple
+    timeout: float = 20.0
+    samples: int = 5
+    rtol: float = 1e-9
+    memory: int = 2 * 1024**3
+
+    @classmethod
+    def from_ranges(cls, ranges: dict, **options) -> Symbolic:
+        """Build from ``{name: (low, high)}`` or ``{name: (low, high, True)}`` (either sign),
+        the form of :func:`coursecheck.generators.subs_cases`."""
+        return cls(tuple((n, float(r[0]), float(r[1]), bool(r[2:] and r[2]))
+                         for n, r in ranges.items()), **options)
+
+    @property
+    def describe(self) -> str:
+        """Say how values are compared, for the feedback."""
+        return "by symbolic equivalence (sympy reduces the difference to 0)"
+
+    def _spec(self, expected, numeric_only: bool, seed) -> dict:
+        import hashlib
+        import json
+
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            digest = hashlib.sha256(json.dumps(expected).encode()).digest()
+            seed = int.from_bytes(digest[:8], "big")
+        return {"ranges": {n: (lo, hi, s) for n, lo, hi, s in self.ranges},
+                "samples": self.samples, "rtol": self.rtol, "memory": self.memory,
+                "seed": seed, "numeric_only": numeric_only}
+
+    def verdict(self, got, expected, numeric_only: bool = False, seed: int | None = None):
+        """Return ``(equal, message)``: whether the tree ``got`` is equivalent to ``expected``,
+        and, when it is not, why (never the expected expression).
+
+        ``numeric_only`` stops after the numeric pre-check (to name a catalogued mistake);
+        ``seed`` draws the sample points (default: from the expected tree).
+        """
+        import multiprocessing
+
+        context = multiprocessing.get_context("fork")
+        receive, send = context.Pipe(duplex=False)
+        child = context.Process(target=_child, daemon=True,
+                                args=(send, got, expected,
+                                      self._spec(expected, numeric_only, seed)))
+        child.start()
+        send.close()
+        try:
+            if receive.poll(self.timeout):
+                try:
+                    equal, message = receive.recv()
+                except EOFError:
+                    equal, message = None, "too large"
+            else:
+                equal, message = None, "too slow"
+        finally:
+            receive.close()
+            if child.is_alive():
+                child.kill()
+            child.join()
+        if equal is None:
+            return False, (f"it is too complex to check ({message}: more than "
+                           f"{self.timeout:g} s or {self.memory // 1024**2} MiB); simplify it")
+        return bool(equal), message
+
+    def __call__(self, got, expected) -> bool:
+        """Return True when the tree ``got`` is symbolically equivalent to ``expected``."""
+        return self.verdict(got, expected)[0]

@@ -21,9 +21,19 @@ import warnings
 import numpy as np
 import sympy
 
-from autograder.protocol import MAX_MESSAGE, MAX_NUMBERS, Rejected, encode_value, result_line
+from autograder.protocol import (
+    EXPR_NODES,
+    MAX_EXPR_DEPTH,
+    MAX_EXPR_NODES,
+    MAX_MESSAGE,
+    MAX_NUMBERS,
+    SYMBOL_NAME,
+    Rejected,
+    encode_value,
+    result_line,
+)
 
-__all__ = ["evaluate", "emit", "to_floats", "Rejected"]
+__all__ = ["evaluate", "emit", "encode_expr", "to_floats", "Rejected"]
 
 #: Largest number of entries accepted in one returned value (the protocol's one limit).
 MAX_ENTRIES = MAX_NUMBERS
@@ -84,6 +94,89 @@ def _evaluate_sympy(answer, subs: dict):
     return to_floats(answer)
 
 
+#: sympy's functions that a tree may name, by their sympy class.
+_FUNCTIONS = {sympy.sin: "sin", sympy.cos: "cos", sympy.tan: "tan", sympy.exp: "exp",
+              sympy.log: "log", sympy.Abs: "Abs"}
+
+
+def _encode_node(expr, depth: int, budget: list):
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise Rejected(f"the expression has more than {MAX_EXPR_NODES} parts; simplify it")
+    if depth > MAX_EXPR_DEPTH:
+        raise Rejected(f"the expression is nested deeper than {MAX_EXPR_DEPTH}; simplify it")
+    if not isinstance(expr, sympy.Basic):
+        raise Rejected(f"the expression contains a {_type_name(expr)}, not a sympy object")
+    if expr.is_Integer:
+        return int(expr)
+    if expr.is_Rational:
+        return ["Rational", int(expr.p), int(expr.q)]
+    if expr.is_Float:
+        value = float(expr)
+        if not math.isfinite(value):
+            raise Rejected("the expression contains nan or infinity")
+        return ["Float", value]
+    if expr is sympy.pi:
+        return ["pi"]
+    if expr is sympy.E:
+        return ["E"]
+    if expr.is_Symbol and type(expr) is sympy.Symbol:
+        if not SYMBOL_NAME.fullmatch(expr.name):
+            raise Rejected(f"the symbol {_short(expr.name, 40)!r} has a name that is not a "
+                           "plain identifier")
+        return ["Symbol", expr.name]
+    name = {sympy.Add: "Add", sympy.Mul: "Mul", sympy.Pow: "Pow"}.get(type(expr))
+    name = name or _FUNCTIONS.get(type(expr))
+    if name is None or name not in EXPR_NODES:
+        raise Rejected(f"the expression uses {_short(type(expr).__name__, 40)}, which this part "
+                       "does not accept (allowed: numbers, symbols, +, *, **, sin, cos, tan, exp, "
+                       "log, Abs, pi, E)")
+    return [name, *(_encode_node(a, depth + 1, budget) for a in expr.args)]
+
+
+def encode_expr(answer):
+    """Encode a sympy expression or Matrix as the protocol's symbolic tree.
+
+    Parameters
+    ----------
+    answer : sympy expression or sympy Matrix
+        The student's answer.
+
+    Returns
+    -------
+    tree : int or list
+        See :func:`autograder.protocol.check_expr` (a Matrix becomes ``["Matrix", rows, cols,
+        entry, ...]``).
+
+    Raises
+    ------
+    Rejected
+        For anything that is not made of the protocol's nodes, or too large.
+
+    Examples
+    --------
+    >>> x = sympy.Symbol("x")
+    >>> encode_expr(sympy.Matrix([x / 2, 3]))
+    ['Matrix', 2, 1, ['Mul', ['Rational', 1, 2], ['Symbol', 'x']], 3]
+    """
+    budget = [MAX_EXPR_NODES]
+    try:
+        if isinstance(answer, sympy.MatrixBase):
+            if not (0 < answer.rows <= 64 and 0 < answer.cols <= 64):
+                raise Rejected(f"the Matrix has shape {answer.shape}; at most 64 x 64")
+            return ["Matrix", answer.rows, answer.cols,
+                    *(_encode_node(sympy.sympify(e), 1, budget) for e in answer)]
+        if callable(answer) and not isinstance(answer, sympy.Basic):
+            raise Rejected("expected a sympy expression or matrix, got a function")
+        if isinstance(answer, bool | int | float):
+            answer = sympy.sympify(answer)
+        if not isinstance(answer, sympy.Basic):
+            raise Rejected(f"expected a sympy expression or Matrix, got {_type_name(answer)}")
+        return _encode_node(answer, 0, budget)
+    except RecursionError:
+        raise Rejected("the expression is nested too deeply; simplify it") from None
+
+
 def _where(exc: BaseException) -> str:
     """The line of the student's code that raised ``exc`` (innermost frame outside numpy and
     this file), as `` (line N: `text`)``; empty if there is none."""
@@ -117,7 +210,9 @@ def _evaluate_one(answer, case) -> dict:
         if "subs" in case:
             subs = {str(k): float(v) for k, v in case["subs"].items()}
             return {"value": _evaluate_sympy(answer, subs)}
-        return {"error": "malformed test case (neither 'args' nor 'subs')"}
+        if "expr" in case:
+            return {"expr": encode_expr(answer)}
+        return {"error": "malformed test case (neither 'args', 'subs' nor 'expr')"}
     except Rejected as exc:
         return {"error": _short(exc)}
     except RecursionError:
@@ -138,12 +233,15 @@ def evaluate(answer, cases):
         JSON cases. ``{"args": [a0, a1, ...]}`` calls ``answer(np.asarray(a0, float), ...)``
         (an optional ``"kwargs"`` object adds keyword arguments, also as float arrays);
         ``{"subs": {"name": value}}`` substitutes every free symbol of ``answer`` whose name is
-        a key and evaluates the result to floats with ``.subs(...)`` and ``evalf``.
+        a key and evaluates the result to floats with ``.subs(...)`` and ``evalf``;
+        ``{"expr": {...}}`` encodes the expression itself (:func:`encode_expr`), for a part
+        graded by symbolic equivalence.
 
     Returns
     -------
     results : list of dict
-        One entry per case, in order: ``{"value": float or nested list of float}`` or
+        One entry per case, in order: ``{"value": float or nested list of float}``,
+        ``{"expr": tree}`` or
         ``{"error": "message"}`` (an exception in the student's code, or a value that is not
         finite real numbers). Everything is plain JSON.
 

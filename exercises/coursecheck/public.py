@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from .compare import Allclose
+from .compare import Allclose, Symbolic
 from .kernel import evaluate
 from .mistakes import mistake_description
 from .parts import PARTS, parts_of
@@ -141,7 +141,8 @@ def public_cases(part_id: str) -> list:
     cases : list of dict
         JSON-able cases, the same on every call.
     """
-    drawn = PARTS[part_id].make_cases(rng_for(public_seed(part_id)))
+    part = PARTS[part_id]
+    drawn = (part.public_make_cases or part.make_cases)(rng_for(public_seed(part_id)))
     cases = EDGE_CASES.get(part_id, []) + list(drawn)
     return json.loads(json.dumps(cases, allow_nan=False))
 
@@ -162,8 +163,10 @@ def _is_boolean(part, case) -> bool:
 
 
 def part_data(part_id: str) -> dict:
-    """The public data of one part: its cases with expected and mistake outputs."""
+    """The public data of one part: its cases with expected and mistake outputs (a part graded
+    by symbolic equivalence is checked here by its values at public points)."""
     part = PARTS[part_id]
+    compare = Allclose(rtol=1e-7) if isinstance(part.compare, Symbolic) else part.compare
     cases = public_cases(part_id)
     expected = evaluate(part.reference, cases)
     out = []
@@ -174,11 +177,11 @@ def part_data(part_id: str) -> dict:
         wrong = {}
         for name, variant in part.mistakes.items():
             (res,) = evaluate(variant, [case])
-            if "value" in res and not part.compare(res["value"], exp["value"]):
+            if "value" in res and not compare(res["value"], exp["value"]):
                 wrong[name] = res["value"]
         out.append({**case, "expected": exp["value"], "mistakes": wrong})
     return {"call": part.call, "kind": part.kind, "arg_names": list(part.arg_names),
-            "compare": _compare_spec(part.compare), "boolean": _is_boolean(part, cases[0]),
+            "compare": _compare_spec(compare), "boolean": _is_boolean(part, cases[0]),
             "book": book_section(part_id), "cases": out}
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .compare import Allclose
+from .compare import Allclose, Symbolic
 from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
@@ -133,6 +133,8 @@ def _fmt(value, boolean: bool = False) -> str:
 
 
 def _describe_call(part: Part, case: dict) -> str:
+    if "expr" in case:
+        return f"your expression {part.call}"
     if "subs" in case:
         subs = ", ".join(f"{k}={v:.6g}" for k, v in case["subs"].items())
         return f"{part.call} at {subs}"
@@ -177,7 +179,26 @@ def _error_text(error: str) -> str:
     return error
 
 
+def _sample_seed(case: dict):
+    spec = case.get("expr")
+    return spec.get("sample_seed") if isinstance(spec, dict) else None
+
+
+def _matching_symbolic_mistakes(part: Part, case: dict, got) -> list:
+    """The mistakes of a symbolic part that the answer agrees with at the sample points (only
+    the numeric pre-check: naming needs no proof)."""
+    names = []
+    for name, wrong in part.mistakes.items():
+        (res,) = evaluate(wrong, [case])
+        if "expr" in res and part.compare.verdict(got, res["expr"], numeric_only=True,
+                                                  seed=_sample_seed(case))[0]:
+            names.append(name)
+    return names
+
+
 def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
+    if isinstance(part.compare, Symbolic):
+        return _matching_symbolic_mistakes(part, case, got)
     names = []
     for name, wrong in part.mistakes.items():
         (res,) = evaluate(wrong, [case])
@@ -207,6 +228,13 @@ def _clean(res) -> dict:
     """A result entry from an untrusted kernel, reduced to finite floats or an error text."""
     if not isinstance(res, dict):
         return {"error": "malformed result"}
+    if "expr" in res:
+        from autograder.protocol import Malformed, check_expr
+
+        try:
+            return {"expr": check_expr(res["expr"])}
+        except Malformed as exc:
+            return {"error": f"malformed expression ({exc})"}
     if "value" in res:
         try:
             return {"value": to_floats(res["value"])}
@@ -269,7 +297,21 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
     boolean = _is_boolean(part)
     for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
         res = _clean(results[i] if i < len(results) else {"error": "no result for this case"})
-        passed = False
+        passed, why_not = False, ""
+        if isinstance(part.compare, Symbolic):
+            if "expr" in res:
+                passed, why_not = part.compare.verdict(res["expr"], exp["expr"],
+                                                       seed=_sample_seed(case))
+                if not passed:
+                    found += [n for n in _matching_mistakes(part, case, res["expr"], None)
+                              if n not in found]
+            elif "value" in res:
+                res = {"error": "a number came back where an expression was expected"}
+            ok.append(bool(passed))
+            if not passed and not details:
+                details.append(f"The first failing hidden case: {_describe_call(part, case)}: "
+                               f"{why_not or _error_text(res.get('error', ''))}.")
+            continue
         if "value" in res:
             try:
                 passed = part.compare(res["value"], exp["value"])

@@ -10,6 +10,11 @@ no_perspective_divide = Mistake(
     "returns the first two homogeneous coordinates without dividing by the third "
     "(the perspective divide)",
 )
+k_is_e3 = Mistake(
+    "k_is_e3",
+    "divides by Z - t3, the depth of a camera that looks along the world's Z axis: for a "
+    "general rotation the depth is k^T (X - t), with k the third row of R",
+)
 minus_C_not_rotated = Mistake(
     "minus_C_not_rotated",
     "uses -C instead of -RC in the last column of P = K [R | -RC]",

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from ..compare import Allclose
+from ..compare import Allclose, Symbolic
 from ..mistakes import MISTAKES
 
 __all__ = ["CREDITS", "Notebook", "Part"]
@@ -65,6 +65,10 @@ class Part:
         ``"function"`` or ``"sympy"``.
     credit : str
         One of :data:`CREDITS`.
+    public_make_cases : callable or None
+        For a part graded by symbolic equivalence (``compare`` a
+        :class:`~coursecheck.compare.Symbolic`), the public self-check cases: ``{"subs": ...}``
+        cases compared as numbers (the hidden case is the expression itself).
     """
 
     reference: Callable | sp.Basic | sp.MatrixBase
@@ -77,6 +81,13 @@ class Part:
     uses: tuple = ()
     kind: str = "function"
     credit: str = "cases"
+    public_make_cases: Callable | None = None
+
+
+def _symbolic_case(rng: np.random.Generator) -> list:
+    """The one hidden case of a symbolic part: send the expression itself (the seed draws the
+    points of the numeric pre-check)."""
+    return [{"expr": {"sample_seed": int(rng.integers(2**62))}}]
 
 
 def _names(code: types.CodeType) -> list:
@@ -174,12 +185,22 @@ class Notebook:
                                 self.assignment, call, arg_names, uses, "function", credit))
 
     def sympy_part(self, part_id: str, variable: str, expression, make_cases: Callable,
-                   compare=None) -> None:
-        """Register a part whose answer is the sympy expression the notebook names ``variable``."""
+                   compare=None, symbolic: dict | None = None) -> None:
+        """Register a part whose answer is the sympy expression the notebook names ``variable``.
+
+        With ``symbolic`` (``{symbol name: (low, high)}`` or ``(low, high, True)`` for either
+        sign; a positive range states that the symbol is positive) the answer is graded by
+        symbolic equivalence (:class:`~coursecheck.compare.Symbolic`), and ``make_cases``
+        gives only the public self-check cases; otherwise by its values on ``make_cases``.
+        """
         mistakes = {m.name: m.variants[variable]() for m in MISTAKES.values()
                      if variable in m.variants}
+        public = None
+        if symbolic is not None:
+            compare, public, make_cases = Symbolic.from_ranges(symbolic), make_cases, _symbolic_case
         self._add(part_id, Part(expression, make_cases, compare or Allclose(rtol=1e-7), mistakes,
-                                self.assignment, variable, (), (variable,), "sympy"))
+                                self.assignment, variable, (), (variable,), "sympy",
+                                public_make_cases=public))
 
     def _add(self, part_id: str, part: Part) -> None:
         if not part_id.startswith(self.prefix):

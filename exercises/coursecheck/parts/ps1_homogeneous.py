@@ -79,11 +79,13 @@ M = sp.Matrix(3, 3, sp.symbols("m1:4(1:4)"))
 x, y, w = sp.symbols("x y w")
 
 
+#: The symbols of the sympy part and where their sample points lie (w of either sign).
+RANGES = {**{str(s): (-2.0, 2.0) for s in M}, "m31": (0.1, 0.5), "m32": (0.1, 0.5),
+          "m33": (1.0, 2.0), "x": (0.0, 2.0), "y": (0.0, 2.0), "w": (0.5, 3.0, True)}
+
+
 def _cases_symbolic(rng):
-    ranges = {str(s): (-2.0, 2.0) for s in M}
-    ranges.update(m31=(0.1, 0.5), m32=(0.1, 0.5), m33=(1.0, 2.0), x=(0.0, 2.0), y=(0.0, 2.0),
-                  w=(0.5, 3.0, True))
-    return gen.subs_cases(rng, ranges)
+    return gen.subs_cases(rng, RANGES)
 
 
 def _e_symbolic(v):
@@ -98,4 +100,4 @@ NOTEBOOK.part("ps1_projectively_equal", "are_projectively_equal", _cases_project
 NOTEBOOK.part("ps1_is_at_infinity", "is_at_infinity", _cases_is_at_infinity, Allclose())
 NOTEBOOK.part("ps1_euclidean_distance", "euclidean_distance", _cases_distance, Allclose())
 NOTEBOOK.sympy_part("ps1_scaled_transform", "e_of_scaled",
-                    _e_symbolic(M * sp.Matrix([x, y, 1])), _cases_symbolic)
+                    _e_symbolic(M * sp.Matrix([x, y, 1])), _cases_symbolic, symbolic=RANGES)

@@ -55,11 +55,13 @@ def _cases_rotate_about(rng):
 a1, a2, d1, d2 = sp.symbols("a1 a2 d1 d2")
 
 
+#: The symbols of the sympy part and where their sample points lie.
+RANGES = {**{str(s): (-2.0, 2.0) for s in M}, "m31": (0.2, 1.0), "m32": (0.2, 1.0),
+          "a1": (-3.0, 3.0), "a2": (-3.0, 3.0), "d1": (0.5, 2.0), "d2": (0.5, 2.0)}
+
+
 def _cases_symbolic(rng):
-    ranges = {str(s): (-2.0, 2.0) for s in M}
-    ranges.update(m31=(0.2, 1.0), m32=(0.2, 1.0), a1=(-3.0, 3.0), a2=(-3.0, 3.0),
-                  d1=(0.5, 2.0), d2=(0.5, 2.0))
-    return gen.subs_cases(rng, ranges)
+    return gen.subs_cases(rng, RANGES)
 
 
 _den = M[2, 0] * d1 + M[2, 1] * d2
@@ -74,4 +76,4 @@ NOTEBOOK.part("ps2_rotate_about_point", "rotate_about_point", _cases_rotate_abou
 NOTEBOOK.sympy_part("ps2_vanishing_limit", "limit_image",
                     sp.Matrix([(M[0, 0] * d1 + M[0, 1] * d2) / _den,
                                (M[1, 0] * d1 + M[1, 1] * d2) / _den]),
-                    _cases_symbolic)
+                    _cases_symbolic, symbolic=RANGES)

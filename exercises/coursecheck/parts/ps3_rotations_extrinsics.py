@@ -74,9 +74,12 @@ def rotation_z_symbolic(angle):
     return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
+#: The symbols of the sympy part and where their sample points lie.
+RANGES = {"theta": (-3.0, 3.0), "t1": (-5.0, 5.0), "t2": (-5.0, 5.0), "t3": (-5.0, 5.0)}
+
+
 def _cases_symbolic(rng):
-    return gen.subs_cases(rng, {"theta": (-3.0, 3.0), "t1": (-5.0, 5.0), "t2": (-5.0, 5.0),
-                                "t3": (-5.0, 5.0)})
+    return gen.subs_cases(rng, RANGES)
 
 
 NOTEBOOK.part("ps3_rotation_z", "rotation_z", _cases_theta, Allclose())
@@ -90,4 +93,4 @@ NOTEBOOK.part("ps3_to_camera_coordinates", "to_camera_coordinates", _cases_to_ca
 NOTEBOOK.sympy_part("ps3_inverse_symbolic", "G_inverse",
                     sp.Matrix(sp.BlockMatrix([[rotation_z_symbolic(theta).T, t],
                                               [sp.zeros(1, 3), sp.ones(1, 1)]])),
-                    _cases_symbolic)
+                    _cases_symbolic, symbolic=RANGES)

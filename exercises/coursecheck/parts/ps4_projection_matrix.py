@@ -76,9 +76,13 @@ f = sp.Symbol("f")
 X = sp.Matrix(sp.symbols("X1:5"))
 
 
+#: The symbols of the sympy part and where their sample points lie (f is positive).
+RANGES = {"f": (0.5, 5.0), "X1": (-3.0, 3.0), "X2": (-3.0, 3.0), "X3": (1.0, 5.0),
+          "X4": (0.5, 2.0, True)}
+
+
 def _cases_symbolic(rng):
-    return gen.subs_cases(rng, {"f": (0.5, 5.0), "X1": (-3.0, 3.0), "X2": (-3.0, 3.0),
-                                "X3": (1.0, 5.0), "X4": (0.5, 2.0, True)})
+    return gen.subs_cases(rng, RANGES)
 
 
 NOTEBOOK.part("ps4_perspective_matrix", "perspective_projection_matrix", _cases_focal,
@@ -91,4 +95,5 @@ NOTEBOOK.part("ps4_null_vector", "null_vector", _cases_null_vector,
               Projective(rtol=1e-5, atol=1e-8))
 NOTEBOOK.part("ps4_vanishing_point", "vanishing_point", _cases_vanishing, Projective())
 NOTEBOOK.sympy_part("ps4_canonical_symbolic", "image_point",
-                    sp.Matrix([f * X[0] / X[2], f * X[1] / X[2]]), _cases_symbolic)
+                    sp.Matrix([f * X[0] / X[2], f * X[1] / X[2]]), _cases_symbolic,
+                    symbolic=RANGES)

@@ -8,7 +8,7 @@ from projective_camera import projection_matrix
 from .. import generators as gen
 from ..compare import Allclose, Projective
 from ._notebook import Notebook
-from .ps3_rotations_extrinsics import rotation_z_symbolic, t, theta
+from .ps3_rotations_extrinsics import t
 
 NOTEBOOK = Notebook(__name__)
 NOTEBOOK.library(pc.calibration_matrix, projection_matrix, pc.decompose_projection)
@@ -62,22 +62,29 @@ def _cases_decompose(rng):
 
 
 X3 = sp.Matrix(sp.symbols("X1:4"))
+#: A general rotation, written by its rows i, j, k (r11 ... r33): the formula holds for any R,
+#: and with R_z alone k would be e3, which hides the denominator k^T (X - t).
+R_general = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)"))
 
 
 def _pixel_formula():
     f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2")
-    Rz = rotation_z_symbolic(theta)
-    i, j, k = Rz.row(0), Rz.row(1), Rz.row(2)
+    i, j, k = R_general.row(0), R_general.row(1), R_general.row(2)
     d = X3 - t
     den = (k * d)[0]
     return sp.Matrix([s1 * f * (i * d)[0] / den + c1, s2 * f * (j * d)[0] / den + c2])
 
 
+#: The symbols of the sympy part and where their sample points lie (f, s1, s2, c1, c2 are
+#: positive; r33 is kept away from 0 so that the denominator is too).
+RANGES = {"f": (0.5, 5.5), "s1": (50.0, 150.0), "s2": (50.0, 150.0), "c1": (200.0, 400.0),
+          "c2": (100.0, 300.0), **{str(r): (-1.0, 1.0) for r in R_general}, "r33": (2.0, 3.0),
+          "t1": (-2.0, 2.0), "t2": (-2.0, 2.0), "t3": (-2.0, 0.0), "X1": (-3.0, 3.0),
+          "X2": (-3.0, 3.0), "X3": (1.0, 5.0)}
+
+
 def _cases_symbolic(rng):
-    return gen.subs_cases(rng, {
-        "f": (0.5, 5.5), "s1": (50.0, 150.0), "s2": (50.0, 150.0), "c1": (200.0, 400.0),
-        "c2": (100.0, 300.0), "theta": (-3.0, 3.0), "t1": (-2.0, 2.0), "t2": (-2.0, 2.0),
-        "t3": (-2.0, 0.0), "X1": (-3.0, 3.0), "X2": (-3.0, 3.0), "X3": (1.0, 5.0)})
+    return gen.subs_cases(rng, RANGES)
 
 
 NOTEBOOK.part("ps5_calibration_matrix", "calibration_matrix", _cases_calibration, Projective())
@@ -91,4 +98,5 @@ NOTEBOOK.part("ps5_decompose_R", "lambda P: decompose_projection(P)[1]", _cases_
               Allclose(rtol=1e-5, atol=1e-7))
 NOTEBOOK.part("ps5_decompose_C", "lambda P: decompose_projection(P)[2]", _cases_decompose,
               Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.sympy_part("ps5_pixel_formula", "eta", _pixel_formula(), _cases_symbolic)
+NOTEBOOK.sympy_part("ps5_pixel_formula", "eta", _pixel_formula(), _cases_symbolic,
+                    symbolic=RANGES)
