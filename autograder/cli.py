@@ -29,11 +29,16 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the nbgrader course directory (default: exercises/, or the "
                              "current directory if it holds source/)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    db_help = ("the gradebook's URL for this command: sqlite:///FILE or "
+               "postgresql+psycopg2://USER@HOST:PORT/DATABASE (default: c.Autograder.db_url, "
+               "else nbgrader's c.CourseDirectory.db_url, else COURSE/gradebook.db)")
+    parser.add_argument("--db", default=None, metavar="URL", help=db_help)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     # --course is accepted after the command too (``autograder grade ps1 --course DIR``).
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--course", default=argparse.SUPPRESS, metavar="DIR",
                         help="the nbgrader course directory")
+    common.add_argument("--db", default=argparse.SUPPRESS, metavar="URL", help=db_help)
     original = sub.add_parser
 
     def add_parser(name, **kwargs):
@@ -118,6 +123,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="CSV path (default: COURSE/grades-ASSIGNMENT[-FORMAT].csv)")
     p.add_argument("--report-dir", type=Path,
                    help="report folder (default: COURSE/reports/ASSIGNMENT)")
+
+    p = sub.add_parser("db", help="move a gradebook to another database (PostgreSQL)",
+                       description="Copy every row of a gradebook (nbgrader's tables, the "
+                                   "journal, the attempts) into another database, in one "
+                                   "transaction, and check it row for row (count and content "
+                                   "per table). A target that already holds rows is refused "
+                                   "unless --replace. Then set c.CourseDirectory.db_url to the "
+                                   "target in nbgrader_config.py.")
+    p.add_argument("action", choices=["copy"])
+    p.add_argument("source", help="a SQLite gradebook file (or any gradebook URL)")
+    p.add_argument("target", help="the target URL, e.g. postgresql+psycopg2://USER@HOST/DB")
+    p.add_argument("--replace", action="store_true",
+                   help="empty the target's gradebook tables first")
     return parser
 
 
@@ -126,7 +144,9 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     progress = not args.no_progress and sys.stderr.isatty()
     try:
-        course = Course(args.course or _default_course())
+        if args.command == "db":
+            return _db(args)
+        course = Course(args.course or _default_course(), db_url=args.db)
         if args.command == "release":
             from .release import release
 
@@ -198,6 +218,31 @@ def _say_waiting(course, assignment, final, what):
         print(f"{count} submission(s) have written answers not graded yet: {what}; "
               "--final counts them as 0.")
         print(formgrader_hint(course, count))
+
+
+def _db(args) -> int:
+    """``autograder db copy SOURCE TARGET``: copy a gradebook, checked row for row."""
+    from .database import check_url, copy_gradebook, describe
+    from .gradebook import SchemaError, check_schema, own_ddl
+
+    source = args.source
+    if "://" not in source:
+        path = Path(source).resolve()
+        if not path.is_file():
+            raise CourseError(f"no gradebook file {path}")
+        source = f"sqlite:///{path}"
+    source, target = check_url(source), check_url(args.target)
+    try:
+        check_schema(source, when="before the copy")
+    except SchemaError as exc:
+        raise CourseError(str(exc)) from None
+    copied = copy_gradebook(source, target, replace=args.replace, own_ddl=own_ddl)
+    width = max(len(name) for name in copied)
+    for name, count in copied.items():
+        print(f"{name:<{width}}  {count:>7} rows  same count and content")
+    print(f"copied {sum(copied.values())} rows from {describe(source)} to {describe(target)}; "
+          "set c.CourseDirectory.db_url to the target in nbgrader_config.py")
+    return 0
 
 
 def _grade(course, args, progress) -> int:

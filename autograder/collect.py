@@ -187,7 +187,7 @@ def collect(course: Course, assignment: str, source, progress: bool = True,
         from .gradebook import SchemaError, check_schema
 
         try:
-            check_schema(course.db_path)
+            check_schema(course.db_url)
         except SchemaError as exc:
             raise CourseError(str(exc)) from None
         return _collect(course, assignment, source, progress, stamps or collection_time,

@@ -37,11 +37,24 @@ class Autograder(Configurable):
     memory_limit = Int(2 * 1024**3, help="Bytes of memory one kernel may use.").tag(config=True)
     cpu_limit = Int(120, help="Seconds of CPU time one kernel may use.").tag(config=True)
     process_limit = Int(64, help="Processes one kernel may have at once.").tag(config=True)
+    cluster = Unicode(
+        "", help="Address of a Dask scheduler (tcp://HOST:8786) whose workers run the jails; "
+                 "empty: jails on this machine. Workers must run as root with bubblewrap and "
+                 "the same checkout and packages as this machine.").tag(config=True)
+    db_url = Unicode(
+        "", help="The gradebook's SQLAlchemy URL (sqlite:///FILE or "
+                 "postgresql+psycopg2://USER@HOST:PORT/DATABASE) for autograder commands; "
+                 "empty: nbgrader's c.CourseDirectory.db_url (set that one so that "
+                 "formgrader and nbgrader's own commands use the same database).",
+    ).tag(config=True)
 
 
 #: The traits offered as ``autograder grade`` flags (the checker is the course's choice).
 CLI_TRAITS = ("jobs", "cell_timeout", "notebook_timeout", "output_limit", "max_restarts",
               "memory_limit", "cpu_limit", "process_limit")
+
+#: Text options of ``autograder grade`` (``--db`` is every command's: see the cli).
+TEXT_TRAITS = {"cluster": "tcp://HOST:PORT"}
 
 
 def _positive(kind, zero_ok=False):
@@ -68,6 +81,12 @@ def add_arguments(parser: argparse.ArgumentParser):
                             metavar=kind.__name__.upper(),
                             help=f"{trait.help} Default: c.Autograder.{name} in "
                                  f"nbgrader_config.py, else {trait.default_value!r}.")
+    for name, metavar in TEXT_TRAITS.items():
+        trait = traits[name]
+        parser.add_argument("--" + name.replace("_", "-"), dest=name, default=None,
+                            metavar=metavar,
+                            help=f"{trait.help} Default: c.Autograder.{name} in "
+                                 "nbgrader_config.py.")
 
 
 def load(course_config, args=None) -> Autograder:
@@ -95,7 +114,7 @@ def load(course_config, args=None) -> Autograder:
 
     """
     options = Autograder(config=course_config)
-    for name in CLI_TRAITS:
+    for name in (*CLI_TRAITS, *TEXT_TRAITS):
         value = getattr(args, name, None) if args is not None else None
         if value is not None:
             setattr(options, name, value)

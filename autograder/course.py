@@ -55,7 +55,8 @@ def nbgrader_env():
 def run_nbgrader(course, *args, check=True):
     """Run an nbgrader app on ``course``; raise CourseError with its log if it fails."""
     proc = subprocess.run(
-        nbgrader_command(*args, f"--CourseDirectory.root={course.root}"),
+        nbgrader_command(*args, f"--CourseDirectory.root={course.root}",
+                         *course.nbgrader_flags()),
         cwd=course.root, env=nbgrader_env(), capture_output=True, text=True,
     )
     if check and proc.returncode != 0:
@@ -129,11 +130,15 @@ class Course:
     ----------
     root : path-like
         The directory holding ``nbgrader_config.py``, ``source/`` and the other steps.
+    db_url : str, optional
+        The gradebook's SQLAlchemy URL for this command (``--db``), overriding
+        ``c.Autograder.db_url`` and nbgrader's ``c.CourseDirectory.db_url``.
 
     """
 
-    def __init__(self, root):
+    def __init__(self, root, db_url: str | None = None):
         self.root = Path(root).resolve()
+        self._db_url = db_url or None
         if not (self.root / "source").is_dir():
             raise CourseError(f"{self.root} is not an nbgrader course (no source/ folder)")
         self.state = self.root / ".autograder"
@@ -192,17 +197,30 @@ class Course:
 
     @property
     def db_url(self) -> str:
-        """The gradebook's URL (nbgrader's default unless nbgrader_config.py sets one)."""
-        url = self._config().get("db_url")
-        return str(url) if url else f"sqlite:///{self.root / 'gradebook.db'}"
+        """The gradebook's URL.
+
+        ``--db``, else ``c.Autograder.db_url``, else nbgrader's own
+        ``c.CourseDirectory.db_url``, else ``sqlite:///<course>/gradebook.db``.
+        """
+        self._config()
+        from .database import check_url
+
+        url = (self._db_url or self._full_config.Autograder.get("db_url")
+               or self._config().get("db_url"))
+        return check_url(str(url)) if url else f"sqlite:///{self.root / 'gradebook.db'}"
 
     @property
-    def db_path(self) -> Path:
-        """The gradebook's SQLite file."""
+    def db_path(self) -> Path | None:
+        """The gradebook's SQLite file, or None for a server database (PostgreSQL)."""
         url = self.db_url
         if not url.startswith("sqlite:///"):
-            raise CourseError(f"only SQLite gradebooks are supported, not {url}")
+            return None
         return Path(url[len("sqlite:///"):])
+
+    def nbgrader_flags(self) -> list:
+        """Return the flags that make an nbgrader subprocess use this command's gradebook."""
+        own = self._config().get("db_url")
+        return [] if self.db_url == own else [f"--CourseDirectory.db_url={self.db_url}"]
 
     def assignments(self) -> list:
         """Return the assignment ids that have a source folder."""

@@ -139,7 +139,7 @@ def feedback(course: Course, assignment: str, progress: bool = True,
     started = time.time()
     proc = subprocess.Popen(
         nbgrader_command("generate_feedback", assignment, "--force",
-                         f"--CourseDirectory.root={course.root}"),
+                         f"--CourseDirectory.root={course.root}", *course.nbgrader_flags()),
         cwd=course.root, env=nbgrader_env(), stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True,
     )

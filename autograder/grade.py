@@ -12,6 +12,10 @@ Flow for one submission (worker thread, trusted):
    checker scores (:mod:`autograder.results`), and a part whose test cell did not end "ok" in
    phase 1 gets 0.
 
+Where the jails run is the engine's business (:mod:`autograder.cluster`): a pool on this
+machine by default, or the workers of a Dask cluster (``--cluster``); the grader only calls
+``pool.run`` and cannot tell them apart.
+
 The main thread alone writes: the autograded notebooks (test cells carry the release's text
 and the trusted feedback; every output made inert) and then, in one transaction, the grades
 and the journal row. A rerun skips every submission whose journal row matches the
@@ -40,6 +44,7 @@ from nbgrader import utils as nbutils
 from . import notebooks as nbs
 from . import protocol
 from .checker import CheckerError, load_checker
+from .cluster import engine_for
 from .course import (
     Course,
     CourseError,
@@ -50,6 +55,7 @@ from .course import (
     nb_meta,
     remove_tree,
 )
+from .database import is_sqlite
 from .gradebook import GradebookWriter, SchemaError, backup, check_schema, expected_schema
 from .results import score_part, validated, why_not_ok
 from .sandbox import SandboxError, SandboxPool, SandboxSettings, Zygote, sandbox_available
@@ -186,7 +192,7 @@ class Grader:
         self.settings = settings or sandbox_settings(self.checker, self.options)
         self.files = course.data_files(assignment)
         self.fingerprint = course.fingerprint(assignment)
-        self._pool_factory = None
+        self._engine = None
 
     # -- one submission (worker threads) -----------------------------------------------------
 
@@ -313,7 +319,7 @@ class Grader:
         again_nb = nbformat.from_dict(json.loads(json.dumps(nb)))
         for index in fatal:
             again_nb.cells[index].source = ""
-        pool = self._make_pool(1, 1, None, self._pool_factory)
+        pool = self._engine.one_off()
         try:
             again = pool.run(again_nb, sorted(test_cells.values()), wanted, self.files)
         finally:
@@ -353,7 +359,7 @@ class Grader:
     # -- the run (main thread) ---------------------------------------------------------------
 
     def run(self, jobs: int | None = None, force: bool = False, students=None,
-            progress: bool = True, sink=None, zygote=None, pool_factory=None):
+            progress: bool = True, sink=None, zygote=None, pool_factory=None, engine=None):
         """Grade every submission not already graded; return one row per submission.
 
         Parameters
@@ -373,6 +379,9 @@ class Grader:
         pool_factory : callable, optional
             ``pool_factory(settings, warm, total)`` instead of a real :class:`SandboxPool`
             (tests of the trusted side give a fake one; no jail is started then).
+        engine : optional
+            Where the jails run (:mod:`autograder.cluster`); default: the Dask cluster of the
+            options' ``cluster`` if one is named, else a local pool of ``jobs`` jails.
 
         Returns
         -------
@@ -389,50 +398,65 @@ class Grader:
 
         """
         jobs = jobs or self.options.jobs or len(os.sched_getaffinity(0))
-        self._pool_factory = pool_factory
-        if pool_factory is None:
+        url = self.course.db_url
+        # Every check that needs nothing but this machine comes before the cluster is asked.
+        expected = expected_schema() if is_sqlite(url) else None
+        try:
+            check_schema(url, expected, "before the run")
+        except SchemaError as exc:
+            raise CourseError(str(exc)) from None
+        local = engine is None and pool_factory is None and not self.options.cluster
+        if local:
             problem = sandbox_available()
             if problem:
                 raise CourseError(problem)
             if zygote is None:
                 zygote = Zygote()  # started first: it imports its modules while we read
         try:
-            with StopSignals() as stop, self.course.lock("grade"):
-                return self._locked_run(jobs, force, students, progress, sink, zygote,
-                                        pool_factory, stop)
+            if engine is None:
+                engine = engine_for(self.options, self.settings, jobs, zygote, pool_factory)
+                zygote = None  # the engine's now
+            self._engine = engine
+            with StopSignals() as stop, self._lock():
+                return self._locked_run(engine, force, students, progress, sink, stop,
+                                        expected)
         finally:
             if zygote is not None:
                 zygote.close()  # the pool closes it too; closing twice is harmless
+            if engine is not None:
+                engine.close()
 
-    def _locked_run(self, jobs, force, students, progress, sink, zygote, pool_factory, stop):
+    def _lock(self):
+        """Return the course lock (SQLite), or a shared one and the assignment's (a server).
+
+        A SQLite gradebook has one writer at a time, so ``grade`` and ``collect`` exclude
+        each other course-wide, as before. A server gradebook takes concurrent writers: runs
+        on different assignments share the course lock (``collect`` still waits for all of
+        them) and each holds its assignment's.
+        """
+        if is_sqlite(self.course.db_url):
+            return self.course.lock("grade")
+        return _SharedLock(self.course, self.assignment)
+
+    def _locked_run(self, engine, force, students, progress, sink, stop, expected):
         course = self.course
-        expected = expected_schema()
-        try:
-            check_schema(course.db_path, expected, "before the run")
-        except SchemaError as exc:
-            raise CourseError(str(exc)) from None
+        url = course.db_url
         writer = GradebookWriter(course)
         try:
             if not writer.has_assignment(self.assignment):
                 raise CourseError(f"{self.assignment} is not in the gradebook: run "
                                   f"`autograder release {self.assignment}` first")
-            backup(course.db_path, course.state / "backups")
-            rows = self._run(writer, jobs, force, students, progress, sink, zygote,
-                             pool_factory, stop)
+            backup(url if not is_sqlite(url) else course.db_path, course.state / "backups")
+            rows = self._run(writer, engine, force, students, progress, sink, stop)
         finally:
             writer.close()
         try:
-            check_schema(course.db_path, expected, "after the run")
+            check_schema(url, expected, "after the run")
         except SchemaError as exc:
             raise CourseError(str(exc)) from None
         return rows
 
-    def _make_pool(self, jobs, total, zygote, pool_factory):
-        if pool_factory is not None:
-            return pool_factory(self.settings, jobs, total)
-        return SandboxPool(self.settings, warm=jobs, total=total, zygote=zygote)
-
-    def _run(self, writer, jobs, force, students, progress, sink, zygote, pool_factory, stop):
+    def _run(self, writer, engine, force, students, progress, sink, stop):
         journal = writer.journal(self.assignment)
         wanted = set(students) if students else None
         rows, todo = [], []
@@ -450,7 +474,8 @@ class Grader:
         run_id = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ-") + uuid.uuid4().hex[:6]
         if not todo:
             return rows
-        pool = self._make_pool(jobs, len(todo) * len(self.structures), zygote, pool_factory)
+        jobs = engine.jobs
+        pool = engine.open(len(todo) * len(self.structures))
         executor = concurrent.futures.ThreadPoolExecutor(max_workers=jobs)
         bar = _progress(len(todo), progress)
         try:
@@ -615,6 +640,38 @@ class Grader:
             remove_tree(staging)
         return {"student": result.student, "result": "graded", "status": status,
                 "score": score, "max_score": max_score, "attempt": result.attempt}
+
+
+class _SharedLock:
+    """Shared hold of the course lock plus an exclusive one on the assignment (a server DB)."""
+
+    def __init__(self, course, assignment):
+        self.paths = (course.state / "grade.lock",
+                      course.state / "locks" / f"grade-{assignment}.lock")
+        self.assignment, self.handles = assignment, []
+
+    def __enter__(self):
+        import fcntl
+
+        for path, mode in zip(self.paths, (fcntl.LOCK_SH, fcntl.LOCK_EX), strict=True):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            handle = open(path, "a+")  # noqa: SIM115 - held until __exit__
+            try:
+                fcntl.flock(handle, mode | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                self.__exit__()
+                what = ("`autograder collect`" if mode == fcntl.LOCK_SH
+                        else f"another `autograder grade {self.assignment}`")
+                raise CourseError(f"cannot grade: {what} is running on this course") from None
+            self.handles.append(handle)
+        return self
+
+    def __exit__(self, *exc):
+        for handle in self.handles:
+            handle.close()
+        self.handles = []
+        return False
 
 
 def _no_result(part: str, events) -> str:

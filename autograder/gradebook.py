@@ -3,8 +3,9 @@
 Grades go where nbgrader's own ``SaveAutoGrades`` puts them (``Grade.auto_score`` and
 ``needs_manual_grade`` per grade cell, ``Comment.auto_comment`` per answer cell), so
 formgrader, ``nbgrader export`` and ``nbgrader generate_feedback`` read them as usual.
-The journal is a table ``autograder_journal`` in the same SQLite file, written in the same
-transaction as the grades: a submission is either graded and journaled, or neither.
+The journal is a table ``autograder_journal`` in the same database (a SQLite file or
+PostgreSQL, see :mod:`autograder.database`), written in the same transaction as the grades: a
+submission is either graded and journaled, or neither.
 """
 
 from __future__ import annotations
@@ -15,7 +16,10 @@ import sqlite3
 from pathlib import Path
 
 from nbgrader import api
+from sqlalchemy import exc as sa_exc
 from sqlalchemy import text
+
+from . import database
 
 JOURNAL_DDL = """
 CREATE TABLE IF NOT EXISTS autograder_journal (
@@ -51,6 +55,19 @@ CREATE TABLE IF NOT EXISTS autograder_attempts (
     PRIMARY KEY (assignment, student, attempt)
 )
 """
+
+
+
+def own_ddl(dialect: str) -> list:
+    """Return the autograder's ``CREATE TABLE`` statements for a database of kind ``dialect``.
+
+    PostgreSQL's ``REAL`` is a 4-byte float; scores get 8 bytes there, as SQLite's ``REAL``
+    has (SQLite's text stays as it was, which its schema check compares verbatim).
+    """
+    ddl = [JOURNAL_DDL, ATTEMPTS_DDL]
+    if dialect == "sqlite":
+        return ddl
+    return [d.replace(" REAL ", " DOUBLE PRECISION ") for d in ddl]
 
 
 #: As nbgrader.api.Gradebook creates it in a new gradebook.
@@ -102,63 +119,120 @@ def expected_schema() -> dict:
             con.close()
 
 
-def check_schema(db_path: Path, expected: dict | None = None, when: str = "before the run"):
-    """Refuse a gradebook whose schema is not nbgrader's own.
+def check_schema(target, expected: dict | None = None, when: str = "before the run"):
+    """Refuse a gradebook whose schema or alembic revision is not nbgrader's own.
 
-    Compares ``sqlite_master`` (tables, indexes, triggers, views, and each one's SQL) with a
-    gradebook freshly created by nbgrader. A trigger, view or table nobody expects could change
-    grades behind the grader's back (zero another student's scores on every update), so any
-    difference stops the command before it writes anything.
+    SQLite: compares ``sqlite_master`` (tables, indexes, triggers, views, and each one's SQL)
+    with a gradebook freshly created by nbgrader. PostgreSQL: compares the catalogs (tables,
+    columns, constraints, indexes, triggers, rules, policies, views, enum types, functions)
+    with a schema nbgrader creates inside a rolled-back transaction
+    (:func:`autograder.database.server_schema_problems`). A trigger, view or table nobody
+    expects could change grades behind the grader's back (zero another student's scores on
+    every update), so any difference stops the command before it writes anything; so does an
+    alembic revision other than the installed nbgrader's.
 
     Parameters
     ----------
-    db_path : Path
-        The course's gradebook (opened read-only).
+    target : Path or str
+        The course's SQLite file, or the gradebook's URL (opened read-only, or in a
+        transaction that is rolled back).
     expected : dict, optional
-        From :func:`expected_schema` (built if not given).
+        For SQLite: from :func:`expected_schema` (built if not given).
     when : str
         Said in the message ("before the run", "after the run").
 
     Raises
     ------
     SchemaError
-        Naming every unknown, missing or changed object.
+        Naming every unknown or changed object, or the revision.
+    autograder.course.CourseError
+        A URL that is not usable or a server that does not answer.
 
     """
-    if not db_path.exists():
-        return
-    expected = expected if expected is not None else expected_schema()
-    con = sqlite3.connect(f"file:{db_path}?mode=ro", uri=True)
+    url = target if isinstance(target, str) else f"sqlite:///{target}"
+    database.check_url(url)
+    if database.is_sqlite(url):
+        db_path = database.sqlite_path(url)
+        if not db_path.exists():
+            return
+        expected = expected if expected is not None else expected_schema()
+        con = sqlite3.connect(f"file:{db_path}?mode=ro", uri=True)
+        try:
+            found = _schema(con)
+        finally:
+            con.close()
+        problems = _differences(found, expected)
+        where, inspect_it = db_path, f"`sqlite3 {db_path} .schema`"
+        restore = "restore a copy from .autograder/backups/"
+    else:
+        engine = database.connect(url)
+        try:
+            problems = database.server_schema_problems(engine, own_ddl("postgresql"))
+        finally:
+            engine.dispose()
+        where, inspect_it = database.describe(url), "`psql URL -c '\\d'`"
+        restore = "`autograder db copy` a backup from .autograder/backups/ with --replace"
+    engine = database.engine_for(url)
     try:
-        found = _schema(con)
+        with engine.connect() as con:
+            revision = database.revision_problem(con)
     finally:
-        con.close()
+        engine.dispose()
+    if revision:
+        problems.append(revision)
+    if problems:
+        raise SchemaError(
+            f"the gradebook {where} is not as nbgrader creates it ({when}): "
+            + "; ".join(problems) + f". Nothing was graded or written. Inspect it with "
+            f"{inspect_it}, drop what you did not create (or {restore}) and run again.")
+
+
+def _differences(found: dict, expected: dict) -> list:
     unknown = sorted(f"{kind} {name}" for kind, name in set(found) - set(expected))
     changed = sorted(f"{kind} {name}" for key in set(found) & set(expected)
                      if found[key] != expected[key] for kind, name in [key])
     # A missing table of a gradebook created by an older nbgrader is nbgrader's business
     # (it migrates); a missing *journal* is created by the autograder. Only extra or altered
     # objects are refused.
-    if unknown or changed:
-        parts = []
-        if unknown:
-            parts.append("unknown: " + ", ".join(unknown))
-        if changed:
-            parts.append("changed: " + ", ".join(changed))
-        raise SchemaError(
-            f"the gradebook {db_path} is not as nbgrader creates it ({when}): "
-            + "; ".join(parts) + ". Nothing was graded or written. Inspect it with "
-            f"`sqlite3 {db_path} .schema`, drop what you did not create (or restore a copy "
-            "from .autograder/backups/) and run again.")
+    parts = []
+    if unknown:
+        parts.append("unknown: " + ", ".join(unknown))
+    if changed:
+        parts.append("changed: " + ", ".join(changed))
+    return parts
 
 
-def backup(db_path: Path, backup_dir: Path, keep: int = 10) -> Path | None:
-    """Copy the gradebook with SQLite's online backup API; keep the newest ``keep`` copies."""
-    if not db_path.exists():
-        return None
+def backup(db, backup_dir: Path, keep: int = 10) -> Path | None:
+    """Copy the gradebook into ``backup_dir``; keep the newest ``keep`` copies.
+
+    Parameters
+    ----------
+    db : Path or str
+        A SQLite file (copied with SQLite's online backup API) or a gradebook URL; a server
+        gradebook is copied into a SQLite file by :func:`autograder.database.copy_gradebook`
+        (``autograder db copy BACKUP URL --replace`` puts it back).
+    backup_dir : Path
+        Where the copies go (``gradebook-<UTC time>.db``).
+    keep : int
+        How many copies to keep.
+
+    Returns
+    -------
+    Path or None
+        The copy (None when a SQLite gradebook does not exist yet).
+
+    """
+    url = db if isinstance(db, str) else f"sqlite:///{db}"
     backup_dir.mkdir(parents=True, exist_ok=True)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%fZ")
     target = backup_dir / f"gradebook-{stamp}.db"
+    if not database.is_sqlite(url):
+        database.copy_gradebook(url, f"sqlite:///{target}", own_ddl=own_ddl)
+        _forget_old(backup_dir, keep)
+        return target
+    db_path = database.sqlite_path(url)
+    if not db_path.exists():
+        return None
     source = sqlite3.connect(db_path)
     try:
         dest = sqlite3.connect(target)
@@ -168,9 +242,13 @@ def backup(db_path: Path, backup_dir: Path, keep: int = 10) -> Path | None:
             dest.close()
     finally:
         source.close()
+    _forget_old(backup_dir, keep)
+    return target
+
+
+def _forget_old(backup_dir: Path, keep: int):
     for old in sorted(backup_dir.glob("gradebook-*.db"))[:-keep]:
         old.unlink()
-    return target
 
 
 def integrity_ok(db_path: Path) -> bool:
@@ -209,6 +287,12 @@ def latest_attempts(db, assignment: str) -> dict:
     return found
 
 
+def _upsert(keys, columns) -> str:
+    """``ON CONFLICT`` clause replacing a row (SQLite 3.24+ and PostgreSQL read it alike)."""
+    return (f" ON CONFLICT ({', '.join(keys)}) DO UPDATE SET "
+            + ", ".join(f"{c} = excluded.{c}" for c in columns))
+
+
 class GradebookWriter:
     """The parent process's only handle on the gradebook during a run.
 
@@ -222,8 +306,8 @@ class GradebookWriter:
         self.course = course
         self.gb = api.Gradebook(course.db_url, course_id=course_id_of(course))
         with self.gb.engine.begin() as con:
-            con.execute(text(JOURNAL_DDL))
-            con.execute(text(ATTEMPTS_DDL))
+            for ddl in own_ddl(con.dialect.name):
+                con.execute(text(ddl))
 
     def close(self):
         """Release the database."""
@@ -289,6 +373,10 @@ class GradebookWriter:
     def record(self, assignment, student, timestamp, grades, comments, journal):
         """Store one graded submission and its journal row in one transaction.
 
+        On PostgreSQL other writers work at the same time (formgrader, a run on another
+        assignment): a transaction that loses a race (both create the same new student, a
+        deadlock, SQLite's busy file) is rolled back and done again, at most three times.
+
         Parameters
         ----------
         assignment : str
@@ -306,6 +394,15 @@ class GradebookWriter:
             ``attempt`` and ``mistakes`` go, with the score, into ``autograder_attempts``.
 
         """
+        for attempt in range(3):
+            try:
+                return self._record_once(assignment, student, timestamp, grades, comments,
+                                         journal)
+            except (sa_exc.IntegrityError, sa_exc.OperationalError):
+                if attempt == 2:
+                    raise
+
+    def _record_once(self, assignment, student, timestamp, grades, comments, journal):
         db = self.gb.db
         try:
             student_row = db.query(api.Student).filter(api.Student.id == student).one_or_none()
@@ -335,9 +432,11 @@ class GradebookWriter:
                         comment.auto_comment = texts[comment.name]
             now = dt.datetime.now(dt.UTC).isoformat()
             db.execute(text(
-                "INSERT OR REPLACE INTO autograder_journal (assignment, student, digest, run_id,"
+                "INSERT INTO autograder_journal (assignment, student, digest, run_id,"
                 " score, max_score, status, seeds, graded_at) VALUES (:assignment, :student,"
                 " :digest, :run_id, :score, :max_score, :status, :seeds, :graded_at)"
+                + _upsert(("assignment", "student"), ("digest", "run_id", "score", "max_score",
+                                                      "status", "seeds", "graded_at"))
             ), {
                 "assignment": assignment, "student": student,
                 "digest": journal["digest"], "run_id": journal["run_id"],
@@ -346,10 +445,12 @@ class GradebookWriter:
                 "graded_at": now,
             })
             db.execute(text(
-                "INSERT OR REPLACE INTO autograder_attempts (assignment, student, attempt, "
+                "INSERT INTO autograder_attempts (assignment, student, attempt, "
                 "digest, score, max_score, seeds, mistakes, graded_at) VALUES (:assignment, "
                 ":student, :attempt, :digest, :score, :max_score, :seeds, :mistakes, "
                 ":graded_at)"
+                + _upsert(("assignment", "student", "attempt"),
+                          ("digest", "score", "max_score", "seeds", "mistakes", "graded_at"))
             ), {
                 "assignment": assignment, "student": student,
                 "attempt": int(journal.get("attempt", 0)), "digest": journal["digest"],
