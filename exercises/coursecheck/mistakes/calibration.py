@@ -1,0 +1,134 @@
+"""Mistakes in calibrating a camera: the normalised DLT, its RQ step and the reprojection error."""
+
+import numpy as np
+
+from . import Mistake
+from .camera import (
+    det_sign_not_fixed,
+    first_singular_vector,
+    no_perspective_divide,
+    not_normalised,
+    rq_K_sign_only,
+    rq_no_sign_fix,
+)
+
+translation_not_scaled = Mistake(
+    "translation_not_scaled",
+    "puts -c instead of -s c in the normalising similarity: T = S T_c scales the translation "
+    "too, T = [s I, -s c; 0, 1]",
+)
+no_hartley_normalisation = Mistake(
+    "no_hartley_normalisation",
+    "solves the DLT on the raw coordinates, without Hartley's normalisation of the pixels and "
+    "world points (centroid at 0, mean distance sqrt(2) and sqrt(3))",
+)
+not_denormalised = Mistake(
+    "not_denormalised",
+    "returns the camera of the normalised coordinates: undo the normalisation, "
+    "P = T^-1 P~ U",
+)
+
+
+@translation_not_scaled.replaces("normalization_matrix")
+def normalization_matrix_translation_not_scaled(points):
+    points = np.asarray(points, dtype=float)
+    n = points.shape[1]
+    c = points.mean(axis=0)
+    s = np.sqrt(n) / np.mean(np.linalg.norm(points - c, axis=1))
+    T = np.eye(n + 1)
+    T[:n, :n] *= s
+    T[:n, n] = -c                                   # should be -s c
+    return T
+
+
+@no_hartley_normalisation.replaces("dlt_projection")
+def dlt_projection_raw(X, pixels):
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    Xh = np.hstack([X, np.ones((len(X), 1))])
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh, zero, -pixels[:, :1] * Xh]),
+                   np.hstack([zero, Xh, -pixels[:, 1:] * Xh])])
+    return np.linalg.svd(A)[2][-1].reshape(3, 4)
+
+
+@first_singular_vector.replaces("dlt_projection")
+def dlt_projection_first_vector(X, pixels):
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    n3, n2 = X.shape[1], pixels.shape[1]
+    U, T = np.eye(n3 + 1), np.eye(n2 + 1)
+    for M, pts in ((U, X), (T, pixels)):
+        c = pts.mean(axis=0)
+        s = np.sqrt(pts.shape[1]) / np.mean(np.linalg.norm(pts - c, axis=1))
+        M[:-1, :-1] *= s
+        M[:-1, -1] = -s * c
+    Xh = np.hstack([X, np.ones((len(X), 1))]) @ U.T
+    xh = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh, zero, -xh[:, :1] * Xh]),
+                   np.hstack([zero, Xh, -xh[:, 1:2] * Xh])])
+    P = np.linalg.svd(A)[2][0].reshape(3, 4)        # the largest singular value's vector
+    return np.linalg.solve(T, P) @ U
+
+
+@not_denormalised.replaces("dlt_projection")
+def dlt_projection_normalised_coordinates(X, pixels):
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    n3, n2 = X.shape[1], pixels.shape[1]
+    U, T = np.eye(n3 + 1), np.eye(n2 + 1)
+    for M, pts in ((U, X), (T, pixels)):
+        c = pts.mean(axis=0)
+        s = np.sqrt(pts.shape[1]) / np.mean(np.linalg.norm(pts - c, axis=1))
+        M[:-1, :-1] *= s
+        M[:-1, -1] = -s * c
+    Xh = np.hstack([X, np.ones((len(X), 1))]) @ U.T
+    xh = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh, zero, -xh[:, :1] * Xh]),
+                   np.hstack([zero, Xh, -xh[:, 1:2] * Xh])])
+    return np.linalg.svd(A)[2][-1].reshape(3, 4)    # T^-1 P~ U never applied
+
+
+@rq_no_sign_fix.replaces("rq")
+def rq_no_signs(M):
+    M = np.asarray(M, dtype=float)
+    flip = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((flip @ M).T)
+    return flip @ U.T @ flip, flip @ Q.T            # diag(K) may be negative
+
+
+@rq_K_sign_only.replaces("rq")
+def rq_K_signs_only(M):
+    M = np.asarray(M, dtype=float)
+    flip = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((flip @ M).T)
+    K, R = flip @ U.T @ flip, flip @ Q.T
+    return K @ np.diag(np.sign(np.diag(K))), R       # R should become D R too
+
+
+@not_normalised.replaces("intrinsics_and_rotation")
+def intrinsics_and_rotation_not_normalised(P):
+    P = np.asarray(P, dtype=float)
+    M = P[:, :3] if np.linalg.det(P[:, :3]) > 0 else -P[:, :3]
+    flip = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((flip @ M).T)
+    K, R = flip @ U.T @ flip, flip @ Q.T
+    D = np.diag(np.sign(np.diag(K)))
+    return K @ D, D @ R                             # K not divided by K[2, 2]
+
+
+@det_sign_not_fixed.replaces("intrinsics_and_rotation")
+def intrinsics_and_rotation_det_not_fixed(P):
+    M = np.asarray(P, dtype=float)[:, :3]           # det M < 0 is never turned round
+    flip = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((flip @ M).T)
+    K, R = flip @ U.T @ flip, flip @ Q.T
+    D = np.diag(np.sign(np.diag(K)))
+    K, R = K @ D, D @ R
+    return K / K[2, 2], R
+
+
+@no_perspective_divide.replaces("reprojection_errors")
+def reprojection_errors_no_divide(P, X, pixels):
+    P, X, pixels = (np.asarray(a, dtype=float) for a in (P, X, pixels))
+    x = np.hstack([X, np.ones((len(X), 1))]) @ P.T
+    return np.linalg.norm(x[:, :2] - pixels, axis=1)

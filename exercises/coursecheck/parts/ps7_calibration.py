@@ -1,0 +1,141 @@
+"""ps7_calibration: calibrate a camera from 3D-2D correspondences (normalised DLT, RQ, errors).
+
+The hidden scenes are a calibration target seen by a random camera, with pixel noise: a 400 mm
+box of 30 points whose corner is 1.5-2.5 m from the world origin (coordinates in mm, as a
+measured rig would have them), seen from 1.5-2.5 m by a camera with focal lengths of 1000-1600
+pixels and its principal point near (640, 480), pixels perturbed by Gaussian noise of 0.5 px.
+
+The parts on noisy data compare the student's estimate with the reference's on the *same* data.
+Their tolerances (``NOISY_*``) come from ``tests/test_calibration_tolerances.py``, which runs
+the reference on many seeds: a correct implementation of the stated method differs from the
+reference only by rounding and by the choice of mean or RMS distance in the normalisation
+(below 1e-4 of K's focal length over 300 scenes), while each named mistake moves the estimate by
+more than 10 times the tolerance on nearly every scene. The noise itself moves the estimate
+from the true camera by about 2 % (focal length) and 1 degree: that spread is why the tests do
+not compare with the true camera.
+"""
+
+import numpy as np
+import projective_camera as pc
+
+from ..compare import Allclose, Projective
+from ._notebook import Notebook
+from .ps6_two_cameras import look_at
+
+NOTEBOOK = Notebook(__name__)
+NOTEBOOK.library(pc.normalization_matrix, pc.reprojection_errors)
+
+
+@NOTEBOOK.function
+def dlt_projection(X, pixels):
+    U = normalization_matrix(X)
+    T = normalization_matrix(pixels)
+    Xn = pc.from_homogeneous(pc.to_homogeneous(X) @ U.T)
+    xn = pc.from_homogeneous(pc.to_homogeneous(pixels) @ T.T)
+    A = pc.calibration._dlt_system(Xn, xn)
+    P = np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 4)) @ U
+    return P / np.linalg.norm(P)
+
+
+@NOTEBOOK.function
+def rq(M):
+    return pc.rq_decomposition(M)
+
+
+@NOTEBOOK.function
+def intrinsics_and_rotation(P):
+    M = np.asarray(P, dtype=float)[:, :3]
+    K, R = rq(M if np.linalg.det(M) > 0 else -M)
+    return K / K[2, 2], R
+
+
+@NOTEBOOK.function
+def calibrate(X, pixels):
+    P = dlt_projection(X, pixels)
+    K, R = intrinsics_and_rotation(P)
+    return K, R, np.linalg.solve(P[:, :3], -P[:, 3])
+
+
+#: Pixel noise of the hidden scenes (standard deviation, pixels).
+NOISE = 0.5
+
+#: Tolerances of the parts on noisy data; see the module docstring and the tolerance test.
+NOISY_P = Projective(rtol=1e-4, atol=1e-6)
+NOISY_K = Allclose(rtol=1e-4, atol=0.02)
+NOISY_R = Allclose(rtol=0.0, atol=1e-4)
+NOISY_C = Allclose(rtol=1e-4, atol=0.1)
+NOISY_RMS = Allclose(rtol=1e-3, atol=1e-4)
+
+
+def scene(rng, n: int = 30, noise: float = NOISE):
+    """Return ``K, R, C, X, pixels`` of one calibration scene (X in mm, pixels noisy)."""
+    fx = rng.uniform(1000.0, 1600.0)
+    K = np.array([[fx, rng.uniform(-2.0, 2.0), rng.uniform(600.0, 680.0)],
+                  [0.0, fx * rng.uniform(0.97, 1.03), rng.uniform(440.0, 520.0)],
+                  [0.0, 0.0, 1.0]])
+    corner = rng.uniform([1500.0, 500.0, 300.0], [2500.0, 1500.0, 700.0])
+    centre = corner + 200.0
+    v = rng.normal(size=3)
+    C = centre + v / np.linalg.norm(v) * rng.uniform(1500.0, 2500.0)
+    R = look_at(rng, C, centre + rng.normal(0.0, 50.0, 3))
+    X = np.round(corner + rng.uniform(0.0, 400.0, (n, 3)), 1)
+    pixels = pc.project(pc.projection_matrix(K, R, C), X) + rng.normal(0.0, noise, (n, 2))
+    return K, R, C, X, np.round(pixels, 2)
+
+
+def _cases_scenes(rng):
+    return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in (scene(rng) for _ in range(4))]
+
+
+def _cases_normalization(rng):
+    cases = []
+    for n, dim, scale in ((5, 2, 1000.0), (4, 3, 2000.0), (6, 2, 50.0), (5, 3, 10.0)):
+        offset = rng.uniform(-scale, scale, dim)
+        points = offset + rng.uniform(0.0, scale / 2, (n, dim))
+        cases.append({"args": [np.round(points, 2).tolist()]})
+    return cases
+
+
+def _cases_rq(rng):
+    cases = []
+    for sign in (1.0, -1.0, -1.0, 1.0):  # det M of both signs: R is then a reflection
+        K, R = scene(rng, n=6)[:2]
+        cases.append({"args": [(sign * rng.uniform(0.001, 0.01) * K @ R).tolist()]})
+    return cases
+
+
+def _cases_camera(rng):
+    cases = []
+    for sign in (-1.0, 1.0, -1.0, 1.0):
+        K, R, C = scene(rng, n=6)[:3]
+        P = pc.projection_matrix(K, R, C)
+        cases.append({"args": [(sign * rng.uniform(1e-4, 1e-3) * P).tolist()]})
+    return cases
+
+
+def _cases_reprojection(rng):
+    cases = []
+    for n in (5, 3, 4, 6):
+        K, R, C, X, x = scene(rng, n=n, noise=3.0)
+        P = pc.projection_matrix(K, R, C) * rng.uniform(1e-4, 1e-3)
+        cases.append({"args": [P.tolist(), X.tolist(), x.tolist()]})
+    return cases
+
+
+NOTEBOOK.part("ps7_normalization_matrix", "normalization_matrix", _cases_normalization,
+              Allclose())
+NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, NOISY_P)
+NOTEBOOK.part("ps7_rq", "rq", _cases_rq, Allclose(rtol=1e-6, atol=1e-9))
+NOTEBOOK.part("ps7_intrinsics_rotation", "intrinsics_and_rotation", _cases_camera,
+              Allclose(rtol=1e-6, atol=1e-8))
+NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
+              Allclose(rtol=1e-6, atol=1e-6))
+NOTEBOOK.part("ps7_calibrate_K", "lambda X, pixels: calibrate(X, pixels)[0]", _cases_scenes,
+              NOISY_K)
+NOTEBOOK.part("ps7_calibrate_R", "lambda X, pixels: calibrate(X, pixels)[1]", _cases_scenes,
+              NOISY_R)
+NOTEBOOK.part("ps7_calibrate_C", "lambda X, pixels: calibrate(X, pixels)[2]", _cases_scenes,
+              NOISY_C)
+NOTEBOOK.part("ps7_rms_error",
+              "lambda X, pixels: np.sqrt(np.mean(reprojection_errors(dlt_projection(X, pixels), "
+              "X, pixels) ** 2))", _cases_scenes, NOISY_RMS)
