@@ -66,6 +66,13 @@ BOOK = {
     "ps5_decompose_R": "camera_models.html#sec-rq",
     "ps5_decompose_C": "camera_models.html#sec-rq",
     "ps5_pixel_formula": "intrinsics.html#sec-k",
+    "ps1_direction_angle": "points_at_infinity.html#directions-but-without-sign-or-length",
+    "ps2_transform_lines": "lines_vanishing.html#lines-of-the-projective-plane",
+    "ps3_rotation_about_axis": "conventions.html#the-conventions-side-by-side",
+    "ps3_opengl_view": "conventions.html#the-conventions-side-by-side",
+    "ps4_vanishing_line": "lines_vanishing.html#vanishing-lines-and-the-horizon",
+    "ps4_is_degenerate": "camera_models.html#sec-degenerate",
+    "ps5_behind_camera": "camera_anatomy.html#where-the-camera-looks",
 }
 
 
@@ -116,6 +123,27 @@ EDGE_CASES: dict[str, list] = {
     "ps4_vanishing_point": [_args(_P0, [1.0, 0.0, 0.0])],
     "ps4_null_vector": [_args([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
                                [0.0, 0.0, 0.0, 1.0]])],               # affine: centre at inf.
+    "ps1_direction_angle": [_args([[1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [2.0, -1.0, 0.0],
+                                   [-2.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -3.0, 0.0]])],
+    "ps2_transform_lines": [
+        _args(np.diag([2.0, 1.0, 1.0]).tolist(), [[1.0, 0.0, -1.0]]),   # x = 1 -> x = 2
+        _args([[1.0, 0.0, 2.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[1.0, 0.0, -1.0],
+                                                                     [0.0, 0.0, 1.0]]),
+    ],
+    "ps3_rotation_about_axis": [_args([0.0, 0.0, 2.0], float(np.pi / 2)),   # not a unit axis
+                                _args([1.0, 1.0, 1.0], float(2 * np.pi / 3))],
+    "ps3_opengl_view": [_args(_RZ90, [1.0, 2.0, 3.0])],
+    "ps4_vanishing_line": [_args(_P0, [0.0, 1.0, 0.0]),
+                           _args((-3.0 * np.asarray(_P0)).tolist(), [0.0, 0.0, 1.0])],
+    "ps4_is_degenerate": [
+        _args([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]),  # affine
+        _args([[1.0, 0.0, 0.0, 2.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 3.0]]),  # rank 2
+        _args(_P0),
+    ],
+    "ps5_behind_camera": [
+        _args((-1.0 * np.hstack([np.eye(3), np.zeros((3, 1))])).tolist(),       # -[I | 0]
+              [[0.0, 0.0, 5.0], [0.0, 0.0, -5.0], [1.0, 2.0, 0.5]]),
+    ],
     "ps5_decompose_K": [_args((-3.0 * np.asarray(_P0)).tolist())],     # det M < 0
     "ps5_decompose_R": [_args((-3.0 * np.asarray(_P0)).tolist())],
     "ps5_decompose_C": [_args((-3.0 * np.asarray(_P0)).tolist())],

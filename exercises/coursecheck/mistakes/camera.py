@@ -177,3 +177,47 @@ def decompose_projection_plus_C(P):
     if np.linalg.det(R) < 0:
         R = -R
     return K / K[2, 2], R, np.linalg.solve(M, P[:, 3])   # C solves M C = -p4
+
+
+normal_as_direction = Mistake(
+    "normal_as_direction",
+    "projects the plane's normal as a direction, M n (the vanishing point of the normal): the "
+    "vanishing line is l = M^-T n, the line on which every direction inside the plane vanishes",
+)
+transpose_without_inverse = Mistake(
+    "transpose_without_inverse",
+    "uses M^T n instead of M^-T n: l^T (M d) = n^T d needs l = M^-T n (M^T = M^-1 only for a "
+    "rotation)",
+)
+det_M_zero = Mistake(
+    "det_M_zero",
+    "calls a camera degenerate when det M = 0: an affine camera has det M = 0 and is a fine "
+    "camera of rank 3; degenerate means rank P < 3 (a zero singular value of P)",
+)
+naive_w_sign = Mistake(
+    "naive_w_sign",
+    "calls a point behind the camera when w < 0: P and -P are the same camera, so the depth "
+    "sign is sign(det M) w",
+)
+
+
+@normal_as_direction.replaces("vanishing_line")
+def vanishing_line_normal_as_direction(P, n):
+    return np.asarray(P, dtype=float)[:, :3] @ np.asarray(n, dtype=float)
+
+
+@transpose_without_inverse.replaces("vanishing_line")
+def vanishing_line_transpose_without_inverse(P, n):
+    return np.asarray(P, dtype=float)[:, :3].T @ np.asarray(n, dtype=float)
+
+
+@det_M_zero.replaces("is_degenerate")
+def is_degenerate_det_M(P):
+    M = np.asarray(P, dtype=float)[:, :3]
+    return bool(abs(np.linalg.det(M)) <= 1e-9 * np.linalg.norm(M) ** 3)
+
+
+@naive_w_sign.replaces("behind_camera")
+def behind_camera_naive_w(P, X):
+    X = np.asarray(X, dtype=float)
+    return np.hstack([X, np.ones((len(X), 1))]) @ np.asarray(P, dtype=float)[2] < 0

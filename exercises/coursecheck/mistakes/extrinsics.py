@@ -85,3 +85,32 @@ def is_rotation_without_det(R):
 @determinant_only.replaces("is_rotation")
 def is_rotation_det_only(R):
     return bool(np.isclose(np.linalg.det(np.asarray(R, dtype=float)), 1.0))
+
+
+flip_on_the_right = Mistake(
+    "flip_on_the_right",
+    "multiplies the flip diag(1, -1, -1, 1) on the right of the world-to-camera matrix: that "
+    "flips world coordinates; OpenGL's eye frame flips camera coordinates, so the flip goes "
+    "on the left",
+)
+flip_y_only = Mistake(
+    "flip_y_only",
+    "flips only the y axis, diag(1, -1, 1, 1), which is a reflection (det -1): OpenGL's camera "
+    "also looks along -z, so flip y and z (a half turn about x)",
+)
+
+
+@flip_on_the_right.replaces("opengl_view_matrix")
+def opengl_view_matrix_flip_on_the_right(R, C):
+    R, C = np.asarray(R, dtype=float), np.asarray(C, dtype=float)
+    G = np.eye(4)
+    G[:3, :3], G[:3, 3] = R, -R @ C
+    return G @ np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+@flip_y_only.replaces("opengl_view_matrix")
+def opengl_view_matrix_flip_y_only(R, C):
+    R, C = np.asarray(R, dtype=float), np.asarray(C, dtype=float)
+    G = np.eye(4)
+    G[:3, :3], G[:3, 3] = R, -R @ C
+    return np.diag([1.0, -1.0, 1.0, 1.0]) @ G

@@ -78,3 +78,16 @@ def are_projectively_equal_positive(a, b):
 @signed_w_test.replaces("is_at_infinity")
 def is_at_infinity_signed(points):
     return np.asarray(points, dtype=float)[:, -1] < 1e-9
+
+
+signed_direction = Mistake(
+    "signed_direction",
+    "reads the direction of [a, b, 0] with its sign (arctan2 over 360 degrees): [a, b, 0] and "
+    "[-a, -b, 0] are the same point, so the angle is defined only modulo 180 degrees",
+)
+
+
+@signed_direction.replaces("direction_angle")
+def direction_angle_signed(points):
+    points = np.asarray(points, dtype=float)
+    return np.degrees(np.arctan2(points[:, 1], points[:, 0])) % 360.0

@@ -84,3 +84,44 @@ def rotate_about_point_wrong_order(theta, c):
     T_minus_c[:2, 2], T_c[:2, 2] = -c, c
     R = np.array([[co, -si, 0.0], [si, co, 0.0], [0.0, 0.0, 1.0]])
     return T_minus_c @ R @ T_c                 # should be T(c) R T(-c)
+
+
+line_like_point = Mistake(
+    "line_like_point",
+    "maps a line like a point, l' = H l: a line maps by the inverse transpose, l' = H^-T l, so "
+    "that l'^T (H x) = l^T x stays 0 for the points x on it",
+)
+line_inverse_not_transposed = Mistake(
+    "line_inverse_not_transposed",
+    "maps a line by H^-1 instead of H^-T: with lines as rows, l' = l H^-1, not l H^-T",
+)
+axis_not_normalised = Mistake(
+    "axis_not_normalised",
+    "uses the axis as given in Rodrigues' formula: the formula needs a unit axis k, so divide "
+    "the axis by its length first",
+)
+
+
+@line_like_point.replaces("transform_lines")
+def transform_lines_like_points(H, lines):
+    return np.asarray(lines, dtype=float) @ np.asarray(H, dtype=float).T
+
+
+@line_inverse_not_transposed.replaces("transform_lines")
+def transform_lines_inverse_not_transposed(H, lines):
+    return np.asarray(lines, dtype=float) @ np.linalg.inv(np.asarray(H, dtype=float)).T
+
+
+@axis_not_normalised.replaces("rotation_about_axis")
+def rotation_about_axis_not_normalised(axis, theta):
+    k = np.asarray(axis, dtype=float)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(theta) * K + (1.0 - np.cos(theta)) * K @ K
+
+
+@clockwise.replaces("rotation_about_axis")
+def rotation_about_axis_clockwise(axis, theta):
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) - np.sin(theta) * K + (1.0 - np.cos(theta)) * K @ K

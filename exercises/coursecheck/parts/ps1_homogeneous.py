@@ -19,6 +19,13 @@ def are_projectively_equal(a, b):
 
 
 @NOTEBOOK.function
+def direction_angle(points):
+    # [a, b, 0] and [-a, -b, 0] are one point: the angle of a direction is defined mod 180
+    points = np.asarray(points, dtype=float)
+    return np.degrees(np.arctan2(points[:, 1], points[:, 0])) % 180.0
+
+
+@NOTEBOOK.function
 def euclidean_distance(x, y):
     return np.linalg.norm(from_homogeneous(x) - from_homogeneous(y), axis=-1)
 
@@ -70,6 +77,19 @@ def _cases_is_at_infinity(rng):
     return cases
 
 
+def _cases_direction_angle(rng):
+    """Points at infinity [a, b, 0] of every quadrant, scaled by either sign, with b never near 0
+    (an angle near 0 is also near 180)."""
+    cases = []
+    for m in (6, 8, 5):
+        angles = rng.uniform(5.0, 175.0, m) * rng.choice([-1, 1], m)
+        scale = rng.choice([-1, 1], m) * rng.uniform(0.2, 5.0, m)
+        rad = np.radians(angles)
+        X = np.column_stack([np.cos(rad) * scale, np.sin(rad) * scale, np.zeros(m)])
+        cases.append({"args": [gen.rounded(X, 6)]})
+    return cases
+
+
 def _cases_distance(rng):
     return [{"args": [gen.rounded(_finite_rows(rng, m, 3)) for _ in range(2)]}
             for m in (3, 4, 2)]
@@ -98,6 +118,8 @@ NOTEBOOK.part("ps1_from_homogeneous", "from_homogeneous", _cases_from_homogeneou
 NOTEBOOK.part("ps1_projectively_equal", "are_projectively_equal", _cases_projectively_equal,
               Allclose(), credit="balanced")
 NOTEBOOK.part("ps1_is_at_infinity", "is_at_infinity", _cases_is_at_infinity, Allclose())
+NOTEBOOK.part("ps1_direction_angle", "direction_angle", _cases_direction_angle,
+              Allclose(rtol=0.0, atol=1e-4))
 NOTEBOOK.part("ps1_euclidean_distance", "euclidean_distance", _cases_distance, Allclose())
 NOTEBOOK.sympy_part("ps1_scaled_transform", "e_of_scaled",
                     _e_symbolic(M * sp.Matrix([x, y, 1])), _cases_symbolic, symbolic=RANGES)

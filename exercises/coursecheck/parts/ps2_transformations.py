@@ -21,6 +21,12 @@ def rotate_about_point(theta, c):
     return pc.compose(translation_matrix(c), rotation_matrix_2d(theta), translation_matrix(-c))
 
 
+@NOTEBOOK.function
+def transform_lines(H, lines):
+    # x on l means l^T x = 0; with x' = H x, (l^T H^-1) x' = 0: rows l' = l H^-1
+    return np.asarray(lines, dtype=float) @ np.linalg.inv(np.asarray(H, dtype=float))
+
+
 def _cases_translation(rng):
     return [{"args": [gen.rounded(rng.uniform(-10, 10, size=n), 2)]} for n in (2, 3, 3, 2)]
 
@@ -52,6 +58,12 @@ def _cases_rotate_about(rng):
             for _ in range(4)]
 
 
+def _cases_transform_lines(rng):
+    return [{"args": [_projective_matrix(rng, 2).tolist(),
+                      gen.rounded(rng.uniform(-3, 3, size=(m, 3)), 2)]}
+            for m in (3, 4, 2, 5)]
+
+
 a1, a2, d1, d2 = sp.symbols("a1 a2 d1 d2")
 
 
@@ -73,6 +85,8 @@ NOTEBOOK.part("ps2_homogeneous_from_linear", "homogeneous_from_linear", _cases_l
 NOTEBOOK.part("ps2_apply_transform", "apply_transform", _cases_apply_transform, Allclose())
 NOTEBOOK.part("ps2_rotate_about_point", "rotate_about_point", _cases_rotate_about,
               Projective())
+NOTEBOOK.part("ps2_transform_lines", "transform_lines", _cases_transform_lines,
+              Projective(axis=-1))
 NOTEBOOK.sympy_part("ps2_vanishing_limit", "limit_image",
                     sp.Matrix([(M[0, 0] * d1 + M[0, 1] * d2) / _den,
                                (M[1, 0] * d1 + M[1, 1] * d2) / _den]),

@@ -19,6 +19,20 @@ def is_rotation(R):
 
 
 @NOTEBOOK.function
+def rotation_about_axis(axis, theta):
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(theta) * K + (1.0 - np.cos(theta)) * K @ K
+
+
+@NOTEBOOK.function
+def opengl_view_matrix(R, C):
+    # OpenGL's eye frame is the camera frame turned by pi about x: (x, -y, -z)
+    return np.diag([1.0, -1.0, -1.0, 1.0]) @ world_to_camera(R, C)
+
+
+@NOTEBOOK.function
 def camera_to_world(R, C):
     # The notebook's solution builds [R^T C; 0 1] itself: it does not call world_to_camera.
     return pc.invert_rigid_transform(pc.world_to_camera(R, C))
@@ -54,6 +68,16 @@ def _cases_is_rotation(rng):
     return [{"args": [mats[i].tolist()]} for i in rng.permutation(len(mats))]
 
 
+def _cases_axis(rng):
+    """Axes in general position and of any length (never a unit vector, never a world axis)."""
+    cases = []
+    for _ in range(4):
+        axis = rng.normal(size=3)
+        axis *= rng.uniform(0.3, 4.0) / np.linalg.norm(axis)
+        cases.append({"args": [gen.rounded(axis), gen.angle(rng)]})
+    return cases
+
+
 def _cases_RC(rng):
     return [{"args": [gen.rotation(rng).tolist(), gen.center(rng).tolist()]} for _ in range(4)]
 
@@ -84,12 +108,14 @@ def _cases_symbolic(rng):
 
 NOTEBOOK.part("ps3_rotation_z", "rotation_z", _cases_theta, Allclose())
 NOTEBOOK.part("ps3_rotation_from_axes", "rotation_from_axes", _cases_axes, Allclose())
+NOTEBOOK.part("ps3_rotation_about_axis", "rotation_about_axis", _cases_axis, Allclose())
 NOTEBOOK.part("ps3_is_rotation", "is_rotation", _cases_is_rotation, Allclose(),
               credit="balanced")
 NOTEBOOK.part("ps3_world_to_camera", "world_to_camera", _cases_RC, Projective())
 NOTEBOOK.part("ps3_camera_to_world", "camera_to_world", _cases_RC, Projective())
 NOTEBOOK.part("ps3_to_camera_coordinates", "to_camera_coordinates", _cases_to_camera,
               Allclose())
+NOTEBOOK.part("ps3_opengl_view", "opengl_view_matrix", _cases_RC, Projective())
 NOTEBOOK.sympy_part("ps3_inverse_symbolic", "G_inverse",
                     sp.Matrix(sp.BlockMatrix([[rotation_z_symbolic(theta).T, t],
                                               [sp.zeros(1, 3), sp.ones(1, 1)]])),

@@ -27,6 +27,18 @@ def vanishing_point(P, d):
     return pc.project_homogeneous(P, np.append(d, 0.0))
 
 
+@NOTEBOOK.function
+def vanishing_line(P, n):
+    # l^T (M d) = n^T d = 0 for every d in the plane when l = M^-T n
+    return np.linalg.solve(np.asarray(P, dtype=float)[:, :3].T, np.asarray(n, dtype=float))
+
+
+@NOTEBOOK.function
+def is_degenerate(P):
+    s = np.linalg.svd(np.asarray(P, dtype=float), compute_uv=False)
+    return bool(s[-1] <= 1e-9 * s[0])
+
+
 def _cases_focal(rng):
     return [{"args": [float(np.round(rng.uniform(0.5, 50.0), 2))]} for _ in range(3)]
 
@@ -72,6 +84,32 @@ def _cases_vanishing(rng):
             for _ in range(4)]
 
 
+def _cases_vanishing_line(rng):
+    return [{"args": [gen.camera(rng)[3].tolist(), gen.rounded(rng.normal(size=3))]}
+            for _ in range(4)]
+
+
+def _cases_degenerate(rng):
+    """Four cameras of rank 3 (two finite, two affine: det M = 0 but rank 3) and four of
+    rank 2 (balanced: guessing scores 0), shuffled. Not rounded: rounding would restore rank 3.
+    """
+    mats = [gen.camera(rng)[3] for _ in range(2)]
+    for _ in range(2):
+        A = np.zeros((3, 4))
+        A[:2] = rng.uniform(-3, 3, size=(2, 4))
+        A[2, 3] = 1.0
+        mats.append(A * rng.uniform(0.5, 2.0))
+    for k in range(4):
+        P = gen.camera(rng)[3]
+        if k % 2:  # two rows dependent: a camera whose image is a line
+            P[2] = rng.uniform(-2, 2) * P[0] + rng.uniform(-2, 2) * P[1]
+        else:      # rank 2 with an invertible-looking M
+            u, s, vt = np.linalg.svd(P)
+            P = u[:, :2] @ np.diag(s[:2]) @ vt[:2]
+        mats.append(P)
+    return [{"args": [mats[i].tolist()]} for i in rng.permutation(len(mats))]
+
+
 f = sp.Symbol("f")
 X = sp.Matrix(sp.symbols("X1:5"))
 
@@ -94,6 +132,9 @@ NOTEBOOK.part("ps4_camera_center", "camera_center", _cases_P, Allclose(rtol=1e-5
 NOTEBOOK.part("ps4_null_vector", "null_vector", _cases_null_vector,
               Projective(rtol=1e-5, atol=1e-8))
 NOTEBOOK.part("ps4_vanishing_point", "vanishing_point", _cases_vanishing, Projective())
+NOTEBOOK.part("ps4_vanishing_line", "vanishing_line", _cases_vanishing_line, Projective())
+NOTEBOOK.part("ps4_is_degenerate", "is_degenerate", _cases_degenerate, Allclose(),
+              credit="balanced")
 NOTEBOOK.sympy_part("ps4_canonical_symbolic", "image_point",
                     sp.Matrix([f * X[0] / X[2], f * X[1] / X[2]]), _cases_symbolic,
                     symbolic=RANGES)

@@ -25,6 +25,14 @@ def canonical_coordinates(K, pixels):
 
 
 
+@NOTEBOOK.function
+def behind_camera(P, X):
+    # depth = sign(det M) w / ||m3||: only its sign matters here, and -P is the same camera
+    P = np.asarray(P, dtype=float)
+    w = np.hstack([np.asarray(X, dtype=float), np.ones((len(X), 1))]) @ P[2]
+    return np.sign(np.linalg.det(P[:, :3])) * w < 0
+
+
 def _cases_calibration(rng):
     keys = ("f", "m_x", "m_y", "p_x", "p_y", "s")
     return [{"args": [k[name] for name in keys]}
@@ -50,6 +58,20 @@ def _cases_canonical(rng):
     for m in (3, 4, 2, 5):
         pix = np.column_stack([rng.uniform(0, 640, m), rng.uniform(0, 480, m)])
         cases.append({"args": [gen.calibration(rng).tolist(), gen.rounded(pix, 1)]})
+    return cases
+
+
+def _cases_behind(rng):
+    """Cameras scaled by a positive and by a negative number (where the sign of w alone is
+    wrong), each with half of its points behind it, shuffled."""
+    cases = []
+    for sign, m in ((1.0, 6), (-1.0, 8), (-1.0, 6), (1.0, 8)):
+        _, R, C, P = gen.camera(rng, scale=False)
+        front = gen.points_in_front(rng, R, C, m)
+        behind = 2 * C - front  # mirrored through the centre: depth -z
+        X = np.where((rng.permutation(m) < m // 2)[:, None], behind, front)
+        scale = sign * float(rng.uniform(0.001, 0.01))
+        cases.append({"args": [(scale * P).tolist(), gen.rounded(X)]})
     return cases
 
 
@@ -98,5 +120,6 @@ NOTEBOOK.part("ps5_decompose_R", "lambda P: decompose_projection(P)[1]", _cases_
               Allclose(rtol=1e-5, atol=1e-7))
 NOTEBOOK.part("ps5_decompose_C", "lambda P: decompose_projection(P)[2]", _cases_decompose,
               Allclose(rtol=1e-5, atol=1e-7))
+NOTEBOOK.part("ps5_behind_camera", "behind_camera", _cases_behind, Allclose())
 NOTEBOOK.sympy_part("ps5_pixel_formula", "eta", _pixel_formula(), _cases_symbolic,
                     symbolic=RANGES)
