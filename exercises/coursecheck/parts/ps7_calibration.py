@@ -49,11 +49,18 @@ def intrinsics_and_rotation(P):
     return K / K[2, 2], R
 
 
-@NOTEBOOK.function
-def calibrate(X, pixels):
-    P = dlt_projection(X, pixels)
-    K, R = intrinsics_and_rotation(P)
-    return K, R, np.linalg.solve(P[:, :3], -P[:, 3])
+#: The calls of the calibration parts (the test cells pass the same lambdas).
+CALIBRATE_K = "lambda X, pixels: intrinsics_and_rotation(dlt_projection(X, pixels))[0]"
+CALIBRATE_R = "lambda X, pixels: intrinsics_and_rotation(dlt_projection(X, pixels))[1]"
+CALIBRATE_C = "lambda X, pixels: centre_of(dlt_projection(X, pixels))"
+RMS_ERROR = ("lambda X, pixels: np.sqrt(np.mean(reprojection_errors(dlt_projection(X, pixels), "
+             "X, pixels) ** 2))")
+
+
+def centre_of(P):
+    """The centre of a finite camera, M C = -p4 (given code in the notebook, not graded)."""
+    P = np.asarray(P, dtype=float)
+    return np.linalg.solve(P[:, :3], -P[:, 3])
 
 
 #: Pixel noise of the hidden scenes (standard deviation, pixels).
@@ -96,20 +103,32 @@ def _cases_normalization(rng):
     return cases
 
 
+def _raw_qr_signs_wrong(M) -> bool:
+    """Whether RQ built from numpy's QR, as the notebook suggests, gives a K with a negative
+    diagonal entry before the signs are fixed (so that forgetting the fix always shows)."""
+    J = np.flipud(np.eye(3))
+    return bool(np.any(np.diag(np.linalg.qr((J @ M).T)[1]) < 0))
+
+
 def _cases_rq(rng):
     cases = []
     for sign in (1.0, -1.0, -1.0, 1.0):  # det M of both signs: R is then a reflection
-        K, R = scene(rng, n=6)[:2]
-        cases.append({"args": [(sign * rng.uniform(0.001, 0.01) * K @ R).tolist()]})
+        while True:
+            K, R = scene(rng, n=6)[:2]
+            M = sign * rng.uniform(0.001, 0.01) * K @ R
+            if _raw_qr_signs_wrong(M):
+                break
+        cases.append({"args": [M.tolist()]})
     return cases
 
 
 def _cases_camera(rng):
     cases = []
-    for sign in (-1.0, 1.0, -1.0, 1.0):
+    for _ in range(4):
+        # det M < 0, the case that needs care, every time (the visible test has det M > 0)
         K, R, C = scene(rng, n=6)[:3]
         P = pc.projection_matrix(K, R, C)
-        cases.append({"args": [(sign * rng.uniform(1e-4, 1e-3) * P).tolist()]})
+        cases.append({"args": [(-rng.uniform(1e-4, 1e-3) * P).tolist()]})
     return cases
 
 
@@ -130,12 +149,10 @@ NOTEBOOK.part("ps7_intrinsics_rotation", "intrinsics_and_rotation", _cases_camer
               Allclose(rtol=1e-6, atol=1e-8))
 NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
               Allclose(rtol=1e-6, atol=1e-6))
-NOTEBOOK.part("ps7_calibrate_K", "lambda X, pixels: calibrate(X, pixels)[0]", _cases_scenes,
-              NOISY_K)
-NOTEBOOK.part("ps7_calibrate_R", "lambda X, pixels: calibrate(X, pixels)[1]", _cases_scenes,
-              NOISY_R)
-NOTEBOOK.part("ps7_calibrate_C", "lambda X, pixels: calibrate(X, pixels)[2]", _cases_scenes,
-              NOISY_C)
-NOTEBOOK.part("ps7_rms_error",
-              "lambda X, pixels: np.sqrt(np.mean(reprojection_errors(dlt_projection(X, pixels), "
-              "X, pixels) ** 2))", _cases_scenes, NOISY_RMS)
+# The calibration chains the student's functions in the test cell (a notebook function that
+# called dlt_projection and intrinsics_and_rotation would reach normalization_matrix and rq
+# only through them).
+NOTEBOOK.part("ps7_calibrate_K", CALIBRATE_K, _cases_scenes, NOISY_K)
+NOTEBOOK.part("ps7_calibrate_R", CALIBRATE_R, _cases_scenes, NOISY_R)
+NOTEBOOK.part("ps7_calibrate_C", CALIBRATE_C, _cases_scenes, NOISY_C)
+NOTEBOOK.part("ps7_rms_error", RMS_ERROR, _cases_scenes, NOISY_RMS)
