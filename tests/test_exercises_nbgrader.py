@@ -157,7 +157,7 @@ def test_release_hides_solutions_and_hidden_tests(graded_course):
     course, _ = graded_course
     for assignment in ASSIGNMENTS:
         text = (course / "release" / assignment / f"{assignment}.ipynb").read_text()
-        for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "coursecheck"):
+        for secret in ("BEGIN SOLUTION", "HIDDEN TESTS", "coursecheck", "MARK SCHEME"):
             assert secret not in text, (assignment, secret)
         assert not re.search(r"(?<![\w.])check\(", text), assignment  # self_check( is public
         nb = nbformat.reads(text, as_version=4)
@@ -190,7 +190,8 @@ def test_mistakes_break_only_their_parts_and_are_named(graded_course, assignment
         assert named, (student, {p: outputs[p][-600:] for p in exp["broken"]})
         # feedback says what was called and what came back, never the expected values
         text = outputs[named[0]]
-        assert "The first failing hidden case:" in text and "returned" in text
+        assert "The first failing hidden case:" in text
+        assert "returned" in text or "your expression" in text  # a symbolic part: no values
         assert "expected [" not in text and "[stderr]" not in text
     assert len(mistakes) >= 1
 
