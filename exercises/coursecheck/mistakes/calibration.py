@@ -88,43 +88,42 @@ def dlt_projection_normalised_coordinates(X, pixels):
     return np.linalg.svd(A)[2][-1].reshape(3, 4)    # T^-1 P~ U never applied
 
 
-@rq_no_sign_fix.replaces("rq")
-def rq_no_signs(M):
-    M = np.asarray(M, dtype=float)
-    flip = np.flipud(np.eye(3))
-    Q, U = np.linalg.qr((flip @ M).T)
-    return flip @ U.T @ flip, flip @ Q.T            # diag(K) may be negative
-
-
-@rq_K_sign_only.replaces("rq")
-def rq_K_signs_only(M):
-    M = np.asarray(M, dtype=float)
-    flip = np.flipud(np.eye(3))
-    Q, U = np.linalg.qr((flip @ M).T)
-    K, R = flip @ U.T @ flip, flip @ Q.T
-    return K @ np.diag(np.sign(np.diag(K))), R       # R should become D R too
-
-
-@not_normalised.replaces("intrinsics_and_rotation")
-def intrinsics_and_rotation_not_normalised(P):
+@rq_no_sign_fix.replaces("calibration_from_camera")
+def calibration_from_camera_no_signs(P):
     P = np.asarray(P, dtype=float)
     M = P[:, :3] if np.linalg.det(P[:, :3]) > 0 else -P[:, :3]
-    flip = np.flipud(np.eye(3))
-    Q, U = np.linalg.qr((flip @ M).T)
-    K, R = flip @ U.T @ flip, flip @ Q.T
-    D = np.diag(np.sign(np.diag(K)))
-    return K @ D, D @ R                             # K not divided by K[2, 2]
+    J = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((J @ M).T)
+    K = J @ U.T @ J                                 # diag(K) may be negative
+    return K / K[2, 2]
 
 
-@det_sign_not_fixed.replaces("intrinsics_and_rotation")
-def intrinsics_and_rotation_det_not_fixed(P):
+@rq_K_sign_only.replaces("rotation_from_camera")
+def rotation_from_camera_K_signs_only(P):
+    P = np.asarray(P, dtype=float)
+    M = P[:, :3] if np.linalg.det(P[:, :3]) > 0 else -P[:, :3]
+    J = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((J @ M).T)
+    return J @ Q.T                   # K became K D, but R is not turned into D R
+
+
+@not_normalised.replaces("calibration_from_camera")
+def calibration_from_camera_not_normalised(P):
+    P = np.asarray(P, dtype=float)
+    M = P[:, :3] if np.linalg.det(P[:, :3]) > 0 else -P[:, :3]
+    J = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((J @ M).T)
+    K = J @ U.T @ J
+    return K @ np.diag(np.sign(np.diag(K)))         # K not divided by K[2, 2]
+
+
+@det_sign_not_fixed.replaces("rotation_from_camera")
+def rotation_from_camera_det_not_fixed(P):
     M = np.asarray(P, dtype=float)[:, :3]           # det M < 0 is never turned round
-    flip = np.flipud(np.eye(3))
-    Q, U = np.linalg.qr((flip @ M).T)
-    K, R = flip @ U.T @ flip, flip @ Q.T
-    D = np.diag(np.sign(np.diag(K)))
-    K, R = K @ D, D @ R
-    return K / K[2, 2], R
+    J = np.flipud(np.eye(3))
+    Q, U = np.linalg.qr((J @ M).T)
+    K, R = J @ U.T @ J, J @ Q.T
+    return np.diag(np.sign(np.diag(K))) @ R
 
 
 @no_perspective_divide.replaces("reprojection_errors")

@@ -43,15 +43,21 @@ def rq(M):
 
 
 @NOTEBOOK.function
-def intrinsics_and_rotation(P):
+def calibration_from_camera(P):
     M = np.asarray(P, dtype=float)[:, :3]
-    K, R = rq(M if np.linalg.det(M) > 0 else -M)
-    return K / K[2, 2], R
+    K = rq(M if np.linalg.det(M) > 0 else -M)[0]
+    return K / K[2, 2]
+
+
+@NOTEBOOK.function
+def rotation_from_camera(P):
+    M = np.asarray(P, dtype=float)[:, :3]
+    return rq(M if np.linalg.det(M) > 0 else -M)[1]
 
 
 #: The calls of the calibration parts (the test cells pass the same lambdas).
-CALIBRATE_K = "lambda X, pixels: intrinsics_and_rotation(dlt_projection(X, pixels))[0]"
-CALIBRATE_R = "lambda X, pixels: intrinsics_and_rotation(dlt_projection(X, pixels))[1]"
+CALIBRATE_K = "lambda X, pixels: calibration_from_camera(dlt_projection(X, pixels))"
+CALIBRATE_R = "lambda X, pixels: rotation_from_camera(dlt_projection(X, pixels))"
 CALIBRATE_C = "lambda X, pixels: centre_of(dlt_projection(X, pixels))"
 RMS_ERROR = ("lambda X, pixels: np.sqrt(np.mean(reprojection_errors(dlt_projection(X, pixels), "
              "X, pixels) ** 2))")
@@ -103,32 +109,23 @@ def _cases_normalization(rng):
     return cases
 
 
-def _raw_qr_signs_wrong(M) -> bool:
-    """Whether RQ built from numpy's QR, as the notebook suggests, gives a K with a negative
-    diagonal entry before the signs are fixed (so that forgetting the fix always shows)."""
+def _raw_signs_mixed(M) -> bool:
+    """Whether RQ built from numpy's QR, as the notebook suggests, gives a K whose diagonal
+    has both signs before the signs are fixed: then every sign mistake shows (with all three
+    negative, dividing by K[2, 2] would repair K by accident)."""
     J = np.flipud(np.eye(3))
-    return bool(np.any(np.diag(np.linalg.qr((J @ M).T)[1]) < 0))
-
-
-def _cases_rq(rng):
-    cases = []
-    for sign in (1.0, -1.0, -1.0, 1.0):  # det M of both signs: R is then a reflection
-        while True:
-            K, R = scene(rng, n=6)[:2]
-            M = sign * rng.uniform(0.001, 0.01) * K @ R
-            if _raw_qr_signs_wrong(M):
-                break
-        cases.append({"args": [M.tolist()]})
-    return cases
+    signs = np.sign(np.diag(np.linalg.qr((J @ M).T)[1]))
+    return bool(np.any(signs > 0) and np.any(signs < 0))
 
 
 def _cases_camera(rng):
     cases = []
-    for _ in range(4):
+    while len(cases) < 4:
         # det M < 0, the case that needs care, every time (the visible test has det M > 0)
         K, R, C = scene(rng, n=6)[:3]
-        P = pc.projection_matrix(K, R, C)
-        cases.append({"args": [(-rng.uniform(1e-4, 1e-3) * P).tolist()]})
+        P = -rng.uniform(1e-4, 1e-3) * pc.projection_matrix(K, R, C)
+        if _raw_signs_mixed(-P[:, :3]):
+            cases.append({"args": [P.tolist()]})
     return cases
 
 
@@ -144,8 +141,9 @@ def _cases_reprojection(rng):
 NOTEBOOK.part("ps7_normalization_matrix", "normalization_matrix", _cases_normalization,
               Allclose())
 NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, NOISY_P)
-NOTEBOOK.part("ps7_rq", "rq", _cases_rq, Allclose(rtol=1e-6, atol=1e-9))
-NOTEBOOK.part("ps7_intrinsics_rotation", "intrinsics_and_rotation", _cases_camera,
+NOTEBOOK.part("ps7_camera_K", "calibration_from_camera", _cases_camera,
+              Allclose(rtol=1e-6, atol=1e-8))
+NOTEBOOK.part("ps7_camera_R", "rotation_from_camera", _cases_camera,
               Allclose(rtol=1e-6, atol=1e-8))
 NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
               Allclose(rtol=1e-6, atol=1e-6))
