@@ -20,11 +20,13 @@ executor). A restart is a new bwrap; the old one's pid namespace dies with it.
 
 Phase 2 runs first, in the kernel's own jail, from the kernel's own boot (one interpreter,
 numpy and sympy imported once per submission; see :mod:`autograder.jail_boot`): the boot
-process waits for the phase-2 job on the kernel's stdin and writes the result lines on its
-stdout (pipes only it holds), then clears the jail of everything phase 2 left and becomes
-the IPython kernel. The first phase-1 cell is sent only after phase 2's last line, so no
-phase-1 code exists while phase 2 runs. If phase 2 took the kernel with it (the student's
-code may kill its own jail's processes), phase 1 runs in a fresh jail.
+process, the jail's pid 1 (``bwrap --as-pid-1``: no process of the jail can signal it and no
+reaper of bwrap's holds its pipes), waits for the phase-2 job on the kernel's stdin and
+writes the result lines on its stdout, then clears the jail of everything phase 2 left and
+forks the IPython kernel. The first phase-1 cell is sent only after phase 2's last line, so
+no phase-1 code exists while phase 2 runs; the parts' cases are written for phase 1's shim
+only then. If the boot did not survive phase 2 (the cgroup's memory limit), phase 1 runs in
+a fresh jail with a fresh copy of the job's files.
 
 It talks to the parent over its pipes, one JSON document per line: settings, ready, job, response.
 """
@@ -152,8 +154,8 @@ def setup_as_root(settings):
         os.close(fd)
     os.chmod(VIEW, 0o755)
     os.mkdir(PRIVATE, 0o700)
-    for sub in ("work1", "io", "runtime", "home"):
-        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub in ("work1", "io") else 0o700)
+    for sub in ("work1", "work2", "io", "runtime", "home"):
+        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub.startswith(("work", "io")) else 0o700)
         os.chown(f"{PRIVATE}/{sub}", uid, uid)
     fd = os.open(f"{PRIVATE}/seccomp.bpf", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     os.write(fd, jail.seccomp_program())
@@ -289,16 +291,23 @@ class Runner:
                              "COURSECHECK_RESULTS": "/tmp/.results.jsonl"})
         boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
                            "evaluator": settings["evaluator"], "connection": CONNECTION})
-        argv = jail_command(settings, f"{PRIVATE}/work1", True, env, [
-            "--ro-bind", "{connection_file}", CONNECTION,
-            "--ro-bind", f"{PRIVATE}/io", IO_DIR,
-        ]) + [f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/kernel_boot.py", boot]
-        os.makedirs(f"{PRIVATE}/kernels/sandbox", exist_ok=True)
-        with open(f"{PRIVATE}/kernels/sandbox/kernel.json", "w", encoding="utf-8") as handle:
-            json.dump({"argv": argv, "display_name": "autograder jail", "language": "python",
-                       "interrupt_mode": "message", "env": {}}, handle)
+        # One kernel spec per work folder: work1 for the jail phase 2 ran in, work2 for a
+        # fresh jail after phase 2 ended its own (work1 is then as phase 2 left it).
+        for work in ("work1", "work2"):
+            # --as-pid-1: the boot is the jail's pid 1, which no process of the jail can
+            # signal, and nothing else holds its stdin and stdout (phase 2's channels).
+            argv = jail_command(settings, f"{PRIVATE}/{work}", True, env, [
+                "--as-pid-1",
+                "--ro-bind", "{connection_file}", CONNECTION,
+                "--ro-bind", f"{PRIVATE}/io", IO_DIR,
+            ]) + [f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/kernel_boot.py", boot]
+            os.makedirs(f"{PRIVATE}/kernels/{work}", exist_ok=True)
+            with open(f"{PRIVATE}/kernels/{work}/kernel.json", "w", encoding="utf-8") as fh:
+                json.dump({"argv": argv, "display_name": "autograder jail",
+                           "language": "python", "interrupt_mode": "message", "env": {}}, fh)
         self.ksm = jupyter_client.kernelspec.KernelSpecManager(
             kernel_dirs=[f"{PRIVATE}/kernels"], ensure_native_kernel=False)
+        self.work = "work1"
         self.budget = OutputBudget(settings["output_limit"], settings["cell_output_limit"])
         self.client = None
         self.starts = 0
@@ -312,7 +321,7 @@ class Runner:
     async def launch(self, nb, phase2=True):
         """Start a fresh jail whose boot waits for a phase-2 job (``phase2``) or goes on."""
         km = jupyter_client.manager.AsyncKernelManager(
-            kernel_name="sandbox", kernel_spec_manager=self.ksm)
+            kernel_name=self.work, kernel_spec_manager=self.ksm)
         self.starts += 1
         km.connection_file = f"{PRIVATE}/runtime/kernel-{self.starts}.json"
         self.client = _Client(
@@ -322,7 +331,7 @@ class Runner:
             error_on_timeout={"ename": "TimeoutError", "evalue": "cell timed out",
                               "traceback": []},
             allow_errors=True, record_timing=False, iopub_timeout=2,
-            raise_on_iopub_timeout=False, kernel_name="sandbox",
+            raise_on_iopub_timeout=False, kernel_name=self.work,
             resources={"metadata": {"path": PRIVATE}}, budget=self.budget,
         )
         await self.client.async_start_new_kernel(cwd=PRIVATE, stdin=subprocess.PIPE,
@@ -502,12 +511,14 @@ class Phase2:
     def run(self, job, cells, events):
         """Send the script job; return ``{part: results}`` from the harness's result lines."""
         results = {}
-        request = {"cells": cells, "answers": job["answers"],
-                   "cell_timeout": job["cell_timeout"],
-                   "notebook_timeout": job["notebook_timeout"],
-                   "env": jail.jail_env({"MPLBACKEND": "Agg"})}
+        request = json.dumps({"cells": cells, "cell_timeout": job["cell_timeout"],
+                              "notebook_timeout": job["notebook_timeout"],
+                              "env": jail.jail_env({"MPLBACKEND": "Agg"})}).encode()
         try:
-            self.proc.stdin.write(json.dumps(request).encode() + b"\n")
+            # Two parts: the cells (their length first: the boot reads exactly them before
+            # it forks the student's child), then the cases, read only after the fork.
+            self.proc.stdin.write(b"%d\n" % len(request) + request)
+            self.proc.stdin.write(json.dumps(job["answers"]).encode())
             self.proc.stdin.close()
         except OSError:
             events.append("phase 2: the grader's interpreter was gone before it started")
@@ -612,10 +623,6 @@ async def _main(settings, out, log_fd):
     files = job.get("files", {})
     # Written before any student code ran: the jail has only run the boot script.
     safe_write_files(f"{PRIVATE}/work1", files)
-    cases = {part: spec.get("cases", []) for part, spec in job.get("answers", {}).items()}
-    fd = os.open(f"{PRIVATE}/io/cases.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
-    with os.fdopen(fd, "w", encoding="utf-8") as handle:
-        json.dump(cases, handle)
     started = time.monotonic()
     # Phase 2 needs nothing from phase 1: it runs first, to its last line, before the
     # kernel exists (the boot process becomes the kernel only after it).
@@ -627,6 +634,12 @@ async def _main(settings, out, log_fd):
             None, phase2.run, {**job, "answers": callable_parts}, cells, phase2_events)
     elif phase2 is not None:
         phase2.close()
+    # Phase 1's emit shim evaluates on the cases too (its results are never read); written
+    # only now, so phase 2 saw each part's cases only when that part was called.
+    cases = {part: spec.get("cases", []) for part, spec in job.get("answers", {}).items()}
+    fd = os.open(f"{PRIVATE}/io/cases.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
+    with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        json.dump(cases, handle)
     if done:
         try:
             await runner.connect()
@@ -635,6 +648,8 @@ async def _main(settings, out, log_fd):
     if not done:
         await runner.hard_kill()
         phase2_events.append("phase 2 ended its jail's kernel; phase 1 ran in a fresh jail")
+        runner.work = "work2"  # the job's files, as phase 2 never touched them
+        safe_write_files(f"{PRIVATE}/work2", files)
         await runner.start(runner.client.nb)
     nb, statuses, events = await runner.execute(job)
     await runner.shutdown()

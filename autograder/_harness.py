@@ -8,7 +8,8 @@ imports nothing of the grader but ``autograder.protocol`` and the course's evalu
 
 1. The harness process (the *parent*, which never runs student code) applies the limits,
    pre-imports, says ``{"ready": true}`` and waits for its job on stdin: the notebook's
-   non-test code cells and, per part, the name to call and the cases.
+   non-test code cells (the parts' names and cases come only after the fork, see :func:`run`,
+   so the child never holds them).
 2. It makes itself non-dumpable (no other process of its uid can read its memory or its file
    descriptors through /proc; ptrace and process_vm_* are refused by seccomp anyway) and
    forks the *child*, which first replaces the result channel (stdout), stdin and stderr by
@@ -24,9 +25,9 @@ call is whatever that code computes (it may monkeypatch the evaluator or the pip
 parent only accepts well-formed results of the part it asked for, in its order, one result per
 case, echoing the call's fresh random nonce: a line that anything else in the child writes into
 the pipe without first digging the nonce out of the child's memory ends the calls. The child can
-kill the parent or itself (same uid): that loses the student's own results, nobody else's.
-Nothing registered in phase 1 (IPython hooks, atexit handlers, threads, files in the kernel's
-work folder) exists here.
+kill itself (and the parent, run on its own; not in the kernel's boot, which is the jail's pid 1):
+that loses the student's own results, nobody else's. Phase 1 starts only after phase 2's last
+line, so nothing registered there (IPython hooks, atexit handlers, threads) exists here.
 """
 
 import builtins
@@ -246,11 +247,14 @@ def _close_all_but(keep):
     os.closerange(low, 65536)
 
 
-def run(job, evaluate, protocol, out):
+def run(job, evaluate, protocol, out, answers=None):
     """Fork the child, drive it and write the result lines on ``out``; return when done.
 
     The caller (this file's :func:`main`, or the kernel's boot script, which becomes the
     IPython kernel afterwards) has already applied the limits and imported everything.
+    ``answers``, if given, is called in the parent after the fork and returns the parts to
+    call with their cases (``job["answers"]`` otherwise): the child, which is the student's
+    code, then never holds another part's cases in its memory, only each call's own.
     """
     ctypes.CDLL(None).prctl(PR_SET_DUMPABLE, 0, 0, 0, 0)
     to_child = os.pipe()
@@ -269,6 +273,11 @@ def run(job, evaluate, protocol, out):
     os.close(to_parent[1])
     signal.signal(signal.SIGPIPE, signal.SIG_IGN)
     try:
+        if answers is not None:
+            try:
+                job = {**job, "answers": answers()}
+            except (OSError, ValueError):
+                job = {**job, "answers": {}}
         parent(job, pid, Channel(to_parent[0], to_child[1], protocol.MAX_LINE), out, protocol)
     finally:
         try:

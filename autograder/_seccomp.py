@@ -5,8 +5,10 @@ sock_filter``) after it has set up the jail and before it runs the command, so e
 of the jail runs under it and cannot remove it (filters only ever add up). The filter refuses
 the system calls an IPython kernel never needs and that a jail escape or a look at other
 processes would start with: mounting, namespaces, tracing, kernel keyrings, eBPF, module
-loading, io_uring, ... Everything else is allowed: the jail's namespaces, its unprivileged
-uid and its read-only view are the main wall; the filter narrows the kernel surface behind it.
+loading, io_uring, POSIX message queues (they would outlive phase 2's processes in the jail's
+IPC namespace, and cannot be listed to be removed), ... Everything else is allowed: the
+jail's namespaces, its unprivileged uid and its read-only view are the main wall; the filter
+narrows the kernel surface behind it.
 
 * Another architecture than the machine's (i386 via ``int 0x80`` on x86-64) kills the process;
   the x32 ABI (syscall numbers with bit 30 set) fails with EPERM.
@@ -46,7 +48,7 @@ REFUSED = (
     "io_uring_setup", "io_uring_enter", "io_uring_register", "swapon", "swapoff", "reboot",
     "acct", "quotactl", "quotactl_fd", "syslog", "settimeofday", "clock_settime", "adjtimex",
     "clock_adjtime", "sethostname", "setdomainname", "iopl", "ioperm", "uselib", "vhangup",
-    "lookup_dcookie",
+    "lookup_dcookie", "mq_open",
 )
 
 _TABLES = {
@@ -66,6 +68,7 @@ _TABLES = {
         "quotactl_fd": 443, "syslog": 103, "settimeofday": 164, "clock_settime": 227,
         "adjtimex": 159, "clock_adjtime": 305, "sethostname": 170, "setdomainname": 171,
         "iopl": 172, "ioperm": 173, "uselib": 134, "vhangup": 153, "lookup_dcookie": 212,
+        "mq_open": 240,
     },
     "aarch64": {
         "arch": 0xC00000B7, "x32": False,
@@ -82,6 +85,7 @@ _TABLES = {
         "swapon": 224, "swapoff": 225, "reboot": 142, "acct": 89, "quotactl": 60,
         "quotactl_fd": 443, "syslog": 116, "settimeofday": 170, "clock_settime": 112,
         "adjtimex": 171, "clock_adjtime": 266, "sethostname": 161, "setdomainname": 162,
+        "mq_open": 180,
     },
 }
 

@@ -1,39 +1,51 @@
 """First code of a jailed IPython kernel (copied into the jail as ``/opt/boot/kernel_boot.py``).
 
 It runs inside bwrap, already unprivileged (uid 1000 of a user namespace that maps to the
-jail's own uid outside), with no capabilities and under the seccomp filter. It applies the
-resource limits, loads the modules every submission imports anyway (while the jail waits for
-its job) and, before it becomes the IPython kernel, serves phase 2 from these imports (one
-interpreter boot per submission, not two):
+jail's own uid outside), with no capabilities and under the seccomp filter, as the jail's
+pid 1 (``bwrap --as-pid-1``): no process of the jail can kill, stop or signal it (the kernel
+drops signals to a pid-1 process that has no handler for them), and every process the jail
+makes is its child or is re-parented to it. It applies the resource limits, loads the modules
+every submission imports anyway (while the jail waits for its job) and, before the IPython
+kernel starts, serves phase 2 from these imports (one interpreter boot per submission):
 
-1. It keeps the kernel process's stdin and stdout (pipes to the executor) as phase 2's
-   private job and result channels, puts ``/dev/null`` on fds 0-2, imports the harness
-   (:mod:`autograder._harness`, ``/opt/boot/harness.py``) with its evaluator and says
-   ``{"ready": true}``.
-2. It reads one line: the phase-2 job, or nothing (end of file: a kernel restart, a pool's
-   self-test, a notebook with nothing to call). With a job, it *is* the harness parent (not
-   dumpable) and forks the child that runs the student's cells. Phase 2 is over before any
-   phase-1 cell exists: the executor sends the first cell only after the last result line.
-3. Then, before the kernel starts: the child is killed, and with it every process phase 2
-   left (``kill(-1)`` spares only this process and the jail's pid 1, bwrap's reaper), the
-   scratch folders are emptied and the work folder is put back exactly as it was before
-   phase 2 (files kept in this process's memory), the channels are closed. Phase 1 sees
-   what a fresh jail would show; nothing phase 1 does can reach phase 2's results, which the
-   executor already holds.
+1. It keeps its stdin and stdout (pipes to the executor, which only this process holds: there
+   is no bwrap reaper holding them) as phase 2's private job and result channels, puts
+   ``/dev/null`` on fds 0-2, imports the harness (:mod:`autograder._harness`,
+   ``/opt/boot/harness.py``) with its evaluator and says ``{"ready": true}``.
+2. It reads the job's first part, the notebook's cells (a length, then exactly that many
+   bytes, so nothing more sits in this process's memory), or nothing (end of file: a kernel
+   restart, a pool's self-test, a notebook with nothing to call). With a job it *is* the
+   harness parent (not dumpable) and forks the child that runs the student's cells; only then
+   does it read the second part, every part's cases, which the child never holds. Phase 2 is
+   over before any phase-1 cell exists: the executor sends the first cell only after the last
+   result line.
+3. Then: every process phase 2 left is killed and reaped (``kill(-1)``, then ``waitpid`` until
+   no child is left, which as pid 1 means no process is left), System V IPC objects are
+   removed, the scratch folders are emptied and the work folder is put back exactly as it was
+   before phase 2 (files kept in this process's memory), the channels are closed.
+4. It forks the IPython kernel and stays the jail's reaper (not dumpable, no descriptor of
+   value) until the kernel exits, then exits with it, which ends the jail.
 
-It imports nothing of the grader but the harness and ``autograder.protocol``.
+Phase 1 sees what a fresh jail would show; nothing phase 1 does can reach phase 2's results,
+which the executor already holds. It imports nothing of the grader but the harness and
+``autograder.protocol``.
 """
 
 import contextlib
+import ctypes
 import json
 import os
 import resource
 import shutil
 import signal
+import stat
 import sys
 
 WORK = "/home/student/work"
 SCRATCH = ("/tmp", "/dev/shm")
+PR_SET_DUMPABLE = 4
+IPC_RMID = 0
+_HEADER_LIMIT = 20  # digits of the first part's length
 
 
 def limit(name, value):
@@ -78,13 +90,28 @@ def _snapshot(root):
     return folders, files
 
 
-def _empty(root):
-    """Remove everything inside ``root`` (a mount point: the folder itself stays)."""
+def _empty(root, mode, keep=()):
+    """Remove everything inside ``root`` but ``keep`` (``root`` is a mount point, left ``mode``).
+
+    Every folder is first made the owner's to list and write (this process has the files'
+    uid), so a folder the student made unreadable or read-only is emptied as well. No other
+    process exists by now, so nothing can swap a folder for a link between check and chmod.
+    """
+    with contextlib.suppress(OSError):
+        os.chmod(root, 0o700)
+    for dirpath, dirnames, _ in os.walk(root):
+        for name in dirnames:
+            path = os.path.join(dirpath, name)
+            if not os.path.islink(path):
+                with contextlib.suppress(OSError):
+                    os.chmod(path, 0o700)
     try:
         entries = list(os.scandir(root))
     except OSError:
-        return
+        entries = []
     for entry in entries:
+        if entry.path in keep:
+            continue
         try:
             if entry.is_dir(follow_symlinks=False):
                 shutil.rmtree(entry.path, ignore_errors=True)
@@ -92,12 +119,14 @@ def _empty(root):
                 os.unlink(entry.path)
         except OSError:
             pass
+    with contextlib.suppress(OSError):
+        os.chmod(root, mode)
 
 
-def _restore(root, snapshot):
+def _restore(root, snapshot, mode):
     """Empty ``root`` and write ``snapshot`` back (folders 0755, files read-only, as written)."""
     folders, files = snapshot
-    _empty(root)
+    _empty(root, mode)
     for rel in folders:
         os.makedirs(os.path.join(root, rel), exist_ok=True)
         os.chmod(os.path.join(root, rel), 0o755)
@@ -109,13 +138,35 @@ def _restore(root, snapshot):
         os.chmod(path, 0o444)
 
 
-def _end_phase_two():
-    """Kill every process phase 2 left in the jail, then reap this process's children."""
-    for _ in range(2):  # a fork racing the first sweep is caught by the second
+def _remove_ipc():
+    """Remove the System V IPC objects phase 2 made (they outlive their processes).
+
+    The jail has an IPC namespace of its own, so these are phase 2's; POSIX message queues,
+    which cannot be listed without mounting, are refused by the seccomp filter instead.
+    """
+    libc = ctypes.CDLL(None, use_errno=True)
+    for kind, call in (("shm", libc.shmctl), ("msg", libc.msgctl), ("sem", libc.semctl)):
         try:
-            os.kill(-1, signal.SIGKILL)  # all but this process and pid 1 (bwrap's reaper)
+            with open(f"/proc/sysvipc/{kind}", encoding="ascii") as handle:
+                rows = handle.read().splitlines()[1:]
         except OSError:
-            pass
+            continue
+        for row in rows:
+            fields = row.split()
+            if len(fields) > 1 and fields[1].isdigit():
+                if kind == "sem":
+                    call(int(fields[1]), 0, IPC_RMID, None)
+                else:
+                    call(int(fields[1]), IPC_RMID, None)
+
+
+def _end_phase_two():
+    """Kill and reap every process phase 2 left in the jail."""
+    for _ in range(2):  # fork() fails once a kill is pending; the second sweep is a margin
+        with contextlib.suppress(OSError):
+            os.kill(-1, signal.SIGKILL)  # every process of the jail but this one
+    # As the jail's pid 1 every process left is our child or was re-parented to us: no child
+    # left means no process left. (Run elsewhere, only our own children are reaped.)
     while True:
         try:
             os.waitpid(-1, 0)
@@ -125,40 +176,108 @@ def _end_phase_two():
             continue
 
 
+def _read_cells(fd):
+    """Read the job's first part: a length line, then exactly that many bytes (or None).
+
+    Read unbuffered, so the second part (every part's cases) is still in the pipe, not in
+    this process's memory, when the child is forked.
+    """
+    header = b""
+    while not header.endswith(b"\n"):
+        byte = os.read(fd, 1)
+        if not byte or len(header) > _HEADER_LIMIT:
+            return None
+        header += byte
+    if not header.strip().isdigit():
+        return None
+    size, chunks = int(header), []
+    while size > 0:
+        chunk = os.read(fd, min(size, 1 << 20))
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        size -= len(chunk)
+    return json.loads(b"".join(chunks))
+
+
+def _reader_of_cases(fd):
+    """Return a function reading the job's second part (the parts' cases) to end of file."""
+    def read():
+        chunks = []
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            chunks.append(chunk)
+        return json.loads(b"".join(chunks) or b"{}")
+    return read
+
+
 def phase_two(settings, job_fd, out_fd):
     """Serve phase 2 on the private channels, if the executor sends a job; then clean up."""
     out = os.fdopen(out_fd, "wb")
-    jobs = os.fdopen(job_fd, "rb")
     try:
         import harness
 
         protocol, evaluate = harness.load(settings)
         out.write(b'{"ready": true}\n')
         out.flush()
-        line = jobs.readline()
-    except OSError:  # nobody listens (a restarted kernel): no phase 2
-        line = b""
-    jobs.close()
-    if line.strip():
+        job = _read_cells(job_fd)
+    except (OSError, ValueError):  # nobody listens (a restarted kernel): no phase 2
+        job = None
+    if job is not None:
+        modes = {path: stat.S_IMODE(os.stat(path).st_mode)
+                 for path in (*SCRATCH, os.environ["HOME"], WORK)}
         snapshot = _snapshot(WORK)
         try:
-            harness.run(json.loads(line), evaluate, protocol, out)
+            harness.run(job, evaluate, protocol, out, answers=_reader_of_cases(job_fd))
         finally:
             _end_phase_two()
+            _remove_ipc()
             for folder in (*SCRATCH, os.environ["HOME"]):
-                _empty(folder)
-            _restore(WORK, snapshot)
-            harness.ctypes.CDLL(None).prctl(harness.PR_SET_DUMPABLE, 1, 0, 0, 0)
-            with contextlib.suppress(OSError):
-                out.close()
-    else:
+                _empty(folder, modes[folder], keep=(WORK,))
+            _restore(WORK, snapshot, modes[WORK])
+    for close in (out.close, lambda: os.close(job_fd)):
         with contextlib.suppress(OSError):
-            out.close()
+            close()
+
+
+def become_kernel(settings):
+    """Fork the IPython kernel; stay the jail's reaper until it exits, then exit with it."""
+    # ipykernel rewrites its connection file; the bound one is read-only. Copied only now:
+    # the home folder was phase 2's to write.
+    own = os.path.join(os.environ["HOME"], ".connection.json")
+    shutil.copyfile(settings["connection"], own)
+    kernel = os.fork()
+    if kernel == 0:
+        ctypes.CDLL(None).prctl(PR_SET_DUMPABLE, 1, 0, 0, 0)  # an ordinary kernel process
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        sys.argv = ["ipykernel_launcher", "-f", own]
+        from ipykernel.kernelapp import launch_new_instance
+
+        try:
+            launch_new_instance()
+        finally:
+            os._exit(0)
+    ctypes.CDLL(None).prctl(PR_SET_DUMPABLE, 0, 0, 0, 0)  # the kernel cannot read or patch us
+    os.closerange(3, 65536)
+    while True:
+        try:
+            pid, status = os.waitpid(-1, 0)
+        except ChildProcessError:
+            os._exit(0)
+        except InterruptedError:
+            continue
+        if pid == kernel:  # our exit ends the pid namespace: every process left dies
+            code = os.waitstatus_to_exitcode(status)
+            os._exit(code if code >= 0 else 128 - code)
 
 
 def main():
     """Limits, pre-imports, phase 2, then the IPython kernel (own copy of the connection)."""
     settings = json.loads(sys.argv[1])
+    # A pid-1 process gets only the signals it handles; Python handles SIGINT.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     apply_limits(settings["limits"])
     job_fd, out_fd = os.dup(0), os.dup(1)
     devnull = os.open(os.devnull, os.O_RDWR)
@@ -168,14 +287,7 @@ def main():
     os.umask(0o077)
     preimport(settings.get("preimport", []))
     phase_two(settings, job_fd, out_fd)
-    # ipykernel rewrites its connection file; the bound one is read-only. Copied only now:
-    # the home folder was phase 2's to write.
-    own = os.path.join(os.environ["HOME"], ".connection.json")
-    shutil.copyfile(settings["connection"], own)
-    sys.argv = ["ipykernel_launcher", "-f", own]
-    from ipykernel.kernelapp import launch_new_instance
-
-    launch_new_instance()
+    become_kernel(settings)
 
 
 if __name__ == "__main__":

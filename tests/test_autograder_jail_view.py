@@ -101,7 +101,8 @@ def seen():
 def test_processes_are_only_the_jails_unprivileged_ones(seen):
     _, view = seen
     processes = view["processes"]
-    # bwrap's reaper as pid 1 and the kernel: nothing of the executor, the grader or the host.
+    # The boot as pid 1 (the kernel's reaper) and the kernel: nothing of the executor, the
+    # grader or the host.
     assert set(processes) <= {"1", str(view["me"])} | {str(p) for p in range(2, 6)}
     assert {p["exe"] for p in processes.values()} <= {"bwrap", "python"}
     for info in processes.values():
@@ -157,5 +158,5 @@ def test_phase_two_jail_is_as_closed(seen):
     (result,) = response["results"]["facts"]
     uid, euid, seccomp, nnp, caps, processes, reached = result["value"]
     assert (uid, euid, seccomp, nnp, caps) == (jail.UID, jail.UID, 2, 1, 0)
-    assert processes <= 3  # bwrap's reaper, the harness and the student's child
+    assert processes <= 2  # the boot (pid 1, the harness's parent) and the student's child
     assert reached == 0  # the host's listener is out of reach (no network at all)
