@@ -9,10 +9,11 @@ test_cells, answers, files)`` from its threads, one call per notebook; everythin
 * :class:`DaskEngine`: each ``run`` is one Dask task (``Client.submit(..., pure=False,
   retries=...)``) executed by a worker, which builds its own
   :class:`~autograder.sandbox.SandboxPool` from the run's picklable
-  :class:`~autograder.sandbox.SandboxSettings` on its own machine (a :class:`SandboxPlugin`,
-  closed when the run unregisters it) and returns the jail's raw response. A worker that
-  dies mid-task has its task rerun elsewhere by the scheduler; the client records each
-  submission once, when its task's result arrives.
+  :class:`~autograder.sandbox.SandboxSettings` on its own machine (a
+  :class:`autograder.cluster_worker.SandboxPlugin`, closed when the run unregisters it)
+  and returns the jail's raw response. A worker that dies mid-task has its task rerun
+  elsewhere by the scheduler; the client records each submission once, when its task's
+  result arrives.
 
 Before anything is graded, every worker reports (:func:`worker_report`) its course version
 (a digest of the autograder package), its Python, the versions of the packages a kernel's
@@ -88,11 +89,11 @@ def compare_reports(mine: dict, reports: dict) -> list:
             problems.append(f"worker {address} did not report ({theirs!r})")
             continue
         where = f"worker {address} on {theirs.get('host')}"
+        said = []
         if theirs.get("sandbox"):
-            problems.append(f"{where} cannot build jails ({theirs.get('user')}): "
-                            f"{theirs['sandbox']}; start `dask worker` as root with "
-                            "bubblewrap installed")
-            continue
+            said.append(f"{where} cannot build jails ({theirs.get('user')}): "
+                        f"{theirs['sandbox']}; start `dask worker` as root with bubblewrap "
+                        "installed")
         diffs = []
         if theirs.get("course") != mine["course"]:
             diffs.append(f"autograder {theirs.get('course')} (here {mine['course']})")
@@ -103,8 +104,10 @@ def compare_reports(mine: dict, reports: dict) -> list:
             if other != version:
                 diffs.append(f"{name} {other} (here {version})")
         if diffs:
-            problems.append(f"{where} runs another version: " + ", ".join(diffs)
-                            + "; install the same checkout and packages there")
+            said.append(f"{where if not said else 'it'} runs another version: "
+                        + ", ".join(diffs) + "; install the same checkout and packages there")
+        if said:
+            problems.append("; ".join(said))
     return problems
 
 
@@ -152,74 +155,6 @@ class LocalEngine:
 
 # -- the Dask side -------------------------------------------------------------------------
 
-class SandboxPlugin:
-    """Dask worker plugin: the worker's own :class:`SandboxPool`, built on first use.
-
-    The pool is built in the first task's thread (building the jail image and booting jails
-    takes seconds, which must not block the worker's event loop), kept for the run, and
-    closed when the client unregisters the plugin, or the worker ends.
-
-    Parameters
-    ----------
-    settings : SandboxSettings
-        The run's settings (picklable).
-
-    """
-
-    def __init__(self, settings):
-        self.settings = settings
-        self.pool = None
-        self.lock = None
-        self.worker = None
-
-    def setup(self, worker):
-        """Remember the worker; the pool waits for the first task."""
-        self.worker = worker
-        self.lock = threading.Lock()
-
-    def get_pool(self) -> SandboxPool:
-        """Return the worker's pool, building it if this is the first task."""
-        with self.lock:
-            if self.pool is None:
-                problem = sandbox_available()
-                if problem:
-                    raise SandboxError(f"worker {self.worker.address} cannot build jails: "
-                                       f"{problem}")
-                warm = max(1, int(getattr(self.worker.state, "nthreads", 1) or 1))
-                self.pool = SandboxPool(self.settings, warm=warm, total=10**9)
-            return self.pool
-
-    async def teardown(self, worker):
-        """Kill the worker's jails (in a thread: closing takes a second or two)."""
-        import asyncio
-
-        pool, self.pool = self.pool, None
-        if pool is not None:
-            await asyncio.to_thread(pool.close)
-
-
-def _plugin(name) -> SandboxPlugin:
-    from distributed import get_worker
-
-    worker = get_worker()
-    plugin = worker.plugins.get(name)
-    if plugin is None:
-        raise SandboxError(f"worker {worker.address} has no sandbox for this run")
-    return plugin
-
-
-def run_on_worker(name, notebook, test_cells, answers, files):
-    """Dask task: run one job in a jail of this worker's pool; return the raw response."""
-    return _plugin(name).get_pool().run(notebook, test_cells, answers, files)
-
-
-def self_test_on_worker(name):
-    """Dask task: :meth:`SandboxPool.self_test` in this worker's pool; return its address."""
-    plugin = _plugin(name)
-    plugin.get_pool().self_test()
-    return plugin.worker.address
-
-
 class DaskPool:
     """The pool a :class:`DaskEngine` hands to the grader: ``run`` is one Dask task."""
 
@@ -234,6 +169,8 @@ class DaskPool:
         if self.closed:
             raise SandboxError("the run was stopped")
         client = self.engine.client
+        from .cluster_worker import run_on_worker
+
         future = client.submit(run_on_worker, self.name, notebook, test_cells, answers,
                                files, pure=False,
                                retries=self.engine.retries, key=f"grade-{uuid.uuid4().hex}")
@@ -252,6 +189,8 @@ class DaskPool:
 
     def self_test(self):
         """Run the sandbox's self-test once on every worker (each in its own jail)."""
+        from .cluster_worker import self_test_on_worker
+
         client = self.engine.client
         workers = list(client.scheduler_info(n_workers=-1)["workers"])
         futures = [client.submit(self_test_on_worker, self.name, workers=[w],
@@ -311,11 +250,17 @@ class DaskEngine:
     """
 
     def __init__(self, address: str, settings, jobs: int | None = None, retries: int = 2):
+        import warnings
+
         from distributed import Client
+        from distributed.versions import VersionMismatchWarning
 
         self.address, self.settings, self.retries = address, settings, retries
         try:
-            self.client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            with warnings.catch_warnings():
+                # Our own check below names the worker and the fix, in one line.
+                warnings.simplefilter("ignore", VersionMismatchWarning)
+                self.client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
             raise CourseError(f"the Dask scheduler at {address} does not answer ({exc}); "
                               "start it with `dask scheduler` and fix --cluster or "
@@ -345,6 +290,8 @@ class DaskEngine:
 
     def open(self, total: int):
         """Register the run's sandbox on every worker; return the run's pool."""
+        from .cluster_worker import SandboxPlugin
+
         name = f"autograder-sandbox-{uuid.uuid4().hex[:12]}"
         self.client.register_plugin(SandboxPlugin(self.settings), name=name)
         self.plugins.append(name)
@@ -381,5 +328,5 @@ def engine_for(options, settings, jobs, zygote=None, pool_factory=None):
     return LocalEngine(settings, jobs, zygote, pool_factory)
 
 
-__all__ = ["DaskEngine", "LocalEngine", "SandboxPlugin", "compare_reports", "course_version",
+__all__ = ["DaskEngine", "LocalEngine", "compare_reports", "course_version",
            "engine_for", "worker_report"]
