@@ -71,8 +71,9 @@ class Checker(Protocol):
     ``parts(assignment) -> dict[part_id, PartSpec]``
         The autograded parts of an assignment (part id = the test cell's grade_id).
     ``cases(student, assignment, part, attempt=0) -> (seed, cases)``
-        The hidden cases for one student: JSON-able ``{"args": [...], "kwargs": {...}}`` or
-        ``{"subs": {...}}``; ``attempt`` 0 is the first drawing.
+        The hidden cases for one student: JSON-able ``{"args": [...], "kwargs": {...}}``,
+        ``{"subs": {...}}`` or ``{"expr": {...}}`` (send a sympy answer itself, as a tree; see
+        :func:`autograder.protocol.check_expr`); ``attempt`` 0 is the first drawing.
     ``score(assignment, part, cases, results) -> Score``
         Scored from the cases that were sent (never recomputed from a seed).
     ``feedback(score, points) -> str``
@@ -82,7 +83,8 @@ class Checker(Protocol):
         import).
     ``evaluator``
         ``"module:function"`` importable from ``kernel_files``, called as
-        ``evaluate(answer, cases) -> [{"value": ...} | {"error": str}, ...]``.
+        ``evaluate(answer, cases) -> [{"value": ...} | {"expr": tree} | {"error": str}, ...]``
+        (validated by ``protocol.check_results`` on the way out of the jail).
     ``preimport``
         Modules the kernel imports before student code.
     ``trusted_modules``
