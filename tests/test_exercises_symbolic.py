@@ -208,3 +208,19 @@ def test_trees_are_plain_json():
     tree = encode_expr(sp.Matrix([sp.sqrt(2) * x / 7, sp.E ** y]))
     assert json.loads(json.dumps(tree)) == tree
     assert compare.MAX_EXPONENT >= 2
+
+
+def _verdict_in(queue):
+    queue.put(_same(POSITIVE, sp.sqrt(x**2) + y, x + y))
+
+
+def test_works_inside_a_daemonic_worker_process():
+    """A cluster worker may be daemonic, where multiprocessing may start no children."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    worker = context.Process(target=_verdict_in, args=(queue,), daemon=True)
+    worker.start()
+    assert queue.get(timeout=60) == (True, "")
+    worker.join()

@@ -240,19 +240,70 @@ def _judge(got, expected, spec: dict) -> tuple:
     return True, ""
 
 
-def _child(connection, got, expected, spec):  # pragma: no cover - runs in a forked child
+def _child(write_fd: int, got, expected, spec) -> None:  # pragma: no cover - forked child
+    """Judge in the forked child, write the JSON verdict to ``write_fd`` and never return."""
+    import json
+    import os
     import resource
 
-    limit = spec["memory"]
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    code = 0
     try:
-        connection.send(_judge(got, expected, spec))
-    except (MemoryError, RecursionError):
-        connection.send((None, "too large"))
-    except Exception as exc:  # noqa: BLE001 - a sympy failure on a student's tree is a 0
-        connection.send((False, f"sympy could not work with it ({type(exc).__name__})"))
+        limit = spec["memory"]
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+        try:
+            verdict = _judge(got, expected, spec)
+        except (MemoryError, RecursionError):
+            verdict = (None, "too large")
+        except Exception as exc:  # noqa: BLE001 - a sympy failure on a student's tree is a 0
+            verdict = (False, f"sympy could not work with it ({type(exc).__name__})")
+        data = json.dumps(verdict).encode()
+        while data:
+            data = data[os.write(write_fd, data):]
+    except BaseException:  # noqa: BLE001 - the child must end here whatever happened
+        code = 1
     finally:
-        connection.close()
+        os._exit(code)
+
+
+def _run_child(got, expected, spec: dict, timeout: float):
+    """Fork, judge in the child, and return its verdict, or (None, why) after ``timeout`` s.
+
+    A bare fork (not multiprocessing) so that it also works inside daemonic worker processes,
+    which multiprocessing forbids to have children.
+    """
+    import json
+    import os
+    import select
+    import signal
+    import time
+
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child
+        os.close(read_fd)
+        _child(write_fd, got, expected, spec)
+    os.close(write_fd)
+    chunks, deadline, done = [], time.monotonic() + timeout, False
+    try:
+        while not done:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([read_fd], [], [], left)[0]:
+                break
+            chunk = os.read(read_fd, 65536)
+            chunks.append(chunk)
+            done = not chunk
+    finally:
+        os.close(read_fd)
+        if not done:
+            os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    if not done:
+        return None, "too slow"
+    try:
+        equal, message = json.loads(b"".join(chunks).decode())
+    except ValueError:
+        return None, "too large"
+    return equal, message
 
 
 @dataclass(frozen=True)
@@ -328,28 +379,8 @@ class Symbolic:
         ``numeric_only`` stops after the numeric pre-check (to name a catalogued mistake);
         ``seed`` draws the sample points (default: from the expected tree).
         """
-        import multiprocessing
-
-        context = multiprocessing.get_context("fork")
-        receive, send = context.Pipe(duplex=False)
-        child = context.Process(target=_child, daemon=True,
-                                args=(send, got, expected,
-                                      self._spec(expected, numeric_only, seed)))
-        child.start()
-        send.close()
-        try:
-            if receive.poll(self.timeout):
-                try:
-                    equal, message = receive.recv()
-                except EOFError:
-                    equal, message = None, "too large"
-            else:
-                equal, message = None, "too slow"
-        finally:
-            receive.close()
-            if child.is_alive():
-                child.kill()
-            child.join()
+        equal, message = _run_child(got, expected, self._spec(expected, numeric_only, seed),
+                                    self.timeout)
         if equal is None:
             return False, (f"it is too complex to check ({message}: more than "
                            f"{self.timeout:g} s or {self.memory // 1024**2} MiB); simplify it")
