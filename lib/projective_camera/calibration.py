@@ -178,7 +178,8 @@ def dlt_projection(X, pixels, normalize=True):
         Xn, xn, U, T = Xw, xi, np.eye(4), np.eye(3)
     A = _dlt_system(Xn, xn)
     _, s, vt = np.linalg.svd(A)
-    if s[-2] <= 1e-9 * s[0]:
+    # Judged in normalised coordinates only: without them the ratio reflects the units too.
+    if normalize and s[-2] <= 1e-9 * s[0]:
         raise ValueError("the correspondences do not determine P (the null space of the DLT "
                          "system is not one-dimensional): are the world points coplanar?")
     P = np.linalg.solve(T, vt[-1].reshape(3, 4)) @ U
