@@ -17,8 +17,8 @@ from strategies import cameras, nonzero_scales, seeded_camera, seeded_points_in_
 SETTINGS = settings(deadline=None, max_examples=30)
 
 
-def _scene(rng, n=30, noise=0.0):
-    K, R, C = seeded_camera(rng)
+def _scene(rng, n=30, noise=0.0, skew=True):
+    K, R, C = seeded_camera(rng, skew=skew)
     X = seeded_points_in_front(rng, R, C, n)
     x = pc.project(pc.projection_matrix(K, R, C), X) + rng.normal(0.0, noise, (n, 2))
     return K, R, C, X, x
@@ -126,7 +126,8 @@ def test_calibration_from_noisy_pixels_agrees_with_cv2_solvePnP_given_K():
     explain the pixels to about the noise (0.3 px per axis)."""
     rng = np.random.default_rng(8)
     for _ in range(10):
-        K0, R0, C0, X, x = _scene(rng, n=40, noise=0.3)
+        # no skew: OpenCV's camera model ignores K[0, 1]
+        K0, R0, C0, X, x = _scene(rng, n=40, noise=0.3, skew=False)
         K, R, C = pc.calibrate_camera(X, x)
         ok, rvec, tvec = cv2.solvePnP(X, x, K0, np.zeros(5), flags=cv2.SOLVEPNP_ITERATIVE)
         assert ok
