@@ -146,7 +146,7 @@ def _describe_call(part: Part, case: dict) -> str:
 
 
 def _is_boolean(part: Part) -> bool:
-    return part.credit == "balanced" or part.call in ("is_at_infinity",)
+    return part.credit == "balanced" or part.call in ("is_at_infinity", "behind_camera")
 
 
 def _where_differs(part: Part, got, expected) -> str:
