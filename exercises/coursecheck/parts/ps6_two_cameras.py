@@ -2,13 +2,14 @@
 
 import numpy as np
 import projective_camera as pc
+from projective_camera import ray_midpoint, relative_pose, rotation_homography, triangulate
 
 from .. import generators as gen
 from ..compare import Allclose, Projective
 from ._notebook import Notebook
 
 NOTEBOOK = Notebook(__name__)
-NOTEBOOK.library(pc.relative_pose, pc.rotation_homography, pc.ray_midpoint, pc.triangulate)
+NOTEBOOK.library(relative_pose, rotation_homography, ray_midpoint, triangulate)
 
 
 @NOTEBOOK.function

@@ -6,24 +6,27 @@ measured rig would have them), seen from 1.5-2.5 m by a camera with focal length
 pixels and its principal point near (640, 480), pixels perturbed by Gaussian noise of 0.5 px.
 
 The parts on noisy data compare the student's estimate with the reference's on the *same* data.
-Their tolerances (``NOISY_*``) come from ``tests/test_calibration_tolerances.py``, which runs
-the reference on many seeds: a correct implementation of the stated method differs from the
-reference only by rounding and by the choice of mean or RMS distance in the normalisation
-(below 1e-4 of K's focal length over 300 scenes), while each named mistake moves the estimate by
-more than 10 times the tolerance on nearly every scene. The noise itself moves the estimate
-from the true camera by about 2 % (focal length) and 1 degree: that spread is why the tests do
-not compare with the true camera.
+Their tolerances (``NOISY_*``) are measured by ``tests/test_calibration_tolerances.py`` on 160
+seeded scenes: harmless variants of a correct answer (the RMS instead of the mean distance in
+the normalisation, arithmetic in another order) pass every scene with half the tolerance, while
+each named mistake fails with twice the tolerance on most scenes (all of them for the wrong
+singular vector, the missing denormalisation, the unnormalised K and the missing perspective
+divide; 80-95 % for the plain DLT's K, R, C and P; the plain DLT's reprojection error is within
+0.3 % of the normalised one's on most scenes, so that part catches it on about a third). The
+noise itself moves the estimate from the true camera by 0.1-1 % of the focal length, more than
+ten times the tolerance: that is why the parts do not compare with the true camera.
 """
 
 import numpy as np
 import projective_camera as pc
+from projective_camera import normalization_matrix, reprojection_errors
 
 from ..compare import Allclose, Projective
 from ._notebook import Notebook
 from .ps6_two_cameras import look_at
 
 NOTEBOOK = Notebook(__name__)
-NOTEBOOK.library(pc.normalization_matrix, pc.reprojection_errors)
+NOTEBOOK.library(normalization_matrix, reprojection_errors)
 
 
 @NOTEBOOK.function
@@ -73,7 +76,7 @@ def centre_of(P):
 NOISE = 0.5
 
 #: Tolerances of the parts on noisy data; see the module docstring and the tolerance test.
-NOISY_P = Projective(rtol=1e-4, atol=1e-6)
+NOISY_P = Projective(rtol=1e-4, atol=1e-4)
 NOISY_K = Allclose(rtol=1e-4, atol=0.02)
 NOISY_R = Allclose(rtol=0.0, atol=1e-4)
 NOISY_C = Allclose(rtol=1e-4, atol=0.1)
