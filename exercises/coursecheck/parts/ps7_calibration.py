@@ -62,8 +62,12 @@ def rotation_from_camera(P):
 CALIBRATE_K = "lambda X, pixels: calibration_from_camera(dlt_projection(X, pixels))"
 CALIBRATE_R = "lambda X, pixels: rotation_from_camera(dlt_projection(X, pixels))"
 CALIBRATE_C = "lambda X, pixels: centre_of(dlt_projection(X, pixels))"
-RMS_ERROR = ("lambda X, pixels: np.sqrt(np.mean(reprojection_errors(dlt_projection(X, pixels), "
-             "X, pixels) ** 2))")
+RMS_ERROR = "lambda X, x: rms(reprojection_errors(dlt_projection(X, x), X, x))"
+
+
+def rms(errors):
+    """The root mean square of the errors (given code in the notebook, not graded)."""
+    return np.sqrt(np.mean(np.asarray(errors, dtype=float) ** 2))
 
 
 def centre_of(P):
