@@ -59,9 +59,9 @@ def rotation_from_camera(P):
 
 
 #: The calls of the calibration parts (the test cells pass the same lambdas).
-CALIBRATE_K = "lambda X, pixels: calibration_from_camera(dlt_projection(X, pixels))"
-CALIBRATE_R = "lambda X, pixels: rotation_from_camera(dlt_projection(X, pixels))"
-CALIBRATE_C = "lambda X, pixels: centre_of(dlt_projection(X, pixels))"
+CALIBRATE_K = "lambda X, x: calibration_from_camera(dlt_projection(X, x))"
+CALIBRATE_R = "lambda X, x: rotation_from_camera(dlt_projection(X, x))"
+CALIBRATE_C = "lambda X, x: centre_of(dlt_projection(X, x))"
 RMS_ERROR = "lambda X, x: rms(reprojection_errors(dlt_projection(X, x), X, x))"
 
 
