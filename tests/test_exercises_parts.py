@@ -133,11 +133,16 @@ def test_the_model_calls_what_the_solutions_call(assignment):
     from coursecheck.parts import AUTHORING
 
     source = AUTHORING.parent / "source" / assignment / f"{assignment}.ipynb"
-    solutions = solution_cells(nbformat.read(source, as_version=4))
+    nb = nbformat.read(source, as_version=4)
+    # the solution cells, and the locked cells that define notebook functions for the students
+    texts = list(solution_cells(nb).values()) + [
+        c.source for c in nb.cells if c.cell_type == "code"
+        and c.metadata.get("nbgrader", {}).get("locked")
+        and not c.metadata.get("nbgrader", {}).get("grade")]
     notebook = notebook_of(assignment)
     functions = set(notebook.functions)
     solved = {}
-    for text in solutions.values():
+    for text in texts:
         solved.update(_calls(text, functions))
     assert set(solved) == functions, assignment
     for name in functions:

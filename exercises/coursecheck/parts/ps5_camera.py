@@ -3,7 +3,7 @@
 import numpy as np
 import projective_camera as pc
 import sympy as sp
-from projective_camera import projection_matrix
+from projective_camera import decompose_projection, projection_matrix
 
 from .. import generators as gen
 from ..compare import Allclose, Projective
@@ -11,7 +11,7 @@ from ._notebook import Notebook
 from .ps3_rotations_extrinsics import t
 
 NOTEBOOK = Notebook(__name__)
-NOTEBOOK.library(pc.calibration_matrix, projection_matrix, pc.decompose_projection)
+NOTEBOOK.library(pc.calibration_matrix, projection_matrix, decompose_projection)
 
 
 @NOTEBOOK.function
@@ -31,6 +31,23 @@ def behind_camera(P, X):
     P = np.asarray(P, dtype=float)
     w = np.hstack([np.asarray(X, dtype=float), np.ones((len(X), 1))]) @ P[2]
     return np.sign(np.linalg.det(P[:, :3])) * w < 0
+
+
+# The hardened grader calls a part's answer by its name in the notebook, so each of the three
+# results of decompose_projection is graded through a locked one-line function.
+@NOTEBOOK.function
+def decomposed_K(P):
+    return decompose_projection(P)[0]
+
+
+@NOTEBOOK.function
+def decomposed_R(P):
+    return decompose_projection(P)[1]
+
+
+@NOTEBOOK.function
+def decomposed_C(P):
+    return decompose_projection(P)[2]
 
 
 def _cases_calibration(rng):
@@ -114,11 +131,11 @@ NOTEBOOK.part("ps5_projection_matrix", "projection_matrix", _cases_KRC, Projecti
 NOTEBOOK.part("ps5_pixels", "pixels", _cases_pixels, Allclose())
 NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose())
 # The task asks for K normalised (K[2, 2] = 1, positive diagonal): compared entry by entry.
-NOTEBOOK.part("ps5_decompose_K", "lambda P: decompose_projection(P)[0]", _cases_decompose,
+NOTEBOOK.part("ps5_decompose_K", "decomposed_K", _cases_decompose,
               Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_decompose_R", "lambda P: decompose_projection(P)[1]", _cases_decompose,
+NOTEBOOK.part("ps5_decompose_R", "decomposed_R", _cases_decompose,
               Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_decompose_C", "lambda P: decompose_projection(P)[2]", _cases_decompose,
+NOTEBOOK.part("ps5_decompose_C", "decomposed_C", _cases_decompose,
               Allclose(rtol=1e-5, atol=1e-7))
 NOTEBOOK.part("ps5_behind_camera", "behind_camera", _cases_behind, Allclose())
 NOTEBOOK.sympy_part("ps5_pixel_formula", "eta", _pixel_formula(), _cases_symbolic,
