@@ -111,6 +111,32 @@ def compare_reports(mine: dict, reports: dict) -> list:
     return problems
 
 
+def build_pool(settings, warm: int, total: int, zygote=None) -> SandboxPool:
+    """Return a :class:`SandboxPool`, built again once if another process built its image.
+
+    Two runs (or two workers on one machine) that start together both build the same jail
+    image; the loser's final rename meets the winner's folder (ENOTEMPTY, which
+    ``jail.build_image`` does not take for "built meanwhile"); the second attempt finds the
+    image and uses it.
+    """
+    import errno
+
+    from .sandbox import Zygote
+
+    zygote = zygote or Zygote()
+    try:
+        return SandboxPool(settings, warm=warm, total=total, zygote=zygote)
+    except OSError as exc:
+        if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+            zygote.close()
+            raise
+    try:
+        return SandboxPool(settings, warm=warm, total=total, zygote=zygote)
+    except BaseException:
+        zygote.close()
+        raise
+
+
 class LocalEngine:
     """Jails on this machine: a :class:`SandboxPool` of ``jobs`` warm jails.
 
@@ -135,7 +161,7 @@ class LocalEngine:
     def _pool(self, warm, total, zygote=None):
         if self.pool_factory is not None:
             return self.pool_factory(self.settings, warm, total)
-        return SandboxPool(self.settings, warm=warm, total=total, zygote=zygote)
+        return build_pool(self.settings, warm, total, zygote)
 
     def open(self, total: int):
         """Return the run's pool (``run``, ``self_test``, ``close``) for ``total`` jobs."""

@@ -10,6 +10,7 @@ import threading
 
 from distributed import WorkerPlugin, get_worker
 
+from .cluster import build_pool
 from .sandbox import SandboxError, SandboxPool, sandbox_available
 
 
@@ -47,7 +48,7 @@ class SandboxPlugin(WorkerPlugin):
                     raise SandboxError(f"worker {self.worker.address} cannot build jails: "
                                        f"{problem}")
                 warm = max(1, int(getattr(self.worker.state, "nthreads", 1) or 1))
-                self.pool = SandboxPool(self.settings, warm=warm, total=10**9)
+                self.pool = build_pool(self.settings, warm, 10**9)
             return self.pool
 
     async def teardown(self, worker):

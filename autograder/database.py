@@ -307,7 +307,8 @@ def copy_gradebook(source_url: str, target_url: str, replace: bool = False,
         Empty the target's gradebook tables first; otherwise a target holding any row is
         refused.
     own_ddl : callable, optional
-        ``own_ddl(dialect_name)`` -> the autograder's ``CREATE TABLE`` statements.
+        ``own_ddl(dialect_name)`` -> the autograder's ``CREATE TABLE`` statements (default:
+        :func:`autograder.gradebook.own_ddl`).
 
     Returns
     -------
@@ -321,6 +322,8 @@ def copy_gradebook(source_url: str, target_url: str, replace: bool = False,
         copy that does not read back the same (then nothing was written: one transaction).
 
     """
+    if own_ddl is None:
+        from .gradebook import own_ddl
     source, target = connect(source_url), connect(target_url)
     try:
         tables = _tables(source)
@@ -330,7 +333,7 @@ def copy_gradebook(source_url: str, target_url: str, replace: bool = False,
             if "alembic_version" not in present:
                 dst.execute(text("CREATE TABLE alembic_version (version_num VARCHAR(32) "
                                  "NOT NULL)"))
-            for ddl in (own_ddl(dst.dialect.name) if own_ddl else ()):
+            for ddl in own_ddl(dst.dialect.name):
                 dst.execute(text(ddl))
             held = {t.name: dst.execute(text(f'SELECT COUNT(*) FROM "{t.name}"')).scalar()
                     for t in _tables(dst)}

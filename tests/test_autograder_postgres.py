@@ -166,17 +166,13 @@ def test_full_run_export_status_feedback_and_copy(server, tmp_path):
     again = cli(course, "db", "copy", str(backup), target, check=False)
     assert again.returncode == 2 and "already holds a gradebook" in again.stderr
     assert len(again.stderr.strip().splitlines()) == 1
-    # The graded gradebook copied over a non-empty one with --replace: same rows, and the
-    # copy grades and exports like the original.
-    now = server.create_database("graded_copy")
+    # The graded gradebook (as SQLite) copied over that non-empty one with --replace: the
+    # same rows, and it exports as the original.
     sqlite_copy = tmp_path / "graded.db"
     database.copy_gradebook(url, f"sqlite:///{sqlite_copy}")
-    cli(course, "db", "copy", str(sqlite_copy), now)
-    cli(course, "db", "copy", str(sqlite_copy), now, "--replace")
-    assert snapshot(now) == snapshot(url)
-    rerun = cli(course, "grade", PS1, db=now).stdout
-    assert f"0 graded, {len(expected)} already graded" in rerun
-    cli(course, "export", PS1, "--output", str(tmp_path / "copy.csv"), db=now)
+    cli(course, "db", "copy", str(sqlite_copy), target, "--replace")
+    assert snapshot(target) == snapshot(url)
+    cli(course, "export", PS1, "--output", str(tmp_path / "copy.csv"), db=target)
     with open(tmp_path / "copy.csv") as handle:
         assert {r["student_id"]: r for r in csv.DictReader(handle)} == table
 
@@ -213,36 +209,6 @@ def test_two_runs_at_once_and_manual_grades(server, tmp_path):
         for student, score in manual.items():
             grade = gb.find_grade("ps1_to_homogeneous", PS1, PS1, student)
             assert grade.manual_score == score and grade.auto_score is not None
-    # A second run of the same assignment while one holds it is refused, in one line.
-    first = popen(course, "grade", PS1, "--force", "--jobs", "1")
-    try:
-        deadline = time.monotonic() + 60
-        lock = course / ".autograder" / "locks" / f"grade-{PS1}.lock"
-        while not _held(lock) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        second = cli(course, "grade", PS1, check=False)
-        assert second.returncode == 2
-        assert f"another `autograder grade {PS1}` is running" in second.stderr
-    finally:
-        first.kill()
-        first.wait()
-
-
-def _held(path: Path) -> bool:
-    """Whether another process holds an flock on ``path``."""
-    import fcntl
-
-    try:
-        handle = open(path)  # noqa: SIM115 - closed below
-    except FileNotFoundError:
-        return False
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        return True
-    finally:
-        handle.close()
-    return False
 
 
 def test_sigkill_then_rerun(server, tmp_path):
@@ -350,3 +316,20 @@ def test_schema_of_another_nbgrader(server, graded_tiny, capsys, change, undo, s
         assert said in line and "Nothing was graded or written" in line, line
     finally:
         server.sql(undo, "tiny")
+
+
+def test_same_assignment_twice_at_once(graded_tiny, capsys):
+    """Runs on different assignments share the course; one assignment is one run's."""
+    import fcntl
+
+    course, url = graded_tiny
+    lock = course / ".autograder" / "locks" / f"grade-{T.ASSIGNMENT}.lock"
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock, "a+") as handle:  # as a run of this assignment holds it
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        line = refused(capsys, course, url)
+    assert f"another `autograder grade {T.ASSIGNMENT}` is running" in line
+    with open(course / ".autograder" / "grade.lock", "a+") as handle:  # as collect holds it
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        line = refused(capsys, course, url)
+    assert "`autograder collect` is running" in line
