@@ -28,6 +28,10 @@ chromium:
 bwrap:
 	@test -x /usr/bin/bwrap || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq bubblewrap >/dev/null)
 
+# The gradebook tests start a throwaway PostgreSQL server (Debian's postgresql: initdb, pg_ctl).
+postgres:
+	@ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null)
+
 # Student versions of every assignment: the book links each chapter to its download.
 release: setup
 	cd exercises && for a in $(ASSIGNMENTS); do \
@@ -49,12 +53,12 @@ site: book
 lint: setup
 	$(BIN)/ruff check .
 
-pytest: setup chromium bwrap
+pytest: setup chromium bwrap postgres
 	$(BIN)/python -m pytest
 
 test: lint book-clean pytest
 
-bench: setup bwrap
+bench: setup bwrap postgres
 	$(BIN)/python tests/bench/bench_project.py
 	$(BIN)/python tests/bench/bench_grade.py
 	$(BIN)/python tests/bench/bench_learning_loop.py
