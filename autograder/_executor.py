@@ -38,6 +38,7 @@ import faulthandler
 import fcntl
 import json
 import os
+import queue
 import select
 import signal
 import socket
@@ -345,7 +346,18 @@ class Runner:
     async def connect(self):
         """Wait until the launched kernel answers; set up its client."""
         km = self.client.km
-        kc = await self.client.async_start_new_kernel_client()
+        kc = km.client()
+        # The kernel binds its ports only after phase 2: ZMQ retries a refused connection
+        # after RECONNECT_IVL, 100 ms by default, which every submission would wait out.
+        kc.context.setsockopt(zmq.RECONNECT_IVL, 10)
+        kc.start_channels()
+        try:
+            await self._wait_ready(kc, km, self.settings.get("startup_timeout", 60))
+        except Exception:
+            threading.Thread(target=kc.stop_channels, daemon=True).start()
+            raise
+        kc.allow_stdin = False
+        self.client.kc = kc
         # A kernel that wrecks its own ZMQ connections (garbage written into their file
         # descriptors) leaves a DEALER socket with no peer, whose send would block forever.
         sockets = [getattr(km, "_control_socket", None)] + [
@@ -356,6 +368,37 @@ class Runner:
                 with contextlib.suppress(Exception):
                     sock.setsockopt(zmq.SNDTIMEO, 1000)  # a live local kernel takes it at once
                     sock.setsockopt(zmq.LINGER, 0)
+
+    @staticmethod
+    async def _wait_ready(kc, km, timeout):
+        """Return once the kernel answered a kernel_info request on shell *and* iopub.
+
+        jupyter_client's ``wait_for_ready`` ends by waiting for iopub to stay quiet for 0.2 s,
+        on every kernel start. The iopub status messages of the request answered prove the
+        subscription is live as well; later cells only read messages of their own requests.
+        """
+        deadline = time.monotonic() + timeout
+        asked = set()  # a late answer to an earlier request counts as well
+        while time.monotonic() < deadline:
+            asked.add(kc.kernel_info())
+            try:
+                while True:
+                    reply = await kc.get_shell_msg(timeout=1)
+                    if reply["parent_header"].get("msg_id") in asked:
+                        break
+            except queue.Empty:
+                if not await km.is_alive():
+                    raise RuntimeError("the kernel died before it answered") from None
+                continue  # not up yet: ask again
+            until = time.monotonic() + 0.5
+            while (left := until - time.monotonic()) > 0:
+                try:
+                    message = await kc.get_iopub_msg(timeout=left)
+                except queue.Empty:
+                    break
+                if message["parent_header"].get("msg_id") in asked:
+                    return
+        raise RuntimeError(f"the kernel did not answer in {timeout:.0f} s")
 
     async def responsive(self, grace):
         """Whether the kernel answers a kernel_info request within ``grace`` seconds."""
@@ -547,6 +590,8 @@ class Phase2:
                     results[document["part"]] = document.get("results")
             elif "event" in document:
                 events.append(f"phase 2: {str(document['event'])[:300]}")
+            elif document.get("stage") == "cells":
+                _stamp("phase2-cells")
             elif document.get("done"):
                 done = True  # the boot process goes on to the kernel: no end of file
                 break
@@ -602,7 +647,16 @@ def _script_cells(nb, test_cells):
             if c.get("cell_type") == "code" and i not in test_cells]
 
 
+_STAMPS = {}
+
+
+def _stamp(name):
+    """Note when a stage ended (CLOCK_MONOTONIC, comparable across the machine's processes)."""
+    _STAMPS[name] = round(time.monotonic(), 4)
+
+
 async def _main(settings, out, log_fd):
+    _stamp("setup")
     runner = Runner(settings)
     phase2 = Phase2(settings, await runner.launch(nbformat.v4.new_notebook()))
     if not phase2.wait_ready(settings.get("startup_timeout", 60)):
@@ -610,6 +664,7 @@ async def _main(settings, out, log_fd):
     if not settings.get("phase2", True):
         phase2.close()
         phase2 = None
+    _stamp("ready")
     out.write(json.dumps({"ready": True}) + "\n")
     out.flush()
     line = await asyncio.get_running_loop().run_in_executor(None, sys.stdin.readline)
@@ -617,6 +672,7 @@ async def _main(settings, out, log_fd):
         await runner.shutdown()
         return
     job = json.loads(line)
+    _stamp("job")
     threading.Thread(target=_watch_parent, daemon=True).start()
     limit = 2 * job["notebook_timeout"] + 30 * (job.get("max_restarts", 2) + 1)
     threading.Thread(target=_watchdog, args=(runner, out, limit), daemon=True).start()
@@ -634,6 +690,7 @@ async def _main(settings, out, log_fd):
             None, phase2.run, {**job, "answers": callable_parts}, cells, phase2_events)
     elif phase2 is not None:
         phase2.close()
+    _stamp("phase2")
     # Phase 1's emit shim evaluates on the cases too (its results are never read); written
     # only now, so phase 2 saw each part's cases only when that part was called.
     cases = {part: spec.get("cases", []) for part, spec in job.get("answers", {}).items()}
@@ -651,12 +708,15 @@ async def _main(settings, out, log_fd):
         runner.work = "work2"  # the job's files, as phase 2 never touched them
         safe_write_files(f"{PRIVATE}/work2", files)
         await runner.start(runner.client.nb)
+    _stamp("kernel")
     nb, statuses, events = await runner.execute(job)
-    await runner.shutdown()
+    _stamp("cells")
     events.extend(phase2_events)
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
-                "seconds": round(time.monotonic() - started, 3)}
+                "seconds": round(time.monotonic() - started, 3), "timing": _STAMPS}
+    # Answered before the kernel is stopped: the parent kills the whole jail next anyway.
     _answer(out, response)
+    await runner.shutdown()
 
 
 def serve(settings_line=None):
@@ -678,6 +738,7 @@ def serve(settings_line=None):
 
 def _spawn_child(request, fds):
     """In a fresh fork of the zygote: become the executor of one jail."""
+    _stamp("forked")
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)
     os.setsid()
     for path in request.get("cgroups", []):

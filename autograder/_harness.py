@@ -186,6 +186,7 @@ def parent(job, pid, channel, out, protocol):
                 "cells_done": True}:
             tampered("after the last cell")
             return
+        emit({"stage": "cells"})  # for the executor's timing stamps only
         if dropped:
             event(f"IPython magics and shell escapes were left out of cell(s) {dropped}")
         for part, spec in job["answers"].items():

@@ -59,6 +59,10 @@ USR_BINDS = (f"/usr/lib/{sysconfig.get_config_var('MULTIARCH') or 'x86_64-linux-
 _STDLIB_SKIP = {"site-packages", "test", "idlelib", "tkinter", "turtledemo", "ensurepip",
                 "__phello__", "config-3.11-x86_64-linux-gnu"}
 
+#: Packages of the environment no jail needs. debugpy is ipykernel's debugger: importing it
+#: costs a kernel about 0.3 s of CPU at every start; without it ipykernel has no debugger.
+_NOT_IN_JAIL = {"debugpy"}
+
 PASSWD = ("root:x:0:0:root:/:/usr/sbin/nologin\n"
           f"student:x:{UID}:{UID}:student:{HOME}:/bin/sh\n"
           "nobody:x:65534:65534:nobody:/:/usr/sbin/nologin\n")
@@ -176,7 +180,7 @@ def build_image(forbidden_modules=(), hidden=()) -> Path:
     _state_dirs()
     version, stdlib, executable, libs, site = _sources()
     hidden = hidden_roots(hidden)
-    tops = {m.split(".")[0] for m in forbidden_modules} | {"autograder"}
+    tops = {m.split(".")[0] for m in forbidden_modules} | {"autograder"} | _NOT_IN_JAIL
     # A course module that is *only* forbidden in part (coursecheck.scoring) still has its
     # top level in kernel_files; leaving the installed one out keeps the rest out too.
     digest = hashlib.sha256(f"{LAYOUT}\0{version}\0{sorted(tops)}\0{hidden}".encode())

@@ -46,6 +46,7 @@ SCRATCH = ("/tmp", "/dev/shm")
 PR_SET_DUMPABLE = 4
 IPC_RMID = 0
 _HEADER_LIMIT = 20  # digits of the first part's length
+KERNEL_MODULES = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.zmqshell")
 
 
 def limit(name, value):
@@ -286,6 +287,9 @@ def main():
     os.close(devnull)
     os.umask(0o077)
     preimport(settings.get("preimport", []))
+    # The kernel's own modules too, while the jail waits for its job: the kernel then starts
+    # after phase 2 without importing (these are over half of its start-up time).
+    preimport(KERNEL_MODULES)
     phase_two(settings, job_fd, out_fd)
     become_kernel(settings)
 

@@ -32,6 +32,7 @@ from pathlib import Path
 from . import jail
 
 HERE = Path(__file__).resolve().parent
+TIMING_LOG = os.environ.get("AUTOGRADER_TIMING_LOG")  # a file to append each job's stamps to
 
 
 class SandboxError(RuntimeError):
@@ -111,6 +112,8 @@ class _Cgroup:
             "pids": {"pids.max": str(limits.processes * 2)},
             "memory": {"memory.limit_in_bytes": str(int(limits.memory_bytes * 1.5))},
         }
+        if TIMING_LOG:  # profiling: the jail's CPU time (cgroup v1 keeps it apart)
+            values["cpuacct"] = {}
         if (CGROUP_ROOT / "cgroup.controllers").exists():  # cgroup v2: one hierarchy
             values = {"": {"cpu.max": "100000 100000", "pids.max": str(limits.processes * 2),
                            "memory.max": str(int(limits.memory_bytes * 1.5))}}
@@ -140,6 +143,21 @@ class _Cgroup:
                 except (OSError, ValueError):
                     pass
 
+    def cpu_seconds(self):
+        """CPU time the jail's processes used (cgroup v1 cpuacct or v2 cpu.stat), or None."""
+        for path in self.paths:
+            try:
+                return int((path / "cpuacct.usage").read_text()) / 1e9
+            except (OSError, ValueError):
+                pass
+            try:
+                for line in (path / "cpu.stat").read_text().splitlines():
+                    if line.startswith("usage_usec"):
+                        return int(line.split()[1]) / 1e6
+            except (OSError, ValueError):
+                pass
+        return None
+
     def remove(self):
         """Remove the (by now empty) cgroups."""
         for path in self.paths:
@@ -162,7 +180,7 @@ def remove_stale_cgroups():
                 shutil.rmtree(path, ignore_errors=True)
             else:
                 path.unlink(missing_ok=True)
-    for parent in [CGROUP_ROOT / c for c in ("cpu", "pids", "memory")] + [CGROUP_ROOT]:
+    for parent in [CGROUP_ROOT / c for c in ("cpu", "cpuacct", "pids", "memory")] + [CGROUP_ROOT]:
         for path in parent.glob("autograder-*") if parent.is_dir() else []:
             pid = path.name.split("-")[1]
             if pid.isdigit() and not Path(f"/proc/{pid}").exists():
@@ -300,6 +318,7 @@ class Sandbox:
                  image: Path, boot: Path, wake_fd=None, phase2=True):
         self.settings = settings
         self.uid = uid
+        self.timing = {"created": round(time.monotonic(), 4)}
         self.log_path = log_dir / f"jail-{uid}-{time.monotonic_ns()}.log"
         config = {
             "uid": uid,
@@ -376,6 +395,7 @@ class Sandbox:
 
     def run(self, notebook, test_cells, answers, files=None):
         """Execute ``notebook`` (phase 1), call the answers (phase 2); return the response."""
+        self.timing["taken"] = round(time.monotonic(), 4)
         self.wait_ready()
         settings = self.settings
         self._send({
@@ -391,6 +411,7 @@ class Sandbox:
         # The executor enforces each limit; this is the backstop if it cannot.
         slack = 2 * settings.notebook_timeout + 30 * (settings.max_restarts + 1) + 60
         response = self._read(slack, settings.response_limit)
+        self.timing["response"] = round(time.monotonic(), 4)
         for key in ("notebook", "statuses", "results", "events"):
             if key not in response:
                 raise SandboxError(f"the sandbox's response has no {key}")
@@ -414,6 +435,8 @@ class Sandbox:
             if self.closed:
                 return
             self.closed = True
+        if TIMING_LOG:
+            self.timing["cpu"] = self.cgroup.cpu_seconds()
         self.kill()
         for close in (self.stdin.close, lambda: os.close(self.stdout_fd)):
             try:
@@ -520,6 +543,7 @@ class SandboxPool:
         self.lock = threading.Lock()
         self.ready = queue.Queue()
         self.active = set()
+        self.cleaners = set()  # threads removing used jails' leftovers
         self.remaining = total
         for _ in range(min(warm, total)):
             self._boot()
@@ -539,9 +563,16 @@ class SandboxPool:
                 return
             self.remaining -= 1
         try:
-            self.ready.put(self._new_sandbox())
+            sandbox = self._new_sandbox()
         except Exception as exc:  # spawning failed: let the job that takes it report it
             self.ready.put(exc)
+            return
+        with self.lock:
+            if not self.closed:
+                self.ready.put(sandbox)
+                return
+        sandbox.close()  # the pool was closed while this one was being spawned
+        self.uids.give(sandbox.uid)
 
     def _use(self, sandbox, *args):
         with self.lock:
@@ -550,15 +581,35 @@ class SandboxPool:
                 raise SandboxError("the sandbox pool was closed")
             self.active.add(sandbox)
         try:
-            return sandbox.run(*args)
+            response = sandbox.run(*args)
         finally:
             with self.lock:
                 self.active.discard(sandbox)
+            sandbox.kill()  # at once; the slower clean-up (cgroups, logs, the uid) follows
+            cleaner = threading.Thread(target=self._dispose, args=(sandbox,), daemon=True)
+            self.cleaners.add(cleaner)
+            cleaner.start()
+        if TIMING_LOG:  # profiling a run: every stage's end, in CLOCK_MONOTONIC seconds
+            stamps = {**response.get("timing", {}), **sandbox.timing,
+                      "closed": round(time.monotonic(), 4)}
+            with open(TIMING_LOG, "a", encoding="utf-8") as handle:
+                handle.write(json.dumps(stamps) + "\n")
+        return response
+
+    def _dispose(self, sandbox):
+        """Remove a killed jail's leftovers, then hand its uid out again."""
+        try:
             sandbox.close()
             self.uids.give(sandbox.uid)
+        finally:
+            self.cleaners.discard(threading.current_thread())
+
+    def _boot_later(self):
+        """Boot a replacement jail without holding up the job that took one."""
+        threading.Thread(target=self._boot, daemon=True).start()
 
     def run(self, notebook, test_cells, answers, files=None):
-        """Run one job in a pre-booted jail (booting its replacement first).
+        """Run one job in a pre-booted jail (booting its replacement meanwhile).
 
         Parameters
         ----------
@@ -587,7 +638,7 @@ class SandboxPool:
             except queue.Empty:
                 if self.closed:
                     raise SandboxError("the sandbox pool was closed") from None
-        self._boot()
+        self._boot_later()
         if isinstance(sandbox, Exception):
             raise SandboxError(f"could not start a sandbox: {sandbox}")
         return self._use(sandbox, notebook, test_cells, answers, files)
@@ -639,6 +690,8 @@ class SandboxPool:
             sandbox.kill()
         for sandbox in active + waiting:
             sandbox.close()
+        for cleaner in list(self.cleaners):
+            cleaner.join(5)
         self.zygote.close()
         shutil.rmtree(self.boot, ignore_errors=True)
         shutil.rmtree(self.log_dir, ignore_errors=True)
