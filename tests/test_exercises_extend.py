@@ -12,6 +12,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+from coursecheck.parts import ASSIGNMENTS
+
 TOY_MISTAKE = '''
 """A toy mistake, added by tests/test_exercises_extend.py."""
 
@@ -30,7 +32,7 @@ def to_homogeneous_prepends_one(points):
 '''
 
 TOY_PARTS = '''
-"""ps6_toy: a toy assignment, added by tests/test_exercises_extend.py."""
+"""ps9_toy: a toy assignment, added by tests/test_exercises_extend.py."""
 
 import numpy as np
 import projective_camera as pc
@@ -52,7 +54,7 @@ def _cases(rng):
             for _ in range(4)]
 
 
-NOTEBOOK.part("ps6_line_through", "line_through", _cases, Projective())
+NOTEBOOK.part("ps9_line_through", "line_through", _cases, Projective())
 '''
 
 TOY_AUTHORING = """---
@@ -66,7 +68,7 @@ kernelspec:
   name: python3
 ---
 
-# Problem set 6: a toy
+# Problem set 9: a toy
 
 **Your solutions must be your own**: not the course's `projective_camera`.
 
@@ -74,7 +76,7 @@ kernelspec:
 ---
 nbgrader:
   grade: false
-  grade_id: ps6_setup
+  grade_id: ps9_setup
   locked: true
   schema_version: 3
   solution: false
@@ -103,7 +105,7 @@ def line_through(x, y):
 ---
 nbgrader:
   grade: true
-  grade_id: ps6_line_through
+  grade_id: ps9_line_through
   locked: true
   points: 1
   schema_version: 3
@@ -114,7 +116,7 @@ assert np.shape(line_through(np.zeros(2), np.ones(2))) == (3,)
 ### BEGIN HIDDEN TESTS
 from coursecheck import check
 
-check("ps6_line_through", line_through, points=1)
+check("ps9_line_through", line_through, points=1)
 ### END HIDDEN TESTS
 ```
 """
@@ -127,13 +129,13 @@ from coursecheck.parts import ASSIGNMENTS, PARTS, parts_of
 from exercises_class import MISTAKE_VARIANTS
 
 # the toy assignment: listed, its part registered, its reference scores full marks
-assert ASSIGNMENTS[-1] == "ps6_toy", ASSIGNMENTS
-assert list(parts_of("ps6_toy")) == ["ps6_line_through"]
-part = PARTS["ps6_line_through"]
+assert ASSIGNMENTS[-1] == "ps9_toy", ASSIGNMENTS
+assert list(parts_of("ps9_toy")) == ["ps9_line_through"]
+part = PARTS["ps9_line_through"]
 assert part.uses == ("line_through",) and part.arg_names == ("x", "y")
-seed = seeding.seed_for("toy-student", "ps6_toy", "ps6_line_through")
-cases = scoring.cases_for("ps6_line_through", seed)
-assert scoring.score("ps6_line_through", seed, scoring.expected_for("ps6_line_through",
+seed = seeding.seed_for("toy-student", "ps9_toy", "ps9_line_through")
+cases = scoring.cases_for("ps9_line_through", seed)
+assert scoring.score("ps9_line_through", seed, scoring.expected_for("ps9_line_through",
                      cases)).fraction == 1.0
 
 # the toy mistake: catalogued, reaches the part that uses to_homogeneous, named in feedback,
@@ -178,29 +180,29 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
     # recipe 1: one definition in one file (its test would go to tests/test_mistakes.py)
     (exercises / "coursecheck" / "mistakes" / "toy.py").write_text(TOY_MISTAKE.lstrip())
     # recipe 2: the authoring file and the parts module (and, in the course, its chapter)
-    (exercises / "authoring" / "ps6_toy.md").write_text(TOY_AUTHORING)
-    (exercises / "coursecheck" / "parts" / "ps6_toy.py").write_text(TOY_PARTS.lstrip())
+    (exercises / "authoring" / "ps9_toy.md").write_text(TOY_AUTHORING)
+    (exercises / "coursecheck" / "parts" / "ps9_toy.py").write_text(TOY_PARTS.lstrip())
 
     build = (sys.executable, str(exercises / "build_source.py"))
-    assert "wrote source/ps6_toy/ps6_toy.ipynb" in run(*build)
+    assert "wrote source/ps9_toy/ps9_toy.ipynb" in run(*build)
     run(*build, "--check")
     assert "toy ok" in run(sys.executable, "-c", textwrap.dedent(CHECKS))
     # the registry's own tests take both in, unchanged (the toy mistake's "own test" is theirs)
     out = run(sys.executable, "-m", "pytest", "-v", "-p", "no:cacheprovider",
               "tests/test_mistakes.py", "tests/test_exercises_parts.py")
     assert "[prepends_one-to_homogeneous] PASSED" in out, out
-    assert "[ps6_line_through] PASSED" in out and "[ps6_toy] PASSED" in out, out
+    assert "[ps9_line_through] PASSED" in out and "[ps9_toy] PASSED" in out, out
     listed = run("make", "-s", "--no-print-directory", "--eval",
                  "show: ; @echo $(ASSIGNMENTS)", "show").split()
-    assert listed[-1] == "ps6_toy" and len(listed) == 6, listed
+    assert listed[-1] == "ps9_toy" and len(listed) == len(ASSIGNMENTS) + 1, listed
 
     # nothing but the three new files and the generated source folder changed
     after = {p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()
              and "__pycache__" not in p.parts}
     added = {str(p) for p in after - before} - {"exercises/.course_secret"}  # git-ignored
-    assert added == {"exercises/coursecheck/mistakes/toy.py", "exercises/authoring/ps6_toy.md",
-                     "exercises/coursecheck/parts/ps6_toy.py",
-                     "exercises/source/ps6_toy/ps6_toy.ipynb",
-                     "exercises/source/ps6_toy/selfcheck.py",
-                     "exercises/source/ps6_toy/nbgrader_config.py",
-                     "exercises/source/ps6_toy/selfcheck.json"}, added
+    assert added == {"exercises/coursecheck/mistakes/toy.py", "exercises/authoring/ps9_toy.md",
+                     "exercises/coursecheck/parts/ps9_toy.py",
+                     "exercises/source/ps9_toy/ps9_toy.ipynb",
+                     "exercises/source/ps9_toy/selfcheck.py",
+                     "exercises/source/ps9_toy/nbgrader_config.py",
+                     "exercises/source/ps9_toy/selfcheck.json"}, added
