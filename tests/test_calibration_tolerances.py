@@ -35,8 +35,6 @@ SCENES = [case for seed in range(40) for case in ps7._cases_scenes(np.random.def
 MIN_FAILURE = {
     ("first_singular_vector", pid): 1.0 for pid in NOISY
 } | {
-    ("translation_not_scaled", pid): 0.95 for pid in NOISY
-} | {
     ("no_hartley_normalisation", "ps7_dlt_projection"): 0.8,
     ("no_hartley_normalisation", "ps7_calibrate_K"): 0.9,
     ("no_hartley_normalisation", "ps7_calibrate_R"): 0.9,
@@ -54,6 +52,7 @@ MIN_FAILURE = {
     # the DLT returns P or -P at random, and only det M < 0 needs the fix: about half
     ("det_sign_not_fixed", "ps7_calibrate_R"): 0.35,
     ("no_perspective_divide", "ps7_rms_error"): 1.0,
+    ("wrong_sign_of_C", "ps7_calibrate_C"): 1.0,
 }
 
 

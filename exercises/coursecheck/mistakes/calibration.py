@@ -11,6 +11,7 @@ from .camera import (
     rq_K_sign_only,
     rq_no_sign_fix,
 )
+from .extrinsics import wrong_sign_of_C
 
 translation_not_scaled = Mistake(
     "translation_not_scaled",
@@ -131,3 +132,21 @@ def reprojection_errors_no_divide(P, X, pixels):
     P, X, pixels = (np.asarray(a, dtype=float) for a in (P, X, pixels))
     x = np.hstack([X, np.ones((len(X), 1))]) @ P.T
     return np.linalg.norm(x[:, :2] - pixels, axis=1)
+
+
+@wrong_sign_of_C.replaces("calibrated_C")
+def calibrated_C_plus(X, pixels):
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    U, T = np.eye(4), np.eye(3)
+    for M, pts in ((U, X), (T, pixels)):
+        c = pts.mean(axis=0)
+        s = np.sqrt(pts.shape[1]) / np.mean(np.linalg.norm(pts - c, axis=1))
+        M[:-1, :-1] *= s
+        M[:-1, -1] = -s * c
+    Xh = np.hstack([X, np.ones((len(X), 1))]) @ U.T
+    xh = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh, zero, -xh[:, :1] * Xh]),
+                   np.hstack([zero, Xh, -xh[:, 1:2] * Xh])])
+    P = np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 4)) @ U
+    return np.linalg.solve(P[:, :3], P[:, 3])        # C solves M C = -p4

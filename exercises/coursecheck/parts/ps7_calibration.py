@@ -29,51 +29,53 @@ NOTEBOOK = Notebook(__name__)
 NOTEBOOK.library(normalization_matrix, reprojection_errors)
 
 
+# The functions that the calibration parts chain call no other notebook function themselves
+# (the DLT normalises, the decompositions factor, each on its own): a part's ``uses`` is then
+# exactly what its solution cell calls, one level deep.
 @NOTEBOOK.function
 def dlt_projection(X, pixels):
-    U = normalization_matrix(X)
-    T = normalization_matrix(pixels)
-    Xn = pc.from_homogeneous(pc.to_homogeneous(X) @ U.T)
-    xn = pc.from_homogeneous(pc.to_homogeneous(pixels) @ T.T)
-    A = pc.calibration._dlt_system(Xn, xn)
-    P = np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 4)) @ U
-    return P / np.linalg.norm(P)
-
-
-@NOTEBOOK.function
-def rq(M):
-    return pc.rq_decomposition(M)
+    # the notebook's solution step by step, sign included: the SVD's sign decides whether
+    # det M < 0, which the sign mistakes of the decomposition depend on
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    U, T = pc.normalization_matrix(X), pc.normalization_matrix(pixels)
+    Xh = np.hstack([X, np.ones((len(X), 1))]) @ U.T
+    xh = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh, zero, -xh[:, :1] * Xh]),
+                   np.hstack([zero, Xh, -xh[:, 1:2] * Xh])])
+    return np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 4)) @ U
 
 
 @NOTEBOOK.function
 def calibration_from_camera(P):
-    M = np.asarray(P, dtype=float)[:, :3]
-    K = rq(M if np.linalg.det(M) > 0 else -M)[0]
-    return K / K[2, 2]
+    return pc.decompose_projection(P)[0]
 
 
 @NOTEBOOK.function
 def rotation_from_camera(P):
-    M = np.asarray(P, dtype=float)[:, :3]
-    return rq(M if np.linalg.det(M) > 0 else -M)[1]
+    return pc.decompose_projection(P)[1]
 
 
-#: The calls of the calibration parts (the test cells pass the same lambdas).
-CALIBRATE_K = "lambda X, x: calibration_from_camera(dlt_projection(X, x))"
-CALIBRATE_R = "lambda X, x: rotation_from_camera(dlt_projection(X, x))"
-CALIBRATE_C = "lambda X, x: centre_of(dlt_projection(X, x))"
-RMS_ERROR = "lambda X, x: rms(reprojection_errors(dlt_projection(X, x), X, x))"
+@NOTEBOOK.function
+def calibrated_K(X, pixels):
+    return calibration_from_camera(dlt_projection(X, pixels))
 
 
-def rms(errors):
-    """The root mean square of the errors (given code in the notebook, not graded)."""
-    return np.sqrt(np.mean(np.asarray(errors, dtype=float) ** 2))
+@NOTEBOOK.function
+def calibrated_R(X, pixels):
+    return rotation_from_camera(dlt_projection(X, pixels))
 
 
-def centre_of(P):
-    """The centre of a finite camera, M C = -p4 (given code in the notebook, not graded)."""
-    P = np.asarray(P, dtype=float)
+@NOTEBOOK.function
+def calibrated_C(X, pixels):
+    P = dlt_projection(X, pixels)
     return np.linalg.solve(P[:, :3], -P[:, 3])
+
+
+@NOTEBOOK.function
+def rms_error(X, pixels):
+    errors = reprojection_errors(dlt_projection(X, pixels), X, pixels)
+    return np.sqrt(np.mean(errors ** 2))
 
 
 #: Pixel noise of the hidden scenes (standard deviation, pixels).
@@ -154,10 +156,7 @@ NOTEBOOK.part("ps7_camera_R", "rotation_from_camera", _cases_camera,
               Allclose(rtol=1e-6, atol=1e-8))
 NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
               Allclose(rtol=1e-6, atol=1e-6))
-# The calibration chains the student's functions in the test cell (a notebook function that
-# called dlt_projection and intrinsics_and_rotation would reach normalization_matrix and rq
-# only through them).
-NOTEBOOK.part("ps7_calibrate_K", CALIBRATE_K, _cases_scenes, NOISY_K)
-NOTEBOOK.part("ps7_calibrate_R", CALIBRATE_R, _cases_scenes, NOISY_R)
-NOTEBOOK.part("ps7_calibrate_C", CALIBRATE_C, _cases_scenes, NOISY_C)
-NOTEBOOK.part("ps7_rms_error", RMS_ERROR, _cases_scenes, NOISY_RMS)
+NOTEBOOK.part("ps7_calibrate_K", "calibrated_K", _cases_scenes, NOISY_K)
+NOTEBOOK.part("ps7_calibrate_R", "calibrated_R", _cases_scenes, NOISY_R)
+NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_scenes, NOISY_C)
+NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, NOISY_RMS)
