@@ -189,6 +189,17 @@ class DaskPool:
         self.futures = set()
         self.lock = threading.Lock()
         self.closed = False
+        self.tests = self._start_self_tests()
+
+    def _start_self_tests(self) -> dict:
+        """Submit one self-test per worker now: each builds its pool meanwhile."""
+        from .cluster_worker import self_test_on_worker
+
+        client = self.engine.client
+        return {w: client.submit(self_test_on_worker, self.name, workers=[w],
+                                 allow_other_workers=False, pure=False,
+                                 key=f"self-test-{uuid.uuid4().hex}")
+                for w in client.scheduler_info(n_workers=-1)["workers"]}
 
     def run(self, notebook, test_cells, answers, files=None):
         """Run one job on some worker and wait for its response (see SandboxPool.run)."""
@@ -214,15 +225,13 @@ class DaskPool:
                 self.futures.discard(future)
 
     def self_test(self):
-        """Run the sandbox's self-test once on every worker (each in its own jail)."""
-        from .cluster_worker import self_test_on_worker
+        """Wait for the sandbox's self-test on every worker (each in its own jail).
 
-        client = self.engine.client
-        workers = list(client.scheduler_info(n_workers=-1)["workers"])
-        futures = [client.submit(self_test_on_worker, self.name, workers=[w],
-                                 allow_other_workers=False, pure=False,
-                                 key=f"self-test-{uuid.uuid4().hex}") for w in workers]
-        for worker, future in zip(workers, futures, strict=True):
+        The tests were submitted when the pool was made (the engine makes it as soon as the
+        workers passed their check), so the workers build their pools and boot their first
+        jails while the client reads the course and the gradebook.
+        """
+        for worker, future in self.tests.items():
             try:
                 future.result()
             except Exception as exc:  # noqa: BLE001 - name the worker whatever it was
@@ -301,6 +310,17 @@ class DaskEngine:
         self.name = f"Dask cluster {address} ({len(self.client.nthreads())} workers, " \
                     f"{threads} threads)"
         self.plugins = []
+        self._last = None
+        self._early = self._make_pool()  # workers start building their jails now
+
+    def _make_pool(self):
+        from .cluster_worker import SandboxPlugin
+
+        name = f"autograder-sandbox-{uuid.uuid4().hex[:12]}"
+        self.client.register_plugin(SandboxPlugin(self.settings), name=name)
+        self.plugins.append(name)
+        self._last = DaskPool(self, name)
+        return self._last
 
     def _check_workers(self):
         try:
@@ -315,14 +335,9 @@ class DaskEngine:
             raise CourseError("; ".join(problems) + "; nothing was graded")
 
     def open(self, total: int):
-        """Register the run's sandbox on every worker; return the run's pool."""
-        from .cluster_worker import SandboxPlugin
-
-        name = f"autograder-sandbox-{uuid.uuid4().hex[:12]}"
-        self.client.register_plugin(SandboxPlugin(self.settings), name=name)
-        self.plugins.append(name)
-        self._last = DaskPool(self, name)
-        return self._last
+        """Return the run's pool (registered on every worker when the engine was made)."""
+        pool, self._early = self._early, None
+        return pool if pool is not None else self._make_pool()
 
     def one_off(self):
         """Return the run's pool for one more job (the cluster's jails are all fresh)."""

@@ -163,7 +163,9 @@ class DaskCluster:
                     os.killpg(proc.pid, signal.SIGTERM)
                 except ProcessLookupError:
                     pass
-        deadline = time.monotonic() + 20
+        # A worker still closing its jails may linger; its jails die with it (bwrap
+        # --die-with-parent), so a few seconds are enough before SIGKILL.
+        deadline = time.monotonic() + 5
         for proc in [*self.workers, self.scheduler]:
             try:
                 proc.wait(max(0.1, deadline - time.monotonic()))

@@ -59,13 +59,26 @@ def timed_grade(course: Path, assignment: str, env, *args):
     return wall, cpu, proc.stdout
 
 
+def record_times(course: Path) -> list:
+    """Seconds since the epoch at which each submission was recorded (the journal)."""
+    import sqlite3
+
+    con = sqlite3.connect(course / "gradebook.db")
+    try:
+        stamps = [dt.datetime.fromisoformat(t).timestamp()
+                  for (t,) in con.execute("SELECT graded_at FROM autograder_journal")]
+    finally:
+        con.close()
+    return sorted(stamps)
+
+
 def scheduler_cost(address: str, n: int = 2000) -> tuple[float, float]:
     """(seconds per task in a burst of n, seconds per one-at-a-time round trip)."""
     import operator
 
     from distributed import Client, as_completed
 
-    with Client(address, set_as_default=False) as client:
+    with Client(address) as client:  # as_completed looks for the default client
         client.submit(operator.neg, 0, pure=False).result()  # warm the connection
         started = time.perf_counter()
         futures = [client.submit(operator.neg, i, pure=False) for i in range(n)]
@@ -129,9 +142,14 @@ def main(argv=None):
         shutil.copytree(made, dask)
 
         cluster = DaskCluster(workers=2)
+        start_local = time.time()
         t_local, _, out_local = timed_grade(local, args.assignment, env, "--jobs", "2")
+        print(f"local pool: {t_local:.1f} s", flush=True)
+        start_dask = time.time()
         t_dask, cpu_client, out_dask = timed_grade(dask, args.assignment, env, "--cluster",
                                                    cluster.address)
+        print(f"Dask: {t_dask:.1f} s, client CPU {cpu_client:.1f} s", flush=True)
+        times_local, times_dask = record_times(local), record_times(dask)
         # The client's fixed cost (start, imports, checks of the cluster and the schema): the
         # same command again, with everything already in the journal.
         _, cpu_fixed, _ = timed_grade(dask, args.assignment, env, "--cluster",
@@ -163,6 +181,14 @@ def main(argv=None):
     print(f"  Dask, 2 workers x 1 thread:      {t_dask:6.1f} s  "
           f"({60 * n / t_dask:5.1f} submissions/min)")
     print(f"  Dask overhead:                   {100 * overhead:+6.1f} %  (goal: at most +10 %)")
+    steady = {}
+    for name, times, start in (("local pool", times_local, start_local),
+                               ("Dask", times_dask, start_dask)):
+        steady[name] = (times[-1] - times[0]) / (len(times) - 1)
+        print(f"  {name}: first record after {times[0] - start:5.1f} s, then "
+              f"{steady[name]:5.2f} s per submission")
+    print(f"  Dask overhead per submission after the first: "
+          f"{100 * (steady['Dask'] / steady['local pool'] - 1):+.1f} %")
     client = max(0.0, cpu_client - cpu_fixed) / n
     print(f"  client CPU per submission (Dask run): {1000 * client:6.0f} ms, plus "
           f"{cpu_fixed:.1f} s per run")
@@ -175,7 +201,7 @@ def main(argv=None):
     # (the local run's wall time per submission per job). The client's work per submission
     # (reading, cases, scoring, recording) is serial in one process, the scheduler's per
     # task is serial in the scheduler, the database's per write is serial per transaction.
-    slot = 2 * t_local / n
+    slot = 2 * steady["local pool"]
     costs = {"the client (reading, cases, scoring: one process)": client,
              "the Dask scheduler": burst,
              "the gradebook (PostgreSQL writes)": 1 / rate_pg}
