@@ -24,9 +24,10 @@ process, the jail's pid 1 (``bwrap --as-pid-1``: no process of the jail can sign
 reaper of bwrap's holds its pipes), waits for the phase-2 job on the kernel's stdin and
 writes the result lines on its stdout, then clears the jail of everything phase 2 left and
 forks the IPython kernel. The first phase-1 cell is sent only after phase 2's last line, so
-no phase-1 code exists while phase 2 runs; the parts' cases are written for phase 1's shim
-only then. If the boot did not survive phase 2 (the cgroup's memory limit), phase 1 runs in
-a fresh jail with a fresh copy of the job's files.
+no phase-1 code exists while phase 2 runs. Phase 1's shim gets a cases file with no case
+for any part (its results are never read, so the hidden cases never enter phase 1). If the
+boot did not survive phase 2 (the cgroup's memory limit), phase 1 runs in a fresh jail with
+a fresh copy of the job's files.
 
 It talks to the parent over its pipes, one JSON document per line: settings, ready, job, response.
 """
@@ -76,7 +77,7 @@ VIEW = str(jail.STATE / "view")  # inside the executor's mount namespace only
 PRIVATE = str(jail.STATE / "jail")  # the executor's own folder (its uid, 0700)
 SECCOMP_FD = 9
 CONNECTION = "/run/kernel/connection.json"
-IO_DIR = "/run/io"  # read-only in the kernel: the cases file of emit-mode shims
+IO_DIR = "/run/io"  # read-only in the kernel: the (empty) cases file of emit-mode shims
 
 _libc = ctypes.CDLL(None, use_errno=True)
 
@@ -650,6 +651,27 @@ def _script_cells(nb, test_cells):
 _STAMPS = {}
 
 
+def _cpu_by_process():
+    """CPU seconds (own, reaped children) of this uid's processes, by command (profiling)."""
+    found = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for entry in os.listdir("/proc"):
+        try:
+            if not entry.isdigit() or os.stat(f"/proc/{entry}").st_uid != os.getuid():
+                continue
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as handle:
+                name, rest = handle.read().rsplit(")", 1)
+            fields = rest.split()
+            with open(f"/proc/{entry}/cmdline", "rb") as handle:
+                argv = handle.read().split(b"\0")
+        except OSError:
+            continue
+        label = b" ".join(argv[:3]).decode(errors="replace")[-60:] or name
+        found[f"{entry} {label}"] = [round((int(fields[11]) + int(fields[12])) / tick, 2),
+                                     round((int(fields[13]) + int(fields[14])) / tick, 2)]
+    return found
+
+
 def _stamp(name):
     """Note when a stage ended (CLOCK_MONOTONIC, comparable across the machine's processes)."""
     _STAMPS[name] = round(time.monotonic(), 4)
@@ -691,9 +713,9 @@ async def _main(settings, out, log_fd):
     elif phase2 is not None:
         phase2.close()
     _stamp("phase2")
-    # Phase 1's emit shim evaluates on the cases too (its results are never read); written
-    # only now, so phase 2 saw each part's cases only when that part was called.
-    cases = {part: spec.get("cases", []) for part, spec in job.get("answers", {}).items()}
+    # Phase 1's emit shim reads a cases file, but its results are never read: it gets every
+    # part with no case, so phase 1 neither spends time on the hidden cases nor sees them.
+    cases = {part: [] for part in job.get("answers", {})}
     fd = os.open(f"{PRIVATE}/io/cases.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
     with os.fdopen(fd, "w", encoding="utf-8") as handle:
         json.dump(cases, handle)
@@ -711,6 +733,8 @@ async def _main(settings, out, log_fd):
     _stamp("kernel")
     nb, statuses, events = await runner.execute(job)
     _stamp("cells")
+    if settings.get("timing"):
+        _STAMPS["cpu_by_process"] = _cpu_by_process()
     events.extend(phase2_events)
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
                 "seconds": round(time.monotonic() - started, 3), "timing": _STAMPS}

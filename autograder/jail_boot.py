@@ -33,6 +33,7 @@ which the executor already holds. It imports nothing of the grader but the harne
 
 import contextlib
 import ctypes
+import gc
 import json
 import os
 import resource
@@ -253,7 +254,8 @@ def become_kernel(settings):
     if kernel == 0:
         ctypes.CDLL(None).prctl(PR_SET_DUMPABLE, 1, 0, 0, 0)  # an ordinary kernel process
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        sys.argv = ["ipykernel_launcher", "-f", own]
+        # No input history: nothing reads it, and it is an SQLite file and a thread.
+        sys.argv = ["ipykernel_launcher", "-f", own, "--HistoryManager.enabled=False"]
         from ipykernel.kernelapp import launch_new_instance
 
         try:
@@ -290,6 +292,9 @@ def main():
     # The kernel's own modules too, while the jail waits for its job: the kernel then starts
     # after phase 2 without importing (these are over half of its start-up time).
     preimport(KERNEL_MODULES)
+    # Everything imported so far is shared by the forks (phase 2's child, the kernel): kept
+    # out of their garbage collections, it is neither scanned nor copied on write by them.
+    gc.freeze()
     phase_two(settings, job_fd, out_fd)
     become_kernel(settings)
 

@@ -333,6 +333,7 @@ class Sandbox:
             "evaluator": settings.evaluator,
             "startup_timeout": settings.startup_timeout,
             "phase2": phase2,
+            "timing": bool(TIMING_LOG),
         }
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
         self.cgroup = _Cgroup(f"autograder-{os.getpid()}-{uid}-{time.monotonic_ns()}",
@@ -516,7 +517,7 @@ class SandboxPool:
     ----------
     settings : SandboxSettings
     warm : int
-        How many jails to keep booting or ready while jobs run.
+        How many jails to keep booting or ready while jobs run (one more if it is over 1).
     total : int
         How many jobs will be run in all (no jail is booted beyond that).
     zygote : Zygote, optional
@@ -545,7 +546,9 @@ class SandboxPool:
         self.active = set()
         self.cleaners = set()  # threads removing used jails' leftovers
         self.remaining = total
-        for _ in range(min(warm, total)):
+        # One jail more than asked for, with more than one at a time: a boot takes about as
+        # long as a job, so each job's replacement would otherwise often be late.
+        for _ in range(min(warm + 1 if warm > 1 else warm, total)):
             self._boot()
 
     def _new_sandbox(self, phase2=True):
