@@ -40,7 +40,6 @@ import fcntl
 import json
 import os
 import queue
-import select
 import signal
 import socket
 import struct
@@ -59,6 +58,14 @@ import zmq
 import zmq.asyncio  # noqa: F401 - imported in the zygote, once per run
 
 from autograder import jail
+from autograder._executor_io import (
+    STAMPS,
+    Client,
+    OutputBudget,
+    Phase2,
+    cpu_by_process,
+    stamp,
+)
 
 MS_RDONLY = 1
 MS_NOSUID = 2
@@ -215,74 +222,6 @@ def safe_write_files(root, files):
             os.close(dir_fd)
 
 
-def _size(obj):
-    return len(json.dumps(obj, default=str))
-
-
-class OutputBudget:
-    """Bytes of output kept per cell and per notebook, across kernel restarts."""
-
-    def __init__(self, notebook_limit, cell_limit):
-        self.notebook_limit = notebook_limit
-        self.cell_limit = cell_limit
-        self.used = 0
-        self.per_cell = {}
-        self.cut_cells = set()
-
-    def take(self, cell_index, size):
-        """Whether ``size`` more bytes fit; if so they are counted."""
-        cell_used = self.per_cell.get(cell_index, 0)
-        if self.used + size > self.notebook_limit or cell_used + size > self.cell_limit:
-            return False
-        self.used += size
-        self.per_cell[cell_index] = cell_used + size
-        return True
-
-
-def _cut_note(outs, cell_index, budget):
-    if cell_index in budget.cut_cells:
-        return
-    budget.cut_cells.add(cell_index)
-    outs.append(nbformat.v4.new_output(
-        "stream", name="stderr",
-        text=f"[autograder: output cut here: over the limit of {budget.cell_limit} bytes per "
-             f"cell or {budget.notebook_limit} bytes per notebook]\n"))
-
-
-class _Client(nbclient.NotebookClient):
-    """NotebookClient whose every kind of output counts against one budget."""
-
-    def __init__(self, *args, budget, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.budget = budget
-        self.timed_out = False
-
-    def output(self, outs, msg, display_id, cell_index):
-        if not self.budget.take(cell_index, _size(msg.get("content", {}))):
-            _cut_note(outs, cell_index, self.budget)
-            return None
-        return super().output(outs, msg, display_id, cell_index)
-
-    def _update_display_id(self, display_id, msg):
-        # An update replaces the data of every output shown with that id: count the growth.
-        targets = self._display_id_map.get(display_id, {})
-        content = msg.get("content", {})
-        new = _size(content.get("data", {})) + _size(content.get("metadata", {}))
-        for cell_idx, output_indices in targets.items():
-            outputs = self.nb["cells"][cell_idx]["outputs"]
-            for output_idx in output_indices:
-                old = outputs[output_idx]
-                grow = new - _size(old.get("data", {})) - _size(old.get("metadata", {}))
-                if grow > 0 and not self.budget.take(cell_idx, grow):
-                    _cut_note(outputs, cell_idx, self.budget)
-                    return None
-        return super()._update_display_id(display_id, msg)
-
-    async def _async_handle_timeout(self, timeout, cell=None):
-        self.timed_out = True
-        return await super()._async_handle_timeout(timeout, cell)
-
-
 class Runner:
     """Owns one kernel (restarted as a new jail when needed) and executes one notebook."""
 
@@ -326,7 +265,7 @@ class Runner:
             kernel_name=self.work, kernel_spec_manager=self.ksm)
         self.starts += 1
         km.connection_file = f"{PRIVATE}/runtime/kernel-{self.starts}.json"
-        self.client = _Client(
+        self.client = Client(
             nb, km=km, timeout=self.settings["cell_timeout"],
             startup_timeout=self.settings.get("startup_timeout", 60),
             interrupt_on_timeout=True,
@@ -504,110 +443,6 @@ class Runner:
             await self.hard_kill()
 
 
-class Phase2:
-    """Phase 2's channels: the first kernel's stdin (the job) and stdout (result lines)."""
-
-    def __init__(self, settings, process):
-        self.settings = settings
-        self.proc = process
-        self.fd = self.proc.stdout.fileno()
-        os.set_blocking(self.fd, False)
-
-    def _lines(self, deadline, limit):
-        """Yield the harness's lines until EOF or ``deadline``; bounded in total size."""
-        total = 0
-        pending = bytearray()
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                yield None
-                return
-            ready, _, _ = select.select([self.fd], [], [], left)
-            if not ready:
-                continue
-            try:
-                chunk = os.read(self.fd, 1 << 16)
-            except BlockingIOError:
-                continue
-            if not chunk:
-                return
-            total += len(chunk)
-            if total > limit:
-                yield b"__overflow__"
-                return
-            start = len(pending)
-            pending += chunk
-            cut = pending.find(b"\n", start)
-            while cut >= 0:
-                yield bytes(pending[:cut])
-                del pending[:cut + 1]
-                cut = pending.find(b"\n")
-
-    def wait_ready(self, timeout):
-        for line in self._lines(time.monotonic() + timeout, 1 << 16):
-            if line is None:
-                return False
-            with contextlib.suppress(ValueError):
-                if json.loads(line).get("ready"):
-                    return True
-        return False
-
-    def run(self, job, cells, events):
-        """Send the script job; return ``{part: results}`` from the harness's result lines."""
-        results = {}
-        request = json.dumps({"cells": cells, "cell_timeout": job["cell_timeout"],
-                              "notebook_timeout": job["notebook_timeout"],
-                              "env": jail.jail_env({"MPLBACKEND": "Agg"})}).encode()
-        try:
-            # Two parts: the cells (their length first: the boot reads exactly them before
-            # it forks the student's child), then the cases, read only after the fork.
-            self.proc.stdin.write(b"%d\n" % len(request) + request)
-            self.proc.stdin.write(json.dumps(job["answers"]).encode())
-            self.proc.stdin.close()
-        except OSError:
-            events.append("phase 2: the grader's interpreter was gone before it started")
-            return results
-        deadline = time.monotonic() + job["notebook_timeout"] + 10
-        done = False
-        for line in self._lines(deadline, self.settings["results_limit"]):
-            if line is None:
-                events.append("phase 2: time limit reached; the grader's interpreter was "
-                              "killed")
-                break
-            if line == b"__overflow__":
-                events.append("phase 2: results over their size limit; later ones dropped")
-                break
-            try:
-                document = json.loads(line)
-            except ValueError:
-                events.append("phase 2: a malformed line from the grader's interpreter")
-                continue
-            if not isinstance(document, dict):
-                continue
-            if "part" in document and isinstance(document.get("part"), str):
-                if document["part"] in results:
-                    events.append(f"phase 2: {document['part']} answered twice; first kept")
-                else:
-                    results[document["part"]] = document.get("results")
-            elif "event" in document:
-                events.append(f"phase 2: {str(document['event'])[:300]}")
-            elif document.get("stage") == "cells":
-                _stamp("phase2-cells")
-            elif document.get("done"):
-                done = True  # the boot process goes on to the kernel: no end of file
-                break
-        if not done:
-            events.append("phase 2: the grader's interpreter ended before it finished")
-        self.close()
-        return results, done
-
-    def close(self):
-        """Close the channels: without a job the boot goes on to the kernel."""
-        for pipe in (self.proc.stdin, self.proc.stdout):
-            with contextlib.suppress(OSError):
-                pipe.close()
-
-
 def _watch_parent():
     """Exit as soon as the parent closes our stdin (it died or gave up on us)."""
     while sys.stdin.buffer.read(65536):
@@ -648,37 +483,8 @@ def _script_cells(nb, test_cells):
             if c.get("cell_type") == "code" and i not in test_cells]
 
 
-_STAMPS = {}
-
-
-def _cpu_by_process():
-    """CPU seconds (own, reaped children) of this uid's processes, by command (profiling)."""
-    found = {}
-    tick = os.sysconf("SC_CLK_TCK")
-    for entry in os.listdir("/proc"):
-        try:
-            if not entry.isdigit() or os.stat(f"/proc/{entry}").st_uid != os.getuid():
-                continue
-            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as handle:
-                name, rest = handle.read().rsplit(")", 1)
-            fields = rest.split()
-            with open(f"/proc/{entry}/cmdline", "rb") as handle:
-                argv = handle.read().split(b"\0")
-        except OSError:
-            continue
-        label = b" ".join(argv[:3]).decode(errors="replace")[-60:] or name
-        found[f"{entry} {label}"] = [round((int(fields[11]) + int(fields[12])) / tick, 2),
-                                     round((int(fields[13]) + int(fields[14])) / tick, 2)]
-    return found
-
-
-def _stamp(name):
-    """Note when a stage ended (CLOCK_MONOTONIC, comparable across the machine's processes)."""
-    _STAMPS[name] = round(time.monotonic(), 4)
-
-
 async def _main(settings, out, log_fd):
-    _stamp("setup")
+    stamp("setup")
     runner = Runner(settings)
     phase2 = Phase2(settings, await runner.launch(nbformat.v4.new_notebook()))
     if not phase2.wait_ready(settings.get("startup_timeout", 60)):
@@ -686,7 +492,7 @@ async def _main(settings, out, log_fd):
     if not settings.get("phase2", True):
         phase2.close()
         phase2 = None
-    _stamp("ready")
+    stamp("ready")
     out.write(json.dumps({"ready": True}) + "\n")
     out.flush()
     line = await asyncio.get_running_loop().run_in_executor(None, sys.stdin.readline)
@@ -694,7 +500,7 @@ async def _main(settings, out, log_fd):
         await runner.shutdown()
         return
     job = json.loads(line)
-    _stamp("job")
+    stamp("job")
     threading.Thread(target=_watch_parent, daemon=True).start()
     limit = 2 * job["notebook_timeout"] + 30 * (job.get("max_restarts", 2) + 1)
     threading.Thread(target=_watchdog, args=(runner, out, limit), daemon=True).start()
@@ -712,7 +518,7 @@ async def _main(settings, out, log_fd):
             None, phase2.run, {**job, "answers": callable_parts}, cells, phase2_events)
     elif phase2 is not None:
         phase2.close()
-    _stamp("phase2")
+    stamp("phase2")
     # Phase 1's emit shim reads a cases file, but its results are never read: it gets every
     # part with no case, so phase 1 neither spends time on the hidden cases nor sees them.
     cases = {part: [] for part in job.get("answers", {})}
@@ -730,14 +536,14 @@ async def _main(settings, out, log_fd):
         runner.work = "work2"  # the job's files, as phase 2 never touched them
         safe_write_files(f"{PRIVATE}/work2", files)
         await runner.start(runner.client.nb)
-    _stamp("kernel")
+    stamp("kernel")
     nb, statuses, events = await runner.execute(job)
-    _stamp("cells")
+    stamp("cells")
     if settings.get("timing"):
-        _STAMPS["cpu_by_process"] = _cpu_by_process()
+        STAMPS["cpu_by_process"] = cpu_by_process()
     events.extend(phase2_events)
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
-                "seconds": round(time.monotonic() - started, 3), "timing": _STAMPS}
+                "seconds": round(time.monotonic() - started, 3), "timing": STAMPS}
     # Answered before the kernel is stopped: the parent kills the whole jail next anyway.
     _answer(out, response)
     await runner.shutdown()
@@ -762,7 +568,7 @@ def serve(settings_line=None):
 
 def _spawn_child(request, fds):
     """In a fresh fork of the zygote: become the executor of one jail."""
-    _stamp("forked")
+    stamp("forked")
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)
     os.setsid()
     for path in request.get("cgroups", []):
