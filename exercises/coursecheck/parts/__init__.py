@@ -4,7 +4,7 @@ The assignments are the authoring files ``exercises/authoring/<assignment>.md`` 
 ``build_source.py`` and the Makefile read the same folder); each has a module
 ``coursecheck.parts.<assignment>`` whose :class:`~coursecheck.parts._notebook.Notebook` holds the
 reference model of the notebook and its parts. Every part id equals the ``grade_id`` of the test
-cell that checks it and starts with the assignment's prefix (``ps1_`` ... ``ps5_``).
+cell that checks it and starts with the assignment's prefix (``ps1_`` ... ``ps7_``).
 """
 
 from __future__ import annotations
