@@ -51,6 +51,7 @@ from base64 import b64decode
 
 import jupyter_client.kernelspec
 import jupyter_client.manager
+import jupyter_client.provisioning
 import nbclient
 import nbclient.exceptions
 import nbformat
@@ -583,6 +584,22 @@ def _spawn_child(request, fds):
     serve()
 
 
+def _warm_up():
+    """Do once here what every executor would otherwise do after its fork.
+
+    nbformat compiles its JSON-schema validator on first use (0.2 s of CPU), jupyter_client's
+    provisioner factory reads every installed distribution's entry points (30 ms), and the
+    event loop's thread pool imports modules lazily.
+    """
+    nbformat.validate(nbformat.v4.new_notebook())
+    jupyter_client.provisioning.KernelProvisionerFactory.instance()
+    import concurrent.futures.thread  # noqa: F401 - run_in_executor's pool
+    import encodings.unicode_escape  # noqa: F401
+
+    with contextlib.suppress(ImportError):
+        import psutil  # noqa: F401 - jupyter_client's provisioner, when it kills a kernel
+
+
 def zygote(sock_fd):
     """Fork an executor for each request on the socket; everything heavy is imported already.
 
@@ -590,6 +607,7 @@ def zygote(sock_fd):
     executor's stdin, stdout and log. The answer is ``{"pid": ...}`` of the forked child,
     whose process group the parent kills to end the jail.
     """
+    _warm_up()
     sock = socket.socket(fileno=sock_fd)
 
     def reap(*_):
