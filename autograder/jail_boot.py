@@ -47,7 +47,9 @@ SCRATCH = ("/tmp", "/dev/shm")
 PR_SET_DUMPABLE = 4
 IPC_RMID = 0
 _HEADER_LIMIT = 20  # digits of the first part's length
-KERNEL_MODULES = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.zmqshell")
+KERNEL_MODULES = ("ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.zmqshell",
+                  "ipykernel.debugger", "IPython.core.completerlib", "IPython.core.debugger",
+                  "IPython.extensions.storemagic", "tornado.platform.asyncio")
 
 
 def limit(name, value):
