@@ -292,6 +292,7 @@ class DaskEngine:
 
         self.address, self.settings, self.retries = address, settings, retries
         try:
+            _probe(address)
             with warnings.catch_warnings():
                 # Our own check below names the worker and the fix, in one line.
                 warnings.simplefilter("ignore", VersionMismatchWarning)
@@ -357,6 +358,21 @@ class DaskEngine:
         for name in list(self.plugins):
             self.drop_plugin(name)
         self.client.close()
+
+
+def _probe(address: str):
+    """Connect once to a ``tcp://HOST:PORT`` scheduler.
+
+    Dask would retry a refused connection until its timeout; nobody listening is said at
+    once.
+    """
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme != "tcp" or not parts.hostname or not parts.port:
+        return  # tls://, ws://... : Dask's own connection says what is wrong
+    with socket.create_connection((parts.hostname, parts.port), timeout=CONNECT_TIMEOUT):
+        pass
 
 
 def engine_for(options, settings, jobs, zygote=None, pool_factory=None):

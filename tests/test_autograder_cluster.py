@@ -179,13 +179,18 @@ def _address_of(scheduler, pid) -> str:
 
 # -- bad input: stops before grading, one line, gradebook unchanged -------------------------
 
-def test_no_scheduler_answers(made, tmp_path):
+def test_no_scheduler_answers(made, tmp_path, capsys):
+    """Nothing listens at the address (the command line's main, in this process)."""
+    from autograder.cli import main
+
     course = copy_of(made, tmp_path, "course")
     before = digest(course / "gradebook.db")
     address = f"tcp://127.0.0.1:{free_port()}"
-    proc = cli(course, "grade", ASSIGNMENT, "--cluster", address, check=False, timeout=120)
-    assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
+    capsys.readouterr()
+    status = main(["--course", str(course), "--no-progress", "grade", ASSIGNMENT, "--cluster",
+                   address])
+    assert status == 2
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and address in lines[0] and "does not answer" in lines[0], lines
     assert digest(course / "gradebook.db") == before
     assert not (course / "autograded").exists()
