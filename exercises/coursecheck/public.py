@@ -73,6 +73,24 @@ BOOK = {
     "ps4_vanishing_line": "lines_vanishing.html#vanishing-lines-and-the-horizon",
     "ps4_is_degenerate": "camera_models.html#sec-degenerate",
     "ps5_behind_camera": "camera_anatomy.html#where-the-camera-looks",
+    # ps6 and ps7 (the PSNEW helper's sets): the closest sections the book has today
+    "ps6_relative_pose": "two_cameras.html#the-rigid-transformation-g",
+    "ps6_rotation_homography": "two_cameras.html#the-key-relationships-in-homogeneous-coordinates",
+    "ps6_pixels_in_rotated_view":
+        "two_cameras.html#the-key-relationships-in-homogeneous-coordinates",
+    "ps6_ray_directions": "camera_anatomy.html#sec-back-projection",
+    "ps6_ray_midpoint": "camera_anatomy.html#sec-back-projection",
+    "ps6_triangulate": "camera_anatomy.html#sec-back-projection",
+    "ps6_ray_angle": "camera_anatomy.html#sec-back-projection",
+    "ps7_normalization_matrix": "finite_camera.html#counting-parameters",
+    "ps7_dlt_projection": "finite_camera.html#counting-parameters",
+    "ps7_camera_K": "camera_models.html#sec-rq",
+    "ps7_camera_R": "camera_models.html#sec-rq",
+    "ps7_reprojection_errors": "finite_camera.html#counting-parameters",
+    "ps7_calibrate_K": "camera_models.html#sec-rq",
+    "ps7_calibrate_R": "camera_models.html#sec-rq",
+    "ps7_calibrate_C": "camera_models.html#sec-rq",
+    "ps7_rms_error": "finite_camera.html#counting-parameters",
 }
 
 
