@@ -56,7 +56,14 @@ from .course import (
     remove_tree,
 )
 from .database import is_sqlite
-from .gradebook import GradebookWriter, SchemaError, backup, check_schema, expected_schema
+from .gradebook import (
+    GradebookWriter,
+    SchemaError,
+    backup,
+    check_schema,
+    expected_schema,
+    run_lock,
+)
 from .results import score_part, validated, why_not_ok
 from .sandbox import SandboxError, SandboxPool, SandboxSettings, Zygote, sandbox_available
 from .stamps import read_attempt, read_stamp, stamp_bytes, submission_digest
@@ -417,7 +424,7 @@ class Grader:
                 engine = engine_for(self.options, self.settings, jobs, zygote, pool_factory)
                 zygote = None  # the engine's now
             self._engine = engine
-            with StopSignals() as stop, self._lock():
+            with StopSignals() as stop, run_lock(self.course, self.assignment):
                 return self._locked_run(engine, force, students, progress, sink, stop,
                                         expected)
         finally:
@@ -425,18 +432,6 @@ class Grader:
                 zygote.close()  # the pool closes it too; closing twice is harmless
             if engine is not None:
                 engine.close()
-
-    def _lock(self):
-        """Return the course lock (SQLite), or a shared one and the assignment's (a server).
-
-        A SQLite gradebook has one writer at a time, so ``grade`` and ``collect`` exclude
-        each other course-wide, as before. A server gradebook takes concurrent writers: runs
-        on different assignments share the course lock (``collect`` still waits for all of
-        them) and each holds its assignment's.
-        """
-        if is_sqlite(self.course.db_url):
-            return self.course.lock("grade")
-        return _SharedLock(self.course, self.assignment)
 
     def _locked_run(self, engine, force, students, progress, sink, stop, expected):
         course = self.course
@@ -640,38 +635,6 @@ class Grader:
             remove_tree(staging)
         return {"student": result.student, "result": "graded", "status": status,
                 "score": score, "max_score": max_score, "attempt": result.attempt}
-
-
-class _SharedLock:
-    """Shared hold of the course lock plus an exclusive one on the assignment (a server DB)."""
-
-    def __init__(self, course, assignment):
-        self.paths = (course.state / "grade.lock",
-                      course.state / "locks" / f"grade-{assignment}.lock")
-        self.assignment, self.handles = assignment, []
-
-    def __enter__(self):
-        import fcntl
-
-        for path, mode in zip(self.paths, (fcntl.LOCK_SH, fcntl.LOCK_EX), strict=True):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            handle = open(path, "a+")  # noqa: SIM115 - held until __exit__
-            try:
-                fcntl.flock(handle, mode | fcntl.LOCK_NB)
-            except BlockingIOError:
-                handle.close()
-                self.__exit__()
-                what = ("`autograder collect`" if mode == fcntl.LOCK_SH
-                        else f"another `autograder grade {self.assignment}`")
-                raise CourseError(f"cannot grade: {what} is running on this course") from None
-            self.handles.append(handle)
-        return self
-
-    def __exit__(self, *exc):
-        for handle in self.handles:
-            handle.close()
-        self.handles = []
-        return False
 
 
 def _no_result(part: str, events) -> str:

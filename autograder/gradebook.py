@@ -20,6 +20,7 @@ from sqlalchemy import exc as sa_exc
 from sqlalchemy import text
 
 from . import database
+from .course import CourseError
 
 JOURNAL_DDL = """
 CREATE TABLE IF NOT EXISTS autograder_journal (
@@ -258,6 +259,51 @@ def integrity_ok(db_path: Path) -> bool:
         return con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     finally:
         con.close()
+
+
+def run_lock(course, assignment: str):
+    """Return the lock a grading run holds: the course's (SQLite) or a shared one (a server).
+
+    A SQLite gradebook has one writer at a time, so ``grade`` and ``collect`` exclude each
+    other course-wide, as they always did. A server gradebook takes concurrent writers: runs
+    on different assignments share the course lock (``collect``, which takes it exclusively,
+    waits for all of them) and each holds its assignment's own.
+    """
+    if database.is_sqlite(course.db_url):
+        return course.lock("grade")
+    return _SharedLock(course, assignment)
+
+
+class _SharedLock:
+    """Shared hold of the course lock plus an exclusive one on the assignment (a server DB)."""
+
+    def __init__(self, course, assignment):
+        self.paths = (course.state / "grade.lock",
+                      course.state / "locks" / f"grade-{assignment}.lock")
+        self.assignment, self.handles = assignment, []
+
+    def __enter__(self):
+        import fcntl
+
+        for path, mode in zip(self.paths, (fcntl.LOCK_SH, fcntl.LOCK_EX), strict=True):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            handle = open(path, "a+")  # noqa: SIM115 - held until __exit__
+            try:
+                fcntl.flock(handle, mode | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                self.__exit__()
+                what = ("`autograder collect`" if mode == fcntl.LOCK_SH
+                        else f"another `autograder grade {self.assignment}`")
+                raise CourseError(f"cannot grade: {what} is running on this course") from None
+            self.handles.append(handle)
+        return self
+
+    def __exit__(self, *exc):
+        for handle in self.handles:
+            handle.close()
+        self.handles = []
+        return False
 
 
 def course_id_of(course) -> str:

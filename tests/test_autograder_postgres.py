@@ -4,7 +4,8 @@ Courses put ``c.CourseDirectory.db_url`` in their nbgrader_config.py, as an inst
 so nbgrader's own commands (generate_assignment, export, generate_feedback) use the server
 too. Covered: a full grading run with export, status and feedback; two grading runs on
 different assignments at once while a person writes manual grades; a run SIGKILLed and
-rerun; ``autograder db copy`` checked row for row; and bad input (a wrong URL, a server that
+rerun (the class collected with ``autograder collect``); ``autograder db copy`` checked row
+for row; and bad input (a wrong URL, a server that
 does not answer, a schema of another nbgrader), each refused before anything is written.
 """
 
@@ -223,8 +224,10 @@ def test_sigkill_then_rerun(server, tmp_path):
     students = {f"s{i:02d}": kind for i, kind in enumerate(
         ["correct", "blank", "mistake", "correct", "mistake", "correct", "blank", "correct"])}
     for student, kind in students.items():
-        T.write_submission(course / "submitted", student,
+        T.write_submission(tmp_path / "inbox", student,
                            T.student_notebook(release_nb, kinds[kind][0]))
+    collected = cli(course, "collect", T.ASSIGNMENT, str(tmp_path / "inbox")).stdout
+    assert f"{len(students)} submission(s) imported" in collected
     run = popen(course, "grade", T.ASSIGNMENT, "--jobs", "2")
     deadline = time.monotonic() + 300
     while len(journal(url, T.ASSIGNMENT)) < 3 and time.monotonic() < deadline \
