@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from .config import add_arguments
+from .config import add_arguments, add_text_arguments
 from .course import Course, CourseError
 
 
@@ -80,6 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=Path, help="also write the table as JSON to this file")
     p.add_argument("--verbose", action="store_true",
                    help="print each submission's details in full (cut at 300 characters)")
+    add_text_arguments(p)
     limits = p.add_argument_group(
         "limits and timeouts", "Each is a traitlets option of the course's nbgrader_config.py "
         "(c.Autograder.NAME); a flag given here overrides it for this run.")

@@ -81,6 +81,11 @@ def add_arguments(parser: argparse.ArgumentParser):
                             metavar=kind.__name__.upper(),
                             help=f"{trait.help} Default: c.Autograder.{name} in "
                                  f"nbgrader_config.py, else {trait.default_value!r}.")
+
+
+def add_text_arguments(parser: argparse.ArgumentParser):
+    """Add one ``--option`` per trait of :data:`TEXT_TRAITS` (``--cluster``), with its help."""
+    traits = Autograder.class_traits()
     for name, metavar in TEXT_TRAITS.items():
         trait = traits[name]
         parser.add_argument("--" + name.replace("_", "-"), dest=name, default=None,
