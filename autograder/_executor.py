@@ -49,17 +49,21 @@ import threading
 import time
 from base64 import b64decode
 
-import jupyter_client.kernelspec
-import jupyter_client.manager
-import jupyter_client.provisioning
-import nbclient
-import nbclient.exceptions
-import nbformat
-import zmq
-import zmq.asyncio  # noqa: F401 - imported in the zygote, once per run
+# jsonschema (nbformat imports it) compiles rfc3987_syntax's grammars when it is imported, a
+# second of CPU at every run's start, for IRI formats that no notebook schema uses.
+sys.modules.setdefault("rfc3987_syntax", None)
 
-from autograder import jail
-from autograder._executor_io import (
+import jupyter_client.kernelspec  # noqa: E402
+import jupyter_client.manager  # noqa: E402
+import jupyter_client.provisioning  # noqa: E402
+import nbclient  # noqa: E402
+import nbclient.exceptions  # noqa: E402
+import nbformat  # noqa: E402
+import zmq  # noqa: E402
+import zmq.asyncio  # noqa: E402,F401 - imported in the zygote, once per run
+
+from autograder import jail  # noqa: E402
+from autograder._executor_io import (  # noqa: E402
     STAMPS,
     Client,
     OutputBudget,
