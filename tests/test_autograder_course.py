@@ -1,4 +1,4 @@
-"""End to end on the real assignments: release, collect (zip), grade, feedback, export.
+"""End to end on every assignment: release, collect (zip), grade, feedback, export.
 
 The class comes from tests/exercises_class.py (correct, blank, every catalogued mistake) plus
 attacks written against ps1's real notebook. Expected points per part come from the parts
@@ -17,12 +17,11 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from coursecheck.parts import PARTS
+from coursecheck.parts import ASSIGNMENTS, PARTS
 from exercises_class import make_class
 
 REPO = Path(__file__).resolve().parents[1]
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
-ASSIGNMENTS = ["ps1_homogeneous", "ps3_rotations_extrinsics"]
 
 
 def autograder(course, *args):
@@ -127,6 +126,8 @@ def course(tmp_path_factory):
                         course / "source" / assignment)
         autograder(course, "release", assignment)
         assert (course / "handout" / f"{assignment}.zip").exists()
+        release = (course / "release" / assignment / f"{assignment}.ipynb").read_text()
+        assert "MARK SCHEME" not in release and "BEGIN SOLUTION" not in release
         made = make_class(course, assignment)
         points = next(iter(made.values())).parts | {}
         points = {pid: max(e.parts[pid] for e in made.values()) for pid in points}
@@ -215,7 +216,13 @@ def test_feedback_and_export(course):
             page = (root / "feedback" / student / assignment /
                     f"{assignment}.html").read_text()
             assert "BEGIN HIDDEN TESTS" not in page and "check(&quot;" not in page
-            assert "hidden test cases passed" in page
+            if student == "blank":
+                # the release's text: no rubric (the synthetic "correct" and mistake students
+                # hand in the source's written answer, rubric included, as their own answer)
+                assert "MARK SCHEME" not in page and "YOUR ANSWER HERE" in page
+                assert "not answered yet (NotImplementedError)" in page
+            else:
+                assert "hidden test cases passed" in page
             if mistake:
                 assert mistake in page, (student, mistake)
         with open(root / f"grades-{assignment}.csv") as handle:
