@@ -159,6 +159,12 @@ def validate(nb, assignment: str) -> None:
                                      f"grade_id is {meta['grade_id']!r}")
             if part_id not in registered:
                 raise AuthoringError(f"{assignment}: part {part_id} is not in PARTS")
+            # The hardened grader calls the answer by its name in a fresh interpreter, so a
+            # lambda or an expression here would pass stock nbgrader and score 0 there.
+            answer = check_answer(cell.source)[1]
+            if answer != registered[part_id].call:
+                raise AuthoringError(f"{assignment}: check({part_id!r}, {answer}) must pass "
+                                     f"the answer by its name, {registered[part_id].call!r}")
             if points is None or float(points) != float(meta["points"]):
                 raise AuthoringError(f"{assignment}: {part_id} says points={points} but the "
                                      f"cell has {meta['points']}")

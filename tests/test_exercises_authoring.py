@@ -47,7 +47,7 @@ def test_source_notebooks_are_up_to_date_with_the_markdown():
             f"{path} is stale: run python exercises/build_source.py")
 
 
-def test_at_least_25_autograded_parts_and_points_add_up():
+def test_at_least_7_assignments_and_45_autograded_parts_and_points_add_up():
     total_parts = 0
     for assignment in ASSIGNMENTS:
         nb = _source(assignment)
@@ -63,7 +63,8 @@ def test_at_least_25_autograded_parts_and_points_add_up():
         assert all_points == pytest.approx(sum(auto.values()) + sum(manual.values()))
         assert all(p > 0 for p in auto.values())
         total_parts += len(auto)
-    assert total_parts >= 25
+    assert len(ASSIGNMENTS) >= 7
+    assert total_parts >= 45
     assert total_parts == len(PARTS)
 
 
@@ -80,6 +81,21 @@ def test_check_calls_match_grade_id_and_points():
             assert cell.source.rstrip().endswith("### END HIDDEN TESTS")
             last = cell.source.split("### BEGIN HIDDEN TESTS")[1].strip().splitlines()[-2]
             assert last.startswith("check(")
+
+
+def test_an_answer_not_passed_by_its_name_is_refused():
+    """check(part, lambda ...) passes stock nbgrader but the hardened grader calls by name."""
+    build = _build_source()
+    assignment = "ps5_camera"
+    nb = nbformat.read(EXERCISES / "source" / assignment / f"{assignment}.ipynb", 4)
+    cell = next(c for c, m in _graded(nb) if m["grade_id"] == "ps5_decompose_K")
+    name = PARTS["ps5_decompose_K"].call
+    assert f'check("ps5_decompose_K", {name}, ' in cell.source
+    build.validate(nb, assignment)  # as authored: accepted
+    cell.source = cell.source.replace(f'check("ps5_decompose_K", {name}, ',
+                                      'check("ps5_decompose_K", lambda P: decompose(P)[0], ')
+    with pytest.raises(build.AuthoringError, match=f"by its name, '{name}'"):
+        build.validate(nb, assignment)
 
 
 def test_schema_v3_and_unique_grade_ids():
