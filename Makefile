@@ -10,7 +10,7 @@ ASSIGNMENTS := $(basename $(notdir $(wildcard exercises/authoring/*.md)))
 # nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: site test setup chromium bwrap release book book-clean lint pytest bench clean
+.PHONY: site test setup chromium bwrap postgres release book book-clean lint pytest bench clean
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +62,7 @@ bench: setup bwrap postgres
 	$(BIN)/python tests/bench/bench_project.py
 	$(BIN)/python tests/bench/bench_grade.py
 	$(BIN)/python tests/bench/bench_learning_loop.py
+	$(BIN)/python tests/bench/bench_cluster.py
 
 clean:
 	rm -rf _build exercises/release exercises/submitted exercises/autograded exercises/feedback exercises/gradebook.db
