@@ -4,11 +4,12 @@ Every submission runs in jails of its own (see :mod:`autograder._executor` and
 :mod:`autograder.jail`): bubblewrap sandboxes started by an executor that has dropped from
 root to a uid of its own before any kernel exists, in an empty network namespace, under a
 seccomp filter, seeing only a read-only image of the Python installation (no global
-site-packages, nothing naming the checkout) and the course's kernel files. Phase 1 runs the
-notebook in a jailed IPython kernel (outputs, feedback, visible tests); phase 2 runs its
-non-test cells as a script in a fresh interpreter in a fresh jail and calls each part's name
-on its cases: only those results are returned. A :class:`SandboxPool` keeps jails booted
-ahead of need; each is used once.
+site-packages, nothing naming the checkout) and the course's kernel files. Phase 2 runs
+first: the notebook's non-test cells as a script in a child of the jail's boot process (its
+pid 1), then the grader's calls of each part's name on its cases; only those results are
+returned. Then the boot clears the jail and becomes the IPython kernel of phase 1 (outputs,
+feedback, visible tests). A :class:`SandboxPool` keeps jails booted ahead of need; each is
+used once. ``AUTOGRADER_TIMING_LOG=FILE`` appends every job's stage stamps and CPU to FILE.
 """
 
 from __future__ import annotations
