@@ -82,7 +82,9 @@ def _cases_behind(rng):
     """Cameras scaled by a positive and by a negative number (where the sign of w alone is
     wrong), each with half of its points behind it, shuffled."""
     cases = []
-    for sign, m in ((1.0, 6), (-1.0, 8), (-1.0, 6), (1.0, 8)):
+    # 12-16 points per camera: an answer pasted from another attempt matches a case by
+    # chance with probability 1 / C(m, m / 2), at most about 1e-3.
+    for sign, m in ((1.0, 12), (-1.0, 16), (-1.0, 12), (1.0, 16)):
         _, R, C, P = gen.camera(rng, scale=False)
         front = gen.points_in_front(rng, R, C, m)
         behind = 2 * C - front  # mirrored through the centre: depth -z
