@@ -112,24 +112,15 @@ def compare_reports(mine: dict, reports: dict) -> list:
 
 
 def build_pool(settings, warm: int, total: int, zygote=None) -> SandboxPool:
-    """Return a :class:`SandboxPool`, built again once if another process built its image.
+    """Return a :class:`SandboxPool` on this machine, closing the zygote if it cannot be built.
 
     Two runs (or two workers on one machine) that start together both build the same jail
-    image; the loser's final rename meets the winner's folder (ENOTEMPTY, which
-    ``jail.build_image`` does not take for "built meanwhile"); the second attempt finds the
-    image and uses it.
+    image; :func:`autograder.jail.build_image` takes the loser's failed rename (ENOTEMPTY) for
+    "built meanwhile" and uses the winner's image.
     """
-    import errno
-
     from .sandbox import Zygote
 
     zygote = zygote or Zygote()
-    try:
-        return SandboxPool(settings, warm=warm, total=total, zygote=zygote)
-    except OSError as exc:
-        if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
-            zygote.close()
-            raise
     try:
         return SandboxPool(settings, warm=warm, total=total, zygote=zygote)
     except BaseException:

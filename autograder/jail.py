@@ -24,6 +24,7 @@ plus a fresh ``/proc`` (of the jail's own pid namespace), a minimal ``/dev``, tm
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 import shutil
@@ -244,8 +245,12 @@ def build_image(forbidden_modules=(), hidden=()) -> Path:
         for path in (etc, *etc.iterdir()):
             os.chmod(path, 0o755 if path.is_dir() else 0o644)
         os.rename(tmp, image)
-    except FileExistsError:
-        shutil.rmtree(tmp, ignore_errors=True)  # another run built it meanwhile
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        # rename(2) onto the folder another run (or worker) built meanwhile fails with
+        # ENOTEMPTY or EEXIST; that image is the same digest, so it is as good as ours.
+        if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST) or not image.is_dir():
+            raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
