@@ -254,6 +254,16 @@ def server_schema_problems(engine, own_ddl) -> list:
             expected = _pg_snapshot(con, scratch)
         finally:
             con.rollback()
+    return schema_differences(found, expected)
+
+
+def schema_differences(found: dict, expected: dict) -> list:
+    """Say which schema objects are unknown or changed: ``{(kind, name): definition}`` each.
+
+    A missing table of a gradebook created by an older nbgrader is nbgrader's business (it
+    migrates); a missing *journal* is created by the autograder. Only extra or altered objects
+    are refused, on SQLite and PostgreSQL alike.
+    """
     unknown = sorted(f"{kind} {name}" for kind, name in set(found) - set(expected))
     changed = sorted(f"{kind} {name}" for key in set(found) & set(expected)
                      if found[key] != expected[key] for kind, name in [key])

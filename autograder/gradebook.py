@@ -162,7 +162,7 @@ def check_schema(target, expected: dict | None = None, when: str = "before the r
             found = _schema(con)
         finally:
             con.close()
-        problems = _differences(found, expected)
+        problems = database.schema_differences(found, expected)
         where, inspect_it = db_path, f"`sqlite3 {db_path} .schema`"
         restore = "restore a copy from .autograder/backups/"
     else:
@@ -186,21 +186,6 @@ def check_schema(target, expected: dict | None = None, when: str = "before the r
             f"the gradebook {where} is not as nbgrader creates it ({when}): "
             + "; ".join(problems) + f". Nothing was graded or written. Inspect it with "
             f"{inspect_it}, drop what you did not create (or {restore}) and run again.")
-
-
-def _differences(found: dict, expected: dict) -> list:
-    unknown = sorted(f"{kind} {name}" for kind, name in set(found) - set(expected))
-    changed = sorted(f"{kind} {name}" for key in set(found) & set(expected)
-                     if found[key] != expected[key] for kind, name in [key])
-    # A missing table of a gradebook created by an older nbgrader is nbgrader's business
-    # (it migrates); a missing *journal* is created by the autograder. Only extra or altered
-    # objects are refused.
-    parts = []
-    if unknown:
-        parts.append("unknown: " + ", ".join(unknown))
-    if changed:
-        parts.append("changed: " + ", ".join(changed))
-    return parts
 
 
 def backup(db, backup_dir: Path, keep: int = 10) -> Path | None:
