@@ -16,6 +16,10 @@ from dataclasses import dataclass, field
 from . import protocol
 from .checker import check_score
 
+#: Decimal places of a part's points. The course's own grade() (stock nbgrader's path) and its
+#: feedback line round to 4, so the hardened grader does too: both give one gradebook.
+POINT_DECIMALS = 4
+
 __all__ = ["PartOutcome", "validated", "why_not_ok", "score_part"]
 
 
@@ -118,7 +122,7 @@ def score_part(checker, assignment: str, part: str, points: float, cases, result
         outcome.feedback = (f"{part}: 0 of {points:g} points, because {reason}.\n"
                             + checker.feedback(raw, None))
     else:
-        outcome.score = round(points * score.fraction, 6)
+        outcome.score = round(points * score.fraction, POINT_DECIMALS)
         outcome.feedback = checker.feedback(raw, points)
     outcome.feedback = protocol.clean_text(outcome.feedback)
     return outcome

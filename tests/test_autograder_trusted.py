@@ -596,3 +596,24 @@ def test_content_that_breaks_grading_fails_once_then_is_recorded_as_zero(release
     assert _auto_scores(course)["crasher"]["ps1_to_homogeneous"] == 0
     assert all(r["result"] == "skipped" for s, r in second.items() if s != "crasher")
     assert _grade(course)["crasher"]["result"] == "skipped"
+
+
+class _SixthChecker:
+    """A checker whose score passes one case of six: a fraction with no short decimal form."""
+
+    def score(self, assignment, part, cases, results):
+        from autograder.checker import Score
+        return Score(1 / 6, 1, 6)
+
+    def feedback(self, score, points):
+        return f"{score.passed} of {score.total} cases."
+
+
+def test_points_round_as_the_course_grade_does():
+    """2 points x 1/6 is 0.3333 in the hardened grader, as in the course's own grade() that stock
+    nbgrader runs: with a random course secret the synthetic class meets such fractions."""
+    from autograder.results import score_part
+
+    outcome = score_part(_SixthChecker(), "a", "p", 2.0, [{}] * 6, [{}] * 6)
+    assert outcome.score == 0.3333
+    assert outcome.feedback == "1 of 6 cases."
