@@ -23,6 +23,7 @@ parts:
       - file: book/conventions
       - file: book/lines_vanishing
       - file: book/camera_models
+      - file: book/calibration
   - caption: Two cameras and the canonical camera
     numbered: true
     chapters:

@@ -149,3 +149,29 @@ def test_reprojection_errors_by_hand_and_validation():
                                      [[4.0, 6.0], [0.0, 0.0]]) == pytest.approx(np.sqrt(12.5))
     with pytest.raises(ValueError, match="same N"):
         pc.reprojection_errors(P, [[1.0, 1.0, 1.0]], [[1.0, 1.0], [2.0, 2.0]])
+
+
+def test_dlt_system_rows_are_the_derived_cross_product_and_have_rank_11():
+    """A p = 0 for the true camera; its two rows per point are coordinates 2 and -1 of the
+    sympy-derived h(xi) x P h(X); six generic points give rank 11 (a 1-D null space)."""
+    import sympy as sp
+    from projective_camera.derivations import beyond_identities
+
+    K, R, C, X, x = _scene(np.random.default_rng(11), n=6)
+    P = pc.projection_matrix(K, R, C)
+    A = pc.dlt_system(X, x)
+    assert A.shape == (12, 12)
+    np.testing.assert_allclose(A @ P.ravel(), 0.0, atol=1e-9 * np.abs(A).max())
+    assert np.linalg.matrix_rank(A / np.abs(A).max(), tol=1e-10) == 11
+    cross = beyond_identities()["b_dlt_cross_is_linear"].lhs
+    symbols = sorted(cross.free_symbols, key=str)
+    names = [str(s) for s in symbols]
+    M = np.random.default_rng(12).normal(size=(3, 4))
+    values = {f"p_{i + 1}{j + 1}": M[i, j] for i in range(3) for j in range(4)}
+    for k in range(6):
+        values |= dict(zip("XYZ", X[k], strict=True)) | {"x": x[k, 0], "y": x[k, 1]}
+        c = np.array(sp.lambdify(symbols, cross)(*[values[n] for n in names]), float).ravel()
+        np.testing.assert_allclose([A[k] @ M.ravel(), A[6 + k] @ M.ravel()], [c[1], -c[0]],
+                                   rtol=1e-9, atol=1e-6)
+    with pytest.raises(ValueError, match=r"\(N, 3\) and \(N, 2\)"):
+        pc.dlt_system(X, x[:5])

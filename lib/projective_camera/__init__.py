@@ -11,6 +11,7 @@ from __future__ import annotations
 from .calibration import (
     calibrate_camera,
     dlt_projection,
+    dlt_system,
     normalization_matrix,
     normalize_points,
     reprojection_errors,
@@ -151,6 +152,7 @@ __all__ = [
     "normalization_matrix",
     "normalize_points",
     "dlt_projection",
+    "dlt_system",
     "reprojection_errors",
     "rms_reprojection_error",
     "rq_decomposition",

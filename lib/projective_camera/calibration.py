@@ -29,6 +29,7 @@ from .camera import _as_projection, decompose_projection
 __all__ = [
     "calibrate_camera",
     "dlt_projection",
+    "dlt_system",
     "normalization_matrix",
     "normalize_points",
     "reprojection_errors",
@@ -114,8 +115,50 @@ def normalize_points(points):
     return x * T[0, 0] + T[:n, n], T
 
 
+def dlt_system(X, pixels):
+    """Return the DLT's 2N x 12 matrix A, with ``A p = 0`` for the camera's rows p stacked.
+
+    Each correspondence gives two rows, ``[h(X)^T, 0, -x h(X)^T]`` and
+    ``[0, h(X)^T, -y h(X)^T]``: the second and (minus) the first coordinate of
+    ``h(xi) x P h(X)``, whose third coordinate is a combination of these two
+    (``derivations.beyond.dlt_equations``). The rows of all first equations come first.
+
+    Parameters
+    ----------
+    X : array-like, shape (N, 3)
+        World points.
+    pixels : array-like, shape (N, 2)
+        Their pixels.
+
+    Returns
+    -------
+    A : ndarray, shape (2N, 12)
+
+    Raises
+    ------
+    ValueError
+        For mismatched shapes or NaN/inf.
+
+    Examples
+    --------
+    >>> from projective_camera import projection_matrix, project
+    >>> P = projection_matrix(np.diag([800.0, 800.0, 1.0]), np.eye(3), [0.0, 0.0, -5.0])
+    >>> X = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])
+    >>> A = dlt_system(X, project(P, X))
+    >>> A.shape, np.allclose(A @ P.ravel(), 0.0)
+    ((4, 12), True)
+
+    """
+    Xw = as_points(X, "X", dims=(3,))
+    xi = as_points(pixels, "pixels", dims=(2,))
+    if Xw.ndim != 2 or xi.ndim != 2 or len(Xw) != len(xi):
+        raise ValueError(f"X and pixels must have shapes (N, 3) and (N, 2) with the same N, "
+                         f"got {Xw.shape} and {xi.shape}")
+    return _dlt_system(Xw, xi)
+
+
 def _dlt_system(X: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Return the 2N x 12 matrix A of ``A vec(P) = 0`` (P's rows stacked)."""
+    """Return the 2N x 12 matrix A of ``A vec(P) = 0`` (P's rows stacked), unchecked."""
     Xh = np.hstack([X, np.ones((len(X), 1))])
     zero = np.zeros_like(Xh)
     upper = np.hstack([Xh, zero, -x[:, :1] * Xh])   # p1 X - x p3 X = 0

@@ -31,7 +31,7 @@ registry
     ``DERIVATIONS`` and the registry of identities, built once per process.
 beyond
     Facts the notes do not state (anatomy of P, back-projection, conventions, lines
-    and vanishing points, affine cameras, RQ), for the book's added chapters.
+    and vanishing points, affine cameras, RQ, the DLT), for the book's added chapters.
 index
     ``NOTE_EQUATIONS``: each displayed equation of the notes -> its identities.
 notes_errata

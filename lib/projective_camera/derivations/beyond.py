@@ -3,7 +3,7 @@
 Hartley & Zisserman (ch. 6) and Szeliski (ch. 2) teach these with the finite camera:
 the anatomy of P (its columns, rows and principal axis), back-projection, the field of
 view, the ``K [R | t]`` form, lines of P^2, vanishing points and lines, the affine
-camera as a limit, and the RQ decomposition.  They are kept apart from
+camera as a limit, the RQ decomposition, and the equations of the DLT.  They are kept apart from
 :data:`~projective_camera.derivations.registry.DERIVATIONS`, which maps the notes'
 own equations.  Every function returns a tuple of :class:`Identity`; every identity
 is a proof for symbolic values unless its ``kind`` says otherwise.
@@ -22,6 +22,7 @@ B_CONV = "Beyond the notes, conventions"
 B_LINES = "Beyond the notes, lines and vanishing points"
 B_MODELS = "Beyond the notes, affine cameras and RQ"
 B_DEGEN = "Beyond the notes, degenerate cameras"
+B_DLT = "Beyond the notes, the DLT"
 
 
 def _finite_camera():
@@ -265,6 +266,44 @@ def camera_models() -> tuple[Identity, ...]:
     )
 
 
+def dlt_equations() -> tuple[Identity, ...]:
+    """Return the DLT's equations: ``h(xi) x P h(X)`` is linear in P's entries, rank 2."""
+    Xw = vector(*sp.symbols("X Y Z", real=True))
+    x, y = sp.symbols("x y", real=True)
+    P = general_matrix("p", 3, 4)
+    p = sp.Matrix(12, 1, list(P))                      # P's rows stacked
+    Xh = h(Xw).T
+    zero = sp.zeros(1, 4)
+    first = Xh.row_join(zero).row_join(-x * Xh)        # [h(X)^T, 0, -x h(X)^T]
+    second = zero.row_join(Xh).row_join(-y * Xh)       # [0, h(X)^T, -y h(X)^T]
+    cross = h(vector(x, y)).cross(P * h(Xw))
+    rows = sp.Matrix.vstack(-second, first, x * second - y * first)
+    return (
+        Identity(
+            "b_dlt_cross_is_linear",
+            cross,
+            rows * p,
+            f"{B_DLT}: the cross product of the pixel h(xi) with P h(X) is a linear function "
+            "of P's twelve entries, with rows built from h(X) and the pixel",
+            statement=r"h(\boldsymbol{\xi}) \times P\tilde{\mathbf{X}} = \begin{bmatrix} "
+                      r"\mathbf{0}^T & -\tilde{\mathbf{X}}^T & y\,\tilde{\mathbf{X}}^T \\ "
+                      r"\tilde{\mathbf{X}}^T & \mathbf{0}^T & -x\,\tilde{\mathbf{X}}^T \\ "
+                      r"-y\,\tilde{\mathbf{X}}^T & x\,\tilde{\mathbf{X}}^T & \mathbf{0}^T "
+                      r"\end{bmatrix} \mathbf{p}, \quad \tilde{\mathbf{X}} = h(\mathbf{X})",
+        ),
+        Identity(
+            "b_dlt_third_row_dependent",
+            cross[2],
+            -x * cross[0] - y * cross[1],
+            f"{B_DLT}: the third equation is a combination of the first two, so each "
+            "correspondence gives two independent equations, and P's 11 degrees of freedom "
+            "need six points (5 1/2)",
+            statement=r"c_3 = -x\,c_1 - y\,c_2, \quad \mathbf{c} = h(\boldsymbol{\xi}) "
+                      r"\times P\tilde{\mathbf{X}}",
+        ),
+    )
+
+
 def _minors_3x3(P: sp.Matrix) -> sp.Matrix:
     """Return the four 3x3 minors of a 3x4 matrix (column k left out), as a column."""
     return sp.Matrix([P[:, [j for j in range(4) if j != k]].det() for k in range(4)])
@@ -367,5 +406,5 @@ def degenerate_cameras() -> tuple[Identity, ...]:
 
 
 BEYOND = (camera_anatomy, back_projection, conventions, lines_and_vanishing, camera_models,
-          degenerate_cameras)
+          degenerate_cameras, dlt_equations)
 """The derivations of the book's added chapters, in the order of the chapters."""

@@ -440,35 +440,47 @@ class Erratum:
 DISPLAY_LIMIT = 700
 
 
-def display_latex(ident: Identity) -> str:
+def display_latex(ident: Identity, expanded: bool = True) -> str:
     r"""Return the LaTeX that :func:`show` displays for one identity.
 
     The two computed sides when there is no ``statement``; otherwise the note's
     form (``statement``) followed by the computed sides when they are short, or
     by a remark that SymPy compared the expanded sides.
 
+    Parameters
+    ----------
+    ident : Identity
+        The identity.
+    expanded : bool, optional (default: True)
+        Show short computed sides under the statement; ``False`` shows the remark
+        instead, for identities whose expansion is short in characters but too wide
+        for a page (long sums in every row of a matrix).
+
     Examples
     --------
     >>> x = sp.Symbol("x")
     >>> display_latex(Identity("t", x, x, "trivial", statement="x = x"))
     'x = x \\\\ \\text{SymPy: }\\ x = x'
+    >>> display_latex(Identity("t", x, x, "trivial", statement="x = x"), expanded=False)
+    'x = x \\\\ \\small\\text{(both sides expanded and compared by SymPy)}'
 
     """
     computed = ident.latex()
     if not ident.statement:
         return computed
-    if len(computed) <= DISPLAY_LIMIT:
+    if expanded and len(computed) <= DISPLAY_LIMIT:
         return ident.statement + r" \\ \text{SymPy: }\ " + computed
     return ident.statement + r" \\ \small\text{(both sides expanded and compared by SymPy)}"
 
 
-def show(*identities: Identity):
+def show(*identities: Identity, expanded: bool = True):
     """Assert that every identity holds and return them for display in a notebook.
 
     Returns an IPython ``Math`` object (imported lazily, so this module does
     not depend on IPython) showing the identities one per line, as given by
-    :func:`display_latex`, each followed by its kind (proof, sample or definition)
-    and, on the line below, by its ``assumptions`` when it has any.
+    :func:`display_latex` (with ``expanded``), each followed by its kind (proof,
+    sample or definition) and, on the line below, by its ``assumptions`` when it has
+    any.
 
     Raises
     ------
@@ -481,7 +493,7 @@ def show(*identities: Identity):
     for ident in identities:
         assert ident.holds(), f"identity {ident.name!r} does not hold: {ident.latex()}"
     lines = r" \\[8pt] ".join(
-        display_latex(i) + r" \quad {\small\textsf{[" + i.kind + "]}}" + _assuming(i)
+        display_latex(i, expanded) + r" \quad {\small\textsf{[" + i.kind + "]}}" + _assuming(i)
         for i in identities
     )
     return Math(r"\begin{gathered} " + lines + r" \end{gathered}")
