@@ -82,15 +82,15 @@ BOOK = {
     "ps6_ray_midpoint": "camera_anatomy.html#sec-back-projection",
     "ps6_triangulate": "camera_anatomy.html#sec-back-projection",
     "ps6_ray_angle": "camera_anatomy.html#sec-back-projection",
-    "ps7_normalization_matrix": "finite_camera.html#counting-parameters",
-    "ps7_dlt_projection": "finite_camera.html#counting-parameters",
+    "ps7_normalization_matrix": "calibration.html#sec-dlt-normalisation",
+    "ps7_dlt_projection": "calibration.html#sec-dlt-equations",
     "ps7_camera_K": "camera_models.html#sec-rq",
     "ps7_camera_R": "camera_models.html#sec-rq",
-    "ps7_reprojection_errors": "finite_camera.html#counting-parameters",
+    "ps7_reprojection_errors": "calibration.html#sec-reprojection-error",
     "ps7_calibrate_K": "camera_models.html#sec-rq",
     "ps7_calibrate_R": "camera_models.html#sec-rq",
     "ps7_calibrate_C": "camera_models.html#sec-rq",
-    "ps7_rms_error": "finite_camera.html#counting-parameters",
+    "ps7_rms_error": "calibration.html#sec-reprojection-error",
 }
 
 
