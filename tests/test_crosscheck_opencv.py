@@ -17,6 +17,7 @@ from projective_camera import (
     decompose_projection,
     project,
     projection_matrix,
+    rotation_about_axis,
     rotation_x,
     rotation_y,
     rotation_z,
@@ -139,3 +140,11 @@ def test_composed_rotations_agree_with_cv2_Rodrigues_round_trip():
         k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
         by_hand = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
         np.testing.assert_allclose(R, by_hand, atol=1e-9)
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.floats(-np.pi, np.pi), st.floats(1e-2, 1e2))
+def test_rotation_about_any_axis_agrees_with_cv2_Rodrigues(seed, theta, length):
+    axis = np.random.default_rng(seed).normal(size=3) * length
+    R_cv, _ = cv2.Rodrigues(theta * axis / np.linalg.norm(axis))
+    np.testing.assert_allclose(rotation_about_axis(axis, theta), R_cv, atol=1e-12)

@@ -22,6 +22,7 @@ from projective_camera import (
     project,
     projection_matrix,
     rigid_transform,
+    rotation_about_axis,
     rotation_x,
     rotation_y,
     rotation_z,
@@ -113,3 +114,13 @@ def test_behind_the_camera_pytransform3d_gives_nan_we_project():
     )
     assert np.isnan(theirs).all()
     assert np.isfinite(project(projection_matrix(K, R, C), X)).all()
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.floats(-np.pi, np.pi), st.floats(1e-2, 1e2))
+def test_rotation_about_any_axis_is_pytransform3d_matrix_from_axis_angle(seed, theta, length):
+    axis = np.random.default_rng(seed).normal(size=3) * length
+    unit = axis / np.linalg.norm(axis)
+    np.testing.assert_allclose(rotation_about_axis(axis, theta),
+                               pt_rotations.matrix_from_axis_angle(np.r_[unit, theta]),
+                               atol=1e-12)

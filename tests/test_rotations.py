@@ -6,6 +6,7 @@ from projective_camera import (
     check_rotation,
     is_reflection,
     is_rotation,
+    rotation_about_axis,
     rotation_from_axes,
     rotation_x,
     rotation_y,
@@ -99,3 +100,37 @@ def test_bad_inputs():
         is_reflection(np.eye(3, dtype=bool))
     with pytest.raises(ValueError, match="theta must be finite"):
         rotation_x(np.inf)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(0, 2**32 - 1), angles, st.floats(1e-3, 1e3))
+def test_rotation_about_axis_fixes_the_axis_and_ignores_its_length(seed, theta, length):
+    rng = np.random.default_rng(seed)
+    k = rng.normal(size=3)
+    k /= np.linalg.norm(k)
+    R = rotation_about_axis(length * k, theta)
+    assert is_rotation(R)
+    np.testing.assert_allclose(R @ k, k, atol=1e-12)
+    np.testing.assert_allclose(R, rotation_about_axis(k, theta), atol=1e-12)
+    # a vector perpendicular to the axis turns by theta, towards k x v (counter-clockwise)
+    v = np.cross(k, rng.normal(size=3))
+    v /= np.linalg.norm(v)
+    np.testing.assert_allclose(R @ v, np.cos(theta) * v + np.sin(theta) * np.cross(k, v),
+                               atol=1e-12)
+    # turning by a then by b about the same axis is turning by a + b
+    np.testing.assert_allclose(rotation_about_axis(k, 0.3) @ R,
+                               rotation_about_axis(k, theta + 0.3), atol=1e-12)
+
+
+def test_rotation_about_axis_on_the_coordinate_axes_batches_and_bad_axes():
+    theta = np.array([0.0, 0.4, -2.0])
+    for axis, rot in (([2.0, 0, 0], rotation_x), ([0, 3.0, 0], rotation_y),
+                      ([0, 0, 0.5], rotation_z)):
+        np.testing.assert_allclose(rotation_about_axis(axis, theta), rot(theta), atol=1e-15)
+    assert rotation_about_axis([1.0, 2.0, 3.0], theta).shape == (3, 3, 3)
+    with pytest.raises(ValueError, match="non-zero"):
+        rotation_about_axis([0.0, 0.0, 0.0], 1.0)
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        rotation_about_axis([1.0, 0.0], 1.0)
+    with pytest.raises(ValueError, match="axis"):
+        rotation_about_axis([np.nan, 0.0, 1.0], 1.0)

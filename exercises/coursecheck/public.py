@@ -68,7 +68,7 @@ BOOK = {
     "ps5_pixel_formula": "intrinsics.html#sec-k",
     "ps1_direction_angle": "points_at_infinity.html#directions-but-without-sign-or-length",
     "ps2_transform_lines": "lines_vanishing.html#lines-of-the-projective-plane",
-    "ps3_rotation_about_axis": "conventions.html#the-conventions-side-by-side",
+    "ps3_rotation_about_axis": "rotations.html#sec-axis-angle",
     "ps3_opengl_view": "conventions.html#the-conventions-side-by-side",
     "ps4_vanishing_line": "lines_vanishing.html#vanishing-lines-and-the-horizon",
     "ps4_is_degenerate": "camera_models.html#sec-degenerate",

@@ -19,6 +19,7 @@ __all__ = [
     "rotation_y",
     "rotation_z",
     "rotation_from_axes",
+    "rotation_about_axis",
     "is_rotation",
     "is_reflection",
     "check_rotation",
@@ -169,6 +170,58 @@ def rotation_from_axes(u, v, n):
     rows = [as_vector(a, name, 3) for a, name in ((u, "u"), (v, "v"), (n, "n"))]
     R = np.vstack(rows)
     return check_rotation(R, name="the matrix with rows u, v, n")
+
+
+def rotation_about_axis(axis, theta):
+    """Return the active rotation by ``theta`` about the direction ``axis`` (Rodrigues).
+
+    ``R = I + sin(theta) [k]_x + (1 - cos(theta)) [k]_x^2`` with ``k = axis / |axis|`` and
+    ``[k]_x`` the cross-product matrix (``[k]_x v = k x v``): the part of a vector along
+    ``k`` stays, the part perpendicular to it turns by ``theta``, counter-clockwise when
+    ``k`` points at the viewer. ``axis`` need not be a unit vector; its length is ignored.
+    It generalises the first note's rotations about the coordinate axes, and it is what
+    OpenCV's ``cv2.Rodrigues`` makes of the rotation vector ``theta * k``.
+
+    Parameters
+    ----------
+    axis : array-like, shape (3,)
+        Direction of the axis, any non-zero length.
+    theta : float or array-like, shape (...)
+        Angle(s) in radians.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        Rotation matrices; ``rotation_about_axis([0, 0, 1], t)`` is ``rotation_z(t)``.
+
+    Raises
+    ------
+    ValueError
+        If ``axis`` is not three finite numbers or has length zero (no direction).
+
+    See Also
+    --------
+    rotation_x, rotation_y, rotation_z : The coordinate axes.
+
+    Examples
+    --------
+    >>> R = rotation_about_axis([0.0, 0.0, 5.0], np.pi / 2)
+    >>> np.allclose(R, rotation_z(np.pi / 2))
+    True
+    >>> k = np.array([1.0, 1.0, 1.0])
+    >>> np.allclose(rotation_about_axis(k, 2 * np.pi / 3) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    True
+
+    """
+    a = as_vector(axis, "axis", 3)
+    length = np.linalg.norm(a)
+    if not length > 0.0:
+        raise ValueError("axis must be a non-zero vector (it gives the direction), got "
+                         f"{a.tolist()}")
+    k = a / length
+    t = as_angles(theta, "theta")[..., None, None]
+    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(t) * cross + (1.0 - np.cos(t)) * (cross @ cross)
 
 
 def _orthonormality_error(R: np.ndarray) -> np.ndarray:

@@ -10,20 +10,12 @@ from ..compare import Allclose, Projective
 from ._notebook import Notebook
 
 NOTEBOOK = Notebook(__name__)
-NOTEBOOK.library(pc.rotation_z, pc.rotation_from_axes, world_to_camera)
+NOTEBOOK.library(pc.rotation_z, pc.rotation_from_axes, pc.rotation_about_axis, world_to_camera)
 
 
 @NOTEBOOK.function
 def is_rotation(R):
     return pc.is_rotation(R, atol=1e-6)
-
-
-@NOTEBOOK.function
-def rotation_about_axis(axis, theta):
-    k = np.asarray(axis, dtype=float)
-    k = k / np.linalg.norm(k)
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(theta) * K + (1.0 - np.cos(theta)) * K @ K
 
 
 @NOTEBOOK.function

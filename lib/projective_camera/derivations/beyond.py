@@ -1,9 +1,10 @@
 """Camera-model facts that the notes do not state, derived for the book's added chapters.
 
 Hartley & Zisserman (ch. 6) and Szeliski (ch. 2) teach these with the finite camera:
-the anatomy of P (its columns, rows and principal axis), back-projection, the field of
-view, the ``K [R | t]`` form, lines of P^2, vanishing points and lines, the affine
-camera as a limit, the RQ decomposition, and the equations of the DLT.  They are kept apart from
+the rotation about any axis (Rodrigues' formula), the anatomy of P (its columns, rows and
+principal axis), back-projection, the field of view, the ``K [R | t]`` form, lines of P^2,
+vanishing points and lines, the affine camera as a limit, the RQ decomposition, and the
+equations of the DLT.  They are kept apart from
 :data:`~projective_camera.derivations.registry.DERIVATIONS`, which maps the notes'
 own equations.  Every function returns a tuple of :class:`Identity`; every identity
 is a proof for symbolic values unless its ``kind`` says otherwise.
@@ -16,6 +17,7 @@ import sympy as sp
 from .common import I3, ZERO3, C_w, alpha_x, alpha_y, p_x, p_y, q_a, q_b, q_c, q_d, skew
 from .core import Identity, general_matrix, h, rotation_from_quaternion, vector
 
+B_AXIS = "Beyond the notes, rotation about an axis"
 B_ANATOMY = "Beyond the notes, anatomy of P"
 B_BACK = "Beyond the notes, back-projection"
 B_CONV = "Beyond the notes, conventions"
@@ -29,6 +31,86 @@ def _finite_camera():
     K = sp.Matrix([[alpha_x, skew, p_x], [0, alpha_y, p_y], [0, 0, 1]])
     R = rotation_from_quaternion(q_a, q_b, q_c, q_d)
     return K, R, K * R * I3.row_join(-C_w)
+
+
+def _unit_axis() -> sp.Matrix:
+    """Return every unit vector but (0, 0, -1), rational in (u, v).
+
+    The inverse stereographic projection. It covers the axes of all rotations, since the
+    axis -k with the angle -theta is the rotation of k with theta.
+    """
+    u, v = sp.symbols("u v", real=True)
+    n = 1 + u**2 + v**2
+    return sp.Matrix([2 * u / n, 2 * v / n, (1 - u**2 - v**2) / n])
+
+
+def _cross_matrix(k: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+
+
+def _rodrigues(k: sp.Matrix, theta) -> sp.Matrix:
+    K = _cross_matrix(k)
+    return I3 + sp.sin(theta) * K + (1 - sp.cos(theta)) * K * K
+
+
+def axis_angle() -> tuple[Identity, ...]:
+    """Rodrigues' formula: the rotation by theta about a unit axis k, from the geometry."""
+    theta = sp.Symbol("theta", real=True)
+    k = _unit_axis()
+    w = vector(*sp.symbols("w_1 w_2 w_3", real=True))
+    a = vector(*sp.symbols("a_1 a_2 a_3", real=True))
+    R = _rodrigues(k, theta)
+    along = k.dot(w) * k
+    e3 = sp.Matrix([0, 0, 1])
+    return (
+        Identity(
+            "b_cross_product_matrix",
+            _cross_matrix(a) * w,
+            a.cross(w),
+            f"{B_AXIS}: the cross product with a is multiplication by the skew-symmetric "
+            "matrix [a]_x",
+            statement=r"\mathbf{a} \times \mathbf{w} = [\mathbf{a}]_\times \mathbf{w}, \quad "
+                      r"[\mathbf{a}]_\times = \begin{bmatrix} 0 & -a_3 & a_2 \\ a_3 & 0 & -a_1 "
+                      r"\\ -a_2 & a_1 & 0 \end{bmatrix}",
+        ),
+        Identity(
+            "b_rodrigues_from_geometry",
+            R * w,
+            along + sp.cos(theta) * (w - along) + sp.sin(theta) * k.cross(w),
+            f"{B_AXIS}: Rodrigues' matrix keeps the part of w along the unit axis k and turns "
+            "the perpendicular part by theta in the plane of w - (k.w)k and k x w",
+            statement=r"R(\mathbf{k}, \theta) = I + \sin\theta\,[\mathbf{k}]_\times + "
+                      r"(1 - \cos\theta)\,[\mathbf{k}]_\times^2 \\ R(\mathbf{k}, \theta)\,"
+                      r"\mathbf{w} = (\mathbf{k}\cdot\mathbf{w})\,\mathbf{k} + \cos\theta\,"
+                      r"\mathbf{w}_\perp + \sin\theta\,\mathbf{k} \times \mathbf{w}, \quad "
+                      r"\mathbf{w}_\perp = \mathbf{w} - (\mathbf{k}\cdot\mathbf{w})\,\mathbf{k}",
+            assumptions="|k| = 1 (every unit axis, parametrised rationally)",
+        ),
+        Identity(
+            "b_rodrigues_fixes_axis",
+            R * k,
+            k,
+            f"{B_AXIS}: the axis does not move",
+            statement=r"R(\mathbf{k}, \theta)\,\mathbf{k} = \mathbf{k}",
+            assumptions="|k| = 1",
+        ),
+        Identity(
+            "b_rodrigues_is_proper",
+            R.det(),
+            1,
+            f"{B_AXIS}: det R = +1, a rotation and not a reflection",
+            statement=r"\det R(\mathbf{k}, \theta) = 1",
+            assumptions="|k| = 1",
+        ),
+        Identity(
+            "b_rodrigues_z_axis",
+            _rodrigues(e3, theta),
+            sp.Matrix([[sp.cos(theta), -sp.sin(theta), 0], [sp.sin(theta), sp.cos(theta), 0],
+                       [0, 0, 1]]),
+            f"{B_AXIS}: about the z axis it is the first note's rotation R_z",
+            statement=r"R(\mathbf{e}_3, \theta) = R_z(\theta)",
+        ),
+    )
 
 
 def camera_anatomy() -> tuple[Identity, ...]:
@@ -405,6 +487,6 @@ def degenerate_cameras() -> tuple[Identity, ...]:
     )
 
 
-BEYOND = (camera_anatomy, back_projection, conventions, lines_and_vanishing, camera_models,
-          degenerate_cameras, dlt_equations)
+BEYOND = (axis_angle, camera_anatomy, back_projection, conventions, lines_and_vanishing,
+          camera_models, degenerate_cameras, dlt_equations)
 """The derivations of the book's added chapters, in the order of the chapters."""

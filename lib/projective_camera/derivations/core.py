@@ -496,7 +496,8 @@ def show(*identities: Identity, expanded: bool = True):
         display_latex(i, expanded) + r" \quad {\small\textsf{[" + i.kind + "]}}" + _assuming(i)
         for i in identities
     )
-    return Math(r"\begin{gathered} " + lines + r" \end{gathered}")
+    # "{}" first: a line that begins with "[" would be read as gathered's optional argument
+    return Math(r"\begin{gathered} {}" + lines + r" \end{gathered}")
 
 
 _TEXT_ESCAPES = {"\\": r"\backslash ", "{": r"\{", "}": r"\}", "#": r"\#", "%": r"\%",
