@@ -217,10 +217,19 @@ class Course:
             return None
         return Path(url[len("sqlite:///"):])
 
+    @property
+    def nbgrader_db_url(self) -> str | None:
+        """The ``c.CourseDirectory.db_url`` that nbgrader_config.py sets (None: not set).
+
+        That is nbgrader's own setting, the one formgrader reads, as the file writes it.
+        """
+        own = self._config().get("db_url")
+        return str(own) if own else None
+
     def nbgrader_flags(self) -> list:
         """Return the flags that make an nbgrader subprocess use this command's gradebook."""
-        own = self._config().get("db_url")
-        return [] if self.db_url == own else [f"--CourseDirectory.db_url={self.db_url}"]
+        return ([] if self.db_url == self.nbgrader_db_url
+                else [f"--CourseDirectory.db_url={self.db_url}"])
 
     def assignments(self) -> list:
         """Return the assignment ids that have a source folder."""

@@ -19,7 +19,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .course import Course, atomic_write
+from .course import Course, CourseError, atomic_write
+from .database import describe
 from .feedback import mathjax_source
 
 __all__ = ["MACRO", "prepare", "command", "run"]
@@ -57,7 +58,25 @@ def prepare(course: Course) -> Path:
 
 
 def command(course: Course, extra=()) -> tuple:
-    """Return ``(argv, env)`` of the JupyterLab server (``app``: ``lab`` or ``server``)."""
+    """Return ``(argv, env)`` of the JupyterLab server (``app``: ``lab`` or ``server``).
+
+    Raises
+    ------
+    CourseError
+        If the gradebook this command resolved (``--db``, ``c.Autograder.db_url``) is not
+        the one nbgrader_config.py gives nbgrader: formgrader reloads that file on every
+        request, so a server flag cannot point it elsewhere, and a teaching assistant would
+        grade in another gradebook than the grading run writes.
+
+    """
+    own = course.nbgrader_db_url
+    if own is not None and own != course.db_url:
+        raise CourseError(
+            f"formgrader reads its gradebook from c.CourseDirectory.db_url in "
+            f"{course.root / 'nbgrader_config.py'} ({describe(own)}), not "
+            f"{describe(course.db_url)}: set c.CourseDirectory.db_url there to the gradebook "
+            "you grade into (driver spelled out, e.g. postgresql+psycopg2://) and drop --db "
+            "and c.Autograder.db_url")
     app, *rest = list(extra) or ["lab"]
     if app not in ("lab", "server"):
         app, rest = "lab", list(extra)
@@ -67,8 +86,10 @@ def command(course: Course, extra=()) -> tuple:
                                           if p)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     static = mathjax_source().parent
+    # The gradebook this command resolved (--db, c.Autograder.db_url): formgrader is
+    # nbgrader's and reads only c.CourseDirectory.db_url, which a server flag sets.
     argv = [sys.executable, "-m", "jupyter", app, f"--ServerApp.root_dir={course.root}",
-            f"--ServerApp.extra_static_paths=['{static}']", *rest]
+            f"--ServerApp.extra_static_paths=['{static}']", *course.nbgrader_flags(), *rest]
     return argv, env
 
 

@@ -5,7 +5,9 @@ headers with a round trip of the values, and the feedback pages and the class re
 offline in Chromium (math typeset from the local MathJax, no request leaves the files).
 """
 
+import contextlib
 import csv
+import json
 import os
 import signal
 import socket
@@ -207,16 +209,18 @@ def test_feedback_and_report_work_offline_in_chromium(week):
             browser.close()
 
 
-def test_formgrader_typesets_math_offline(week):
-    """Formgrader started the way the README says renders a submission with local MathJax."""
-    course = week["course"]
+@contextlib.contextmanager
+def _formgrader(course, *options):
+    """Run ``autograder [options] formgrader`` (a Jupyter server on 127.0.0.1) until the block
+    ends; yield ``(base URL, token)``. The whole process group is stopped: the server is a
+    child of the autograder process."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     token = "formgrader-test"
     server = subprocess.Popen(
-        [sys.executable, "-m", "autograder", "--course", str(course), "formgrader", "--",
-         "server", "--no-browser", f"--port={port}", "--ServerApp.ip=127.0.0.1",
+        [sys.executable, "-m", "autograder", "--course", str(course), *options, "formgrader",
+         "--", "server", "--no-browser", f"--port={port}", "--ServerApp.ip=127.0.0.1",
          f"--IdentityProvider.token={token}", "--ServerApp.allow_root=True"],
         env={**os.environ, "PATH": PATH}, stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL, start_new_session=True)
@@ -230,6 +234,16 @@ def test_formgrader_typesets_math_offline(week):
             except OSError:
                 assert time.monotonic() < deadline and server.poll() is None, "no server"
                 time.sleep(0.5)
+        yield base, token
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=30)
+
+
+def test_formgrader_typesets_math_offline(week):
+    """Formgrader started the way the README says renders a submission with local MathJax."""
+    course = week["course"]
+    with _formgrader(course) as (base, token):
         with api.Gradebook(f"sqlite:///{course / 'gradebook.db'}",
                            course_id="testcourse") as gb:
             notebook_id = gb.find_submission_notebook(T.NOTEBOOK, T.ASSIGNMENT, "writer").id
@@ -249,6 +263,24 @@ def test_formgrader_typesets_math_offline(week):
                 assert not outside, outside
             finally:
                 browser.close()
-    finally:
-        os.killpg(server.pid, signal.SIGTERM)
-        server.wait(timeout=30)
+
+
+def test_formgrader_grades_in_the_gradebook_that_db_names(tmp_path):
+    """``autograder --db URL formgrader`` serves that gradebook (formgrader is nbgrader's and
+    reads c.CourseDirectory.db_url); one that nbgrader_config.py contradicts is refused."""
+    course = T.make_course(tmp_path / "course")
+    other = tmp_path / "elsewhere.db"
+    for path, student in ((course / "gradebook.db", "in_the_default"), (other, "in_elsewhere")):
+        with api.Gradebook(f"sqlite:///{path}", course_id="testcourse") as gb:
+            gb.update_or_create_student(student)
+    for options, expected in (((), "in_the_default"),
+                              (("--db", f"sqlite:///{other}"), "in_elsewhere")):
+        with _formgrader(course, *options) as (base, token):
+            with urllib.request.urlopen(f"{base}/formgrader/api/students?token={token}",
+                                        timeout=30) as reply:
+                assert [s["id"] for s in json.load(reply)] == [expected], options
+    config = course / "nbgrader_config.py"
+    config.write_text(config.read_text() + f"c.CourseDirectory.db_url = "
+                      f"'sqlite:///{course / 'gradebook.db'}'\n", encoding="utf-8")
+    refused = cli(course, "--db", f"sqlite:///{other}", "formgrader", status=2)
+    assert "c.CourseDirectory.db_url" in refused.stderr and str(other) in refused.stderr
