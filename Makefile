@@ -31,6 +31,8 @@ bwrap:
 # The gradebook tests start a throwaway PostgreSQL server (Debian's postgresql: initdb, pg_ctl).
 postgres:
 	@ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null)
+	@# the Dask TLS test makes its throwaway CA with the openssl command line
+	@test -x /usr/bin/openssl || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openssl >/dev/null)
 
 # Student versions of every assignment: the book links each chapter to its download.
 release: setup

@@ -282,14 +282,24 @@ class DaskEngine:
         from distributed.versions import VersionMismatchWarning
 
         self.address, self.settings, self.retries = address, settings, retries
+        missing = _missing_tls_settings(address)
+        if missing:
+            raise CourseError(
+                f"the Dask scheduler at {address} speaks TLS, and Dask's configuration has no "
+                f"{' and no '.join(missing)}: set them (or the environment variables "
+                f"{', '.join(_env_name(key) for key in missing)}) to this machine's CA file, "
+                "certificate and key; nothing was graded")
         try:
             _probe(address)
             with warnings.catch_warnings():
                 # Our own check below names the worker and the fix, in one line.
                 warnings.simplefilter("ignore", VersionMismatchWarning)
                 self.client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise CourseError(f"the Dask scheduler at {address} does not answer ({exc}); "
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            # TypeError: Dask's TLS connector when the credentials it was given are unusable
+            tls = (" or refuses this machine's TLS certificate (is it signed by the "
+                   "scheduler's CA?)" if address.startswith("tls://") else "")
+            raise CourseError(f"the Dask scheduler at {address} does not answer{tls} ({exc}); "
                               "start it with `dask scheduler` and fix --cluster or "
                               "c.Autograder.cluster; nothing was graded") from None
         try:
@@ -351,17 +361,35 @@ class DaskEngine:
         self.client.close()
 
 
+#: Dask's settings a client needs to reach a ``tls://`` scheduler that checks certificates.
+TLS_SETTINGS = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert")
+
+
+def _env_name(key: str) -> str:
+    """Return the environment variable that sets a Dask config key."""
+    return "DASK_" + key.upper().replace(".", "__").replace("-", "_")
+
+
+def _missing_tls_settings(address: str) -> list:
+    """Return the TLS settings a ``tls://`` address needs and Dask's config lacks."""
+    if not address.startswith("tls://"):
+        return []
+    import dask
+
+    return [key for key in TLS_SETTINGS if not dask.config.get(key, None)]
+
+
 def _probe(address: str):
-    """Connect once to a ``tcp://HOST:PORT`` scheduler.
+    """Connect once to a ``tcp://`` or ``tls://HOST:PORT`` scheduler.
 
     Dask would retry a refused connection until its timeout; nobody listening is said at
-    once.
+    once (a TLS scheduler listens on TCP too).
     """
     from urllib.parse import urlsplit
 
     parts = urlsplit(address if "://" in address else f"tcp://{address}")
-    if parts.scheme != "tcp" or not parts.hostname or not parts.port:
-        return  # tls://, ws://... : Dask's own connection says what is wrong
+    if parts.scheme not in ("tcp", "tls") or not parts.hostname or not parts.port:
+        return  # ws://, ucx://... : Dask's own connection says what is wrong
     with socket.create_connection((parts.hostname, parts.port), timeout=CONNECT_TIMEOUT):
         pass
 

@@ -1,7 +1,9 @@
 """Real servers for the tests and the benchmark: a throwaway PostgreSQL and a local Dask cluster.
 
 Both listen on 127.0.0.1 only (PostgreSQL also on a unix socket in its own folder), on free
-ports, and are stopped and removed by :meth:`close` (the pytest fixtures always call it).
+ports, and are stopped and removed by :meth:`close` (the pytest fixtures always call it). The
+Dask cluster can speak TLS with certificates from a throwaway CA (:func:`make_certificates`,
+made with the ``openssl`` command line).
 """
 
 from __future__ import annotations
@@ -96,6 +98,44 @@ class Postgres:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
+def make_certificates(folder: Path, names=("node", "client", "stranger")) -> dict:
+    """Make a throwaway CA and a certificate for each name, signed by it, in ``folder``.
+
+    The last name's certificate is self-signed instead (a machine the CA does not know).
+    Returns name -> ``(certificate, key)`` paths, and ``"ca"`` -> the CA's certificate.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+
+    def openssl(*args):
+        subprocess.run(["openssl", *args], check=True, capture_output=True, cwd=folder)
+
+    openssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca.key", "-out",
+            "ca.pem", "-days", "2", "-subj", "/CN=autograder test CA")
+    (folder / "san.ext").write_text("subjectAltName=IP:127.0.0.1\n", encoding="ascii")
+    out = {"ca": folder / "ca.pem"}
+    for index, name in enumerate(names):
+        if index == len(names) - 1:
+            openssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", f"{name}.key",
+                    "-out", f"{name}.pem", "-days", "2", "-subj", f"/CN={name}")
+        else:
+            openssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", f"{name}.key", "-out",
+                    f"{name}.csr", "-subj", f"/CN={name}")
+            openssl("x509", "-req", "-in", f"{name}.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+                    "-CAcreateserial", "-out", f"{name}.pem", "-days", "2", "-extfile",
+                    "san.ext")
+        out[name] = (folder / f"{name}.pem", folder / f"{name}.key")
+    return out
+
+
+def tls_environment(ca: Path, certificate: Path, key: Path) -> dict:
+    """Return the environment variables that give a Dask client its TLS credentials."""
+    return {"DASK_DISTRIBUTED__COMM__TLS__CA_FILE": str(ca),
+            "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT": str(certificate),
+            "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY": str(key),
+            "DASK_DISTRIBUTED__COMM__REQUIRE_ENCRYPTION": "True"}
+
+
 class DaskCluster:
     """``dask scheduler`` and ``dask worker`` processes on 127.0.0.1.
 
@@ -106,18 +146,28 @@ class DaskCluster:
     ----------
     workers : int
         How many workers to start now (:meth:`add_worker` starts more).
+    tls : dict, optional
+        From :func:`make_certificates`: the scheduler and the workers speak TLS with the
+        ``"node"`` certificate and accept only peers the CA signed; :attr:`client_tls` is
+        the client's environment.
 
     """
 
-    def __init__(self, workers: int = 2):
+    def __init__(self, workers: int = 2, tls: dict | None = None):
         self.folder = Path(tempfile.mkdtemp(prefix="autograder-dask-"))
         os.chmod(self.folder, 0o755)
         self.port = free_port()
-        self.address = f"tcp://127.0.0.1:{self.port}"
+        self.tls_flags, self.client_tls = [], {}
+        if tls:
+            self.tls_flags = ["--tls-ca-file", str(tls["ca"]), "--tls-cert", str(tls["node"][0]),
+                              "--tls-key", str(tls["node"][1])]
+            self.client_tls = tls_environment(tls["ca"], *tls["client"])
+        self.address = f"{'tls' if tls else 'tcp'}://127.0.0.1:{self.port}"
         self.log = open(self.folder / "log", "ab")  # noqa: SIM115 - closed in close()
         self.scheduler = subprocess.Popen(
             [BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", str(self.port),
-             "--no-dashboard", "--no-show"],
+             "--no-dashboard", "--no-show", *(["--protocol", "tls"] if tls else []),
+             *self.tls_flags],
             stdout=self.log, stderr=self.log, env=self._env(), start_new_session=True)
         self.workers = []
         for _ in range(workers):
@@ -141,7 +191,7 @@ class DaskCluster:
             [*map(str, prefix), str(BIN / "dask"), "worker", self.address, "--host",
              "127.0.0.1", "--nthreads", "1", "--nworkers", "1", "--no-nanny",
              "--no-dashboard", "--name", name, "--local-directory", str(local),
-             "--death-timeout", "60"],
+             "--death-timeout", "60", *self.tls_flags],
             stdout=self.log, stderr=self.log, env=self._env(), start_new_session=True,
             cwd="/")
         self.workers.append(proc)
@@ -150,8 +200,17 @@ class DaskCluster:
     def wait_for(self, count: int, timeout: float = 120):
         """Wait until ``count`` workers are connected."""
         from distributed import Client
+        from distributed.security import Security
 
-        with Client(self.address, timeout=60, set_as_default=False) as client:
+        security = None
+        if self.client_tls:
+            env = self.client_tls
+            security = Security(tls_ca_file=env["DASK_DISTRIBUTED__COMM__TLS__CA_FILE"],
+                                tls_client_cert=env["DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT"],
+                                tls_client_key=env["DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY"],
+                                require_encryption=True)
+        with Client(self.address, timeout=60, set_as_default=False,
+                    security=security) as client:
             if count:
                 client.wait_for_workers(count, timeout=timeout)
 

@@ -3,8 +3,9 @@
 The class is the synthetic ps1 class (tests/exercises_class.py). Graded once by the local
 pool and once by a two-worker cluster, it must get the same scores, part by part; with one
 worker SIGKILLed mid-task, every submission must still be recorded exactly once. Bad input
-(no scheduler, a worker without root, a worker with another checkout) stops the run before
-anything is graded, with one line, and leaves the gradebook as it was.
+(no scheduler, a worker without root, a worker with another checkout, a TLS scheduler without
+the client's credentials or refusing its certificate) stops the run before anything is graded,
+with one line, and leaves the gradebook as it was.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import pytest
 from exercises_class import make_class
-from servers import DaskCluster, free_port
+from servers import DaskCluster, free_port, make_certificates, tls_environment
 
 from autograder.cluster import compare_reports, worker_report
 
@@ -31,10 +32,11 @@ ASSIGNMENT = "ps1_homogeneous"
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 
 
-def cli(course, *args, check=True, timeout=600):
+def cli(course, *args, check=True, timeout=600, env=None):
     proc = subprocess.run(
         [sys.executable, "-m", "autograder", "--course", str(course), "--no-progress", *args],
-        capture_output=True, text=True, env={**os.environ, "PATH": PATH}, timeout=timeout)
+        capture_output=True, text=True, env={**os.environ, "PATH": PATH, **(env or {})},
+        timeout=timeout)
     if check:
         assert proc.returncode == 0, f"autograder {args}:\n{proc.stdout}\n{proc.stderr}"
     return proc
@@ -246,3 +248,37 @@ def test_compare_reports_names_each_difference():
     assert problems[0].startswith("worker tcp://10.0.0.7:4000")
     assert "numpy 0.0.1 (here" in problems[0] and "CPython 3.9.0" in problems[0]
     assert "tcp://10.0.0.9:4000 did not report" in problems[1]
+
+
+def test_cluster_over_tls_accepts_only_the_cas_certificates(made, local_scores, tmp_path):
+    """A scheduler and worker that speak TLS and accept only what the course's CA signed, as
+    the README sets them up: a client with the CA's certificate grades as the local pool; with
+    no credentials, or with a certificate the CA did not sign, the run stops before grading
+    anything, with one line, and the gradebook is unchanged."""
+    certs = make_certificates(tmp_path / "certs")
+    servers = DaskCluster(workers=1, tls=certs)
+    try:
+        course = copy_of(made, tmp_path, "course")
+        students = sorted(made[1])[:3]
+        only = [arg for student in students for arg in ("--student", student)]
+        gradebook = course / "gradebook.db"
+        before = digest(gradebook) if gradebook.exists() else None
+        refusals = {
+            "no credentials": ({}, "distributed.comm.tls.ca-file"),
+            "a certificate the CA did not sign": (
+                tls_environment(certs["ca"], *certs["stranger"]), "TLS certificate"),
+        }
+        for what, (env, says) in refusals.items():
+            run = cli(course, "grade", ASSIGNMENT, "--cluster", servers.address, *only,
+                      check=False, env=env)
+            assert run.returncode == 2, (what, run.stdout, run.stderr)
+            assert says in run.stderr and "nothing was graded" in run.stderr, (what, run.stderr)
+            assert len(run.stderr.strip().splitlines()) == 1, (what, run.stderr)
+            assert (digest(gradebook) if gradebook.exists() else None) == before, what
+        out = cli(course, "grade", ASSIGNMENT, "--cluster", servers.address, *only,
+                  env=servers.client_tls)
+        assert f"{len(students)} graded, 0 already graded, 0 failed" in out.stdout
+        assert scores(course) == {key: points for key, points in local_scores.items()
+                                  if key[0] in students}
+    finally:
+        servers.close()
