@@ -87,9 +87,23 @@ def command(course: Course, extra=()) -> tuple:
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     static = mathjax_source().parent
     # The gradebook this command resolved (--db, c.Autograder.db_url): formgrader is
-    # nbgrader's and reads only c.CourseDirectory.db_url, which a server flag sets.
+    # nbgrader's and reads only c.CourseDirectory.db_url. A server config file (mode 600)
+    # sets it rather than a flag, which would show a database password to `ps` for as
+    # long as the server runs.
+    config = course.state / "jupyter-config"
+    settings = config / "jupyter_server_config.py"
+    if course.nbgrader_flags():
+        config.mkdir(parents=True, exist_ok=True)
+        fd = os.open(settings, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            os.fchmod(handle.fileno(), 0o600)
+            handle.write(f"c.CourseDirectory.db_url = {course.db_url!r}\n")
+        env["JUPYTER_CONFIG_PATH"] = os.pathsep.join(
+            p for p in (str(config), env.get("JUPYTER_CONFIG_PATH")) if p)
+    else:
+        settings.unlink(missing_ok=True)
     argv = [sys.executable, "-m", "jupyter", app, f"--ServerApp.root_dir={course.root}",
-            f"--ServerApp.extra_static_paths=['{static}']", *course.nbgrader_flags(), *rest]
+            f"--ServerApp.extra_static_paths=['{static}']", *rest]
     return argv, env
 
 

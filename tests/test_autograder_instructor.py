@@ -22,7 +22,9 @@ import pytest
 from nbgrader import api
 
 from autograder import testing as T
+from autograder.course import Course
 from autograder.export import CANVAS_COLUMNS, MOODLE_COLUMNS
+from autograder.formgrader import command
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 CHROMIUM = "/usr/bin/chromium"
@@ -279,6 +281,11 @@ def test_formgrader_grades_in_the_gradebook_that_db_names(tmp_path):
             with urllib.request.urlopen(f"{base}/formgrader/api/students?token={token}",
                                         timeout=30) as reply:
                 assert [s["id"] for s in json.load(reply)] == [expected], options
+    # The URL (a password, on PostgreSQL) is not on the server's command line, where ps shows it.
+    argv, env = command(Course(course, db_url=f"sqlite:///{other}"))
+    assert not any(str(other) in arg for arg in argv)
+    settings = Path(env["JUPYTER_CONFIG_PATH"].split(os.pathsep)[0]) / "jupyter_server_config.py"
+    assert settings.stat().st_mode & 0o777 == 0o600 and str(other) in settings.read_text()
     config = course / "nbgrader_config.py"
     config.write_text(config.read_text() + f"c.CourseDirectory.db_url = "
                       f"'sqlite:///{course / 'gradebook.db'}'\n", encoding="utf-8")
