@@ -116,3 +116,6 @@ def run(course: Course, extra=()) -> int:
         return subprocess.call(argv, cwd=course.root, env=env)
     except KeyboardInterrupt:
         return 130
+    finally:
+        # the server read it at start; a --db URL given for one session leaves no copy
+        (course.state / "jupyter-config" / "jupyter_server_config.py").unlink(missing_ok=True)
