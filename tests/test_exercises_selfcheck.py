@@ -109,6 +109,16 @@ def test_the_message_aligns_rows_and_marks_the_differing_entries():
     assert lines[got].endswith("]") and "..." not in text  # nothing cut
 
 
+def test_a_stack_of_matrices_is_shown_whole_with_the_count_that_differ():
+    expected = np.stack([np.eye(3), 2 * np.eye(3)])
+    got = expected.copy()
+    got[1, 0, 2] = 7.0
+    lines = selfcheck.aligned(got, expected, {"type": "allclose", "rtol": 1e-6, "atol": 1e-8})
+    assert lines[0].startswith("returned: [[[1") and "7" in lines[0]
+    assert lines[1].startswith("expected: [[[1") and "7" not in lines[1]
+    assert lines[2] == "(1 of 18 entries differ)"
+
+
 def test_nothing_is_cut_in_a_large_answer():
     big = {"parts": {"p": {"call": "f", "kind": "function", "arg_names": ["x"], "boolean": False,
                            "compare": {"type": "allclose", "rtol": 1e-6, "atol": 1e-8},

@@ -197,6 +197,9 @@ def aligned(got, expected, compare: dict, boolean: bool = False) -> list:
     if g.ndim == 0:
         return [f"returned {_num(float(g), boolean)}", f"expected {_num(float(e), boolean)}"]
     differ = differing(g, e, compare)
+    if g.ndim > 2:  # no rows to align: both in full, and how many entries differ
+        return [f"returned: {_show_value(g, boolean)}", f"expected: {_show_value(e, boolean)}",
+                f"({int(np.count_nonzero(differ))} of {differ.size} entries differ)"]
     g2, e2, d2 = (np.atleast_2d(x) for x in (g, e, differ))
     if g.ndim == 1:
         g2, e2, d2 = g2, e2, d2
