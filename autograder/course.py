@@ -44,11 +44,21 @@ def nbgrader_command(*args):
     return [sys.executable, "-m", "nbgrader", *args]
 
 
-def nbgrader_env():
-    """Environment for nbgrader subprocesses: it shells out to ``alembic``."""
+def nbgrader_env(course=None):
+    """Environment for nbgrader subprocesses: it shells out to ``alembic``.
+
+    With ``course``, the password of the gradebook URL that :meth:`Course.nbgrader_flags`
+    leaves out of the command line is handed to libpq as ``PGPASSWORD``.
+    """
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     env.pop("COURSECHECK_MODE", None)
+    if course is not None and course.nbgrader_flags():
+        from sqlalchemy.engine import make_url
+
+        password = make_url(course.db_url).password
+        if password:
+            env["PGPASSWORD"] = str(password)
     return env
 
 
@@ -57,7 +67,7 @@ def run_nbgrader(course, *args, check=True):
     proc = subprocess.run(
         nbgrader_command(*args, f"--CourseDirectory.root={course.root}",
                          *course.nbgrader_flags()),
-        cwd=course.root, env=nbgrader_env(), capture_output=True, text=True,
+        cwd=course.root, env=nbgrader_env(course), capture_output=True, text=True,
     )
     if check and proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
@@ -227,9 +237,20 @@ class Course:
         return str(own) if own else None
 
     def nbgrader_flags(self) -> list:
-        """Return the flags that make an nbgrader subprocess use this command's gradebook."""
-        return ([] if self.db_url == self.nbgrader_db_url
-                else [f"--CourseDirectory.db_url={self.db_url}"])
+        """Return the flags that make an nbgrader subprocess use this command's gradebook.
+
+        A server URL's password is left out: any local user can read a command line (in
+        /proc); :func:`nbgrader_env` passes it to libpq as ``PGPASSWORD`` instead.
+        """
+        if self.db_url == self.nbgrader_db_url:
+            return []
+        from sqlalchemy.engine import URL, make_url
+
+        url = make_url(self.db_url)
+        if url.password:
+            url = URL.create(url.drivername, username=url.username, host=url.host,
+                             port=url.port, database=url.database, query=url.query)
+        return [f"--CourseDirectory.db_url={url.render_as_string(hide_password=False)}"]
 
     def assignments(self) -> list:
         """Return the assignment ids that have a source folder."""

@@ -140,7 +140,7 @@ def feedback(course: Course, assignment: str, progress: bool = True,
     proc = subprocess.Popen(
         nbgrader_command("generate_feedback", assignment, "--force",
                          f"--CourseDirectory.root={course.root}", *course.nbgrader_flags()),
-        cwd=course.root, env=nbgrader_env(), stdout=subprocess.PIPE,
+        cwd=course.root, env=nbgrader_env(course), stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True,
     )
     bar = None

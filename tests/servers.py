@@ -88,6 +88,19 @@ class Postgres:
         self.sql(f'CREATE DATABASE "{name}"')
         return self.url(name)
 
+    def create_password_database(self, name: str, user: str, password: str) -> str:
+        """Create a database owned by a new role that must give its password (SCRAM, checked
+        before the server's trust rules); return its URL, password included."""
+        self.sql(f"CREATE ROLE \"{user}\" LOGIN PASSWORD '{password}'")
+        self.sql(f'CREATE DATABASE "{name}" OWNER "{user}"')
+        hba = self.data / "pg_hba.conf"
+        rules = hba.read_text(encoding="utf-8")
+        stat = hba.stat()
+        hba.write_text(f"host all {user} 127.0.0.1/32 scram-sha-256\n{rules}", encoding="utf-8")
+        os.chown(hba, stat.st_uid, stat.st_gid)
+        self._as_postgres([self.bin / "pg_ctl", "-D", self.data, "reload"])
+        return f"postgresql+psycopg2://{user}:{password}@127.0.0.1:{self.port}/{name}"
+
     def close(self):
         """Stop the server at once and remove its folder."""
         try:

@@ -28,6 +28,7 @@ from sqlalchemy import create_engine, text
 
 from autograder import database
 from autograder import testing as T
+from autograder.course import Course
 
 REPO = Path(__file__).resolve().parents[1]
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
@@ -336,3 +337,28 @@ def test_same_assignment_twice_at_once(graded_tiny, capsys):
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         line = refused(capsys, course, url)
     assert "`autograder collect` is running" in line
+
+
+def test_a_password_in_the_db_url_stays_off_nbgrader_command_lines(server, tmp_path):
+    """``--db`` naming a role that must give its password: release, grade and feedback work,
+    nbgrader's own subprocesses get the password as PGPASSWORD, and their command line (which
+    any local user can read in /proc) has none."""
+    url = server.create_password_database("secret_course", "grader_pw", "s3cret-Word")
+    course = T.make_course(tmp_path / "course")
+    cli(course, "release", T.ASSIGNMENT, db=url)
+    release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
+    target = course / "submitted" / "alice" / T.ASSIGNMENT
+    target.mkdir(parents=True)
+    nbformat.write(T.student_notebook(release_nb, T.CORRECT), target / f"{T.NOTEBOOK}.ipynb")
+    assert "1 graded, 0 already graded, 0 failed" in cli(course, "grade", T.ASSIGNMENT,
+                                                          db=url).stdout
+    cli(course, "feedback", T.ASSIGNMENT, db=url)
+    assert (course / "feedback" / "alice" / T.ASSIGNMENT / f"{T.NOTEBOOK}.html").exists()
+    assert not (course / "gradebook.db").exists()
+    flags = Course(course, db_url=url).nbgrader_flags()
+    assert flags and not any("s3cret" in flag for flag in flags)
+    # The role really is password-checked: the same flags without PGPASSWORD are refused.
+    denied = subprocess.run(
+        [sys.executable, "-m", "nbgrader", "db", "student", "list", *flags], cwd=course,
+        capture_output=True, text=True, env={**os.environ, "PATH": PATH}, timeout=120)
+    assert denied.returncode != 0 and "password" in (denied.stdout + denied.stderr).lower()
