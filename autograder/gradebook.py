@@ -59,6 +59,11 @@ CREATE TABLE IF NOT EXISTS autograder_attempts (
 
 
 
+#: The PostgreSQL advisory lock that serialises creating the autograder's tables (any fixed
+#: signed 64-bit number, made from the bytes of "autograd").
+DDL_LOCK_KEY = int.from_bytes(b"autograd", "big") - 2**63
+
+
 def own_ddl(dialect: str) -> list:
     """Return the autograder's ``CREATE TABLE`` statements for a database of kind ``dialect``.
 
@@ -337,6 +342,11 @@ class GradebookWriter:
         self.course = course
         self.gb = api.Gradebook(course.db_url, course_id=course_id_of(course))
         with self.gb.engine.begin() as con:
+            if con.dialect.name == "postgresql":
+                # Two runs that start at once (different assignments may) would both create
+                # the tables: PostgreSQL's CREATE TABLE IF NOT EXISTS is not safe against a
+                # concurrent one (a unique violation in pg_type). One at a time, until commit.
+                con.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": DDL_LOCK_KEY})
             for ddl in own_ddl(con.dialect.name):
                 con.execute(text(ddl))
 

@@ -362,3 +362,37 @@ def test_a_password_in_the_db_url_stays_off_nbgrader_command_lines(server, tmp_p
         [sys.executable, "-m", "nbgrader", "db", "student", "list", *flags], cwd=course,
         capture_output=True, text=True, env={**os.environ, "PATH": PATH}, timeout=120)
     assert denied.returncode != 0 and "password" in (denied.stdout + denied.stderr).lower()
+
+
+def test_runs_that_start_at_once_create_the_autograder_tables_once(server, tmp_path):
+    """Eight gradebook writers opened at the same instant on a database where only nbgrader's
+    tables exist (as after ``release``): each creates the journal and attempts tables if they
+    are missing, and none fails (PostgreSQL's CREATE TABLE IF NOT EXISTS alone races)."""
+    import threading
+
+    from nbgrader import api
+
+    from autograder.gradebook import GradebookWriter
+
+    url = server.create_database("race")
+    api.Gradebook(url, course_id="testcourse").close()
+    course = Course(T.make_course(tmp_path / "course"), db_url=url)
+    assert course.db_url == url
+    start, errors = threading.Barrier(8), []
+
+    def open_writer():
+        start.wait()
+        try:
+            GradebookWriter(course).close()
+        except Exception as exc:  # noqa: BLE001 - collected, and the test says which
+            errors.append(repr(exc)[:300])
+
+    threads = [threading.Thread(target=open_writer) for _ in range(8)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=120)
+    assert not errors, errors
+    tables = {row[0] for row in server.sql("SELECT tablename FROM pg_tables WHERE "
+                                           "schemaname = 'public'", database="race")}
+    assert {"autograder_journal", "autograder_attempts"} <= tables
