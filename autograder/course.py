@@ -53,7 +53,7 @@ def nbgrader_env(course=None):
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     env.pop("COURSECHECK_MODE", None)
-    if course is not None and course.nbgrader_flags():
+    if course is not None and course.overrides_nbgrader_db:
         from sqlalchemy.engine import make_url
 
         password = make_url(course.db_url).password
@@ -236,13 +236,18 @@ class Course:
         own = self._config().get("db_url")
         return str(own) if own else None
 
+    @property
+    def overrides_nbgrader_db(self) -> bool:
+        """Whether this command's gradebook is not the one nbgrader_config.py gives nbgrader."""
+        return self.db_url != self.nbgrader_db_url
+
     def nbgrader_flags(self) -> list:
         """Return the flags that make an nbgrader subprocess use this command's gradebook.
 
         A server URL's password is left out: any local user can read a command line (in
         /proc); :func:`nbgrader_env` passes it to libpq as ``PGPASSWORD`` instead.
         """
-        if self.db_url == self.nbgrader_db_url:
+        if not self.overrides_nbgrader_db:
             return []
         from sqlalchemy.engine import URL, make_url
 

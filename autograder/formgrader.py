@@ -57,6 +57,11 @@ def prepare(course: Course) -> Path:
     return root
 
 
+def _session_config(course: Course) -> Path:
+    """Return the server config file that hands formgrader this command's gradebook URL."""
+    return course.state / "jupyter-config" / "jupyter_server_config.py"
+
+
 def command(course: Course, extra=()) -> tuple:
     """Return ``(argv, env)`` of the JupyterLab server (``app``: ``lab`` or ``server``).
 
@@ -90,9 +95,9 @@ def command(course: Course, extra=()) -> tuple:
     # nbgrader's and reads only c.CourseDirectory.db_url. A server config file (mode 600)
     # sets it rather than a flag, which would show a database password to `ps` for as
     # long as the server runs.
-    config = course.state / "jupyter-config"
-    settings = config / "jupyter_server_config.py"
-    if course.nbgrader_flags():
+    settings = _session_config(course)
+    config = settings.parent
+    if course.overrides_nbgrader_db:
         config.mkdir(parents=True, exist_ok=True)
         fd = os.open(settings, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
@@ -118,4 +123,4 @@ def run(course: Course, extra=()) -> int:
         return 130
     finally:
         # the server read it at start; a --db URL given for one session leaves no copy
-        (course.state / "jupyter-config" / "jupyter_server_config.py").unlink(missing_ok=True)
+        _session_config(course).unlink(missing_ok=True)
