@@ -4,8 +4,9 @@ The trusted parent starts one *zygote* per run (``python -m autograder._executor
 FD``), which imports nbclient and jupyter_client once and forks an executor per submission,
 which, still root:
 
-1. joins the jail's cgroup, unshares a network namespace (only ``lo``, brought up: the
-   kernel's ZMQ sockets; nothing of the host is reachable) and a mount namespace in which a
+1. joins the jail's cgroups (and checks it is in them: a failed join ends the jail),
+   unshares a network namespace (only ``lo``, brought up: the kernel's ZMQ sockets; nothing
+   of the host is reachable) and a mount namespace in which a
    fresh tmpfs covers ``/var/lib/autograder`` and shows the jail image and the run's boot
    folder at a private *view* (so the unprivileged bwrap can bind them; their real parents
    stay root-only);
@@ -554,13 +555,17 @@ async def _main(settings, out, log_fd):
     await runner.shutdown()
 
 
-def serve(settings_line=None):
-    """Run one jail's executor: stdin/stdout are the pipes to the parent, stderr the log."""
+def serve(settings_line=None, cgroups=()):
+    """Run one jail's executor: stdin/stdout are the pipes to the parent, stderr the log.
+
+    ``cgroups`` are the jail's cgroup folders, joined first (see :func:`join_cgroups`).
+    """
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)  # stray prints of libraries must not corrupt the protocol stream
     settings = json.loads(settings_line or sys.stdin.readline())
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # a stuck executor's stacks
     try:
+        join_cgroups(cgroups)
         setup_as_root(settings)
         asyncio.run(_main(settings, out, 2))
     except BaseException as exc:
@@ -576,16 +581,34 @@ def _spawn_child(request, fds):
     stamp("forked")
     signal.signal(signal.SIGCHLD, signal.SIG_DFL)
     os.setsid()
-    for path in request.get("cgroups", []):
-        with contextlib.suppress(OSError), open(os.path.join(path, "cgroup.procs"), "w") as fh:
-            fh.write(str(os.getpid()))
     stdin_fd, stdout_fd, log_fd = fds
     os.dup2(log_fd, 2)
     os.dup2(stdin_fd, 0)
     os.dup2(stdout_fd, 1)
     os.closerange(3, 65536)
     sys.stdin = open(0, encoding="utf-8", closefd=False)  # noqa: SIM115
-    serve()
+    serve(cgroups=request.get("cgroups", []))
+
+
+def join_cgroups(paths):
+    """Move this process into each of the jail's cgroups and check that it is a member.
+
+    Everything the jail starts inherits them. A join that fails (or does not show) is fatal:
+    the jail would otherwise run with its limits per process only.
+    """
+    pid = str(os.getpid())
+    for path in paths:
+        procs = os.path.join(path, "cgroup.procs")
+        try:
+            with open(procs, "w", encoding="ascii") as handle:
+                handle.write(pid)
+            with open(procs, encoding="ascii") as handle:
+                members = handle.read().split()
+        except OSError as exc:
+            raise OSError(exc.errno, f"cannot join the jail's cgroup {path}: "
+                                     f"{os.strerror(exc.errno)}") from None
+        if pid not in members:
+            raise RuntimeError(f"the executor is not in its cgroup {path} after joining it")
 
 
 def _warm_up():

@@ -246,14 +246,51 @@ def _db(args) -> int:
     return 0
 
 
+def _say_limits(settings, options):
+    """Print the limits the run's jails get; refuse if their cgroups cannot be made here.
+
+    Returns
+    -------
+    str or None
+        Why the cgroups are missing, if the run opted out of them (else None).
+
+    Raises
+    ------
+    CourseError
+        The cgroups cannot be made and the run did not opt out (nothing is graded).
+
+    """
+    from .sandbox import cgroup_problem, cgroup_refusal, describe_limits, sandbox_available
+
+    if options.cluster:  # each worker checks its own before it builds a jail
+        problem, cgroups = None, ("required on every worker" if settings.require_cgroups
+                                  else "not required (allow_missing_cgroups)")
+    elif sandbox_available():
+        return None  # the run itself says why no jail can be built here
+    else:
+        problem = cgroup_problem(settings.limits)
+        cgroups = "enforced" if problem is None else "NOT ENFORCED"
+    if problem and settings.require_cgroups:
+        raise CourseError(cgroup_refusal(problem))
+    print(f"autograder: {describe_limits(settings, cgroups)}", file=sys.stderr)
+    if problem:
+        print(f"autograder: WARNING: grading WITHOUT the jails' cgroup limits, as "
+              f"allow_missing_cgroups asks: {problem}", file=sys.stderr)
+    return problem
+
+
 def _grade(course, args, progress) -> int:
     from .grade import Grader, Interrupted, format_table, rows_json
+    from .sandbox import CgroupError
 
     options = course.options(args)
     grader = Grader(course, args.assignment, options)
+    unlimited = _say_limits(grader.settings, options)
     try:
         rows = grader.run(jobs=options.jobs or None, force=args.force, students=args.student,
                           progress=progress)
+    except CgroupError as exc:  # the pool's own check, if cgroups went away since ours
+        raise CourseError(str(exc)) from None
     except Interrupted as exc:
         print(f"autograder: stopped by {exc}: every jail was killed; what was recorded is "
               "complete, the rest is graded by the next run", file=sys.stderr)
@@ -266,6 +303,8 @@ def _grade(course, args, progress) -> int:
     failed = sum(r["result"] == "failed" for r in rows)
     skipped = sum(r["result"] == "skipped" for r in rows)
     print(f"\n{graded} graded, {skipped} already graded, {failed} failed (rerun to retry)")
+    if unlimited:
+        print(f"WARNING: graded WITHOUT the jails' cgroup limits ({unlimited})")
     if args.json:
         args.json.write_text(rows_json(rows), encoding="utf-8")
     from .manual import formgrader_hint, status_rows

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from traitlets import Float, Int, Unicode
+from traitlets import Bool, Float, Int, Unicode
 from traitlets.config import Configurable
 
 
@@ -37,6 +37,20 @@ class Autograder(Configurable):
     memory_limit = Int(2 * 1024**3, help="Bytes of memory one kernel may use.").tag(config=True)
     cpu_limit = Int(120, help="Seconds of CPU time one kernel may use.").tag(config=True)
     process_limit = Int(64, help="Processes one kernel may have at once.").tag(config=True)
+    score_timeout = Float(
+        20.0, help="Seconds of wall time scoring one part of one submission may take in all "
+                   "(every verdict, the named mistakes' included), in a worker process of its "
+                   "own; beyond it the part scores 0 with the reason.").tag(config=True)
+    score_memory = Int(
+        2 * 1024**3, help="Bytes of memory scoring one part of one submission may add to its "
+                          "worker process; beyond it the part scores 0 with the reason.").tag(
+        config=True)
+    allow_missing_cgroups = Bool(
+        False, help="Grade even where the jails' cgroups (a memory, pids and CPU cap per "
+                    "jail) cannot be created, with per-process rlimits only: forked children "
+                    "then add up past the memory limit. Off: such a run refuses to start. "
+                    "A run that uses it says so at its start and in its summary.",
+    ).tag(config=True)
     cluster = Unicode(
         "", help="Address of a Dask scheduler (tcp://HOST:8786) whose workers run the jails; "
                  "empty: jails on this machine. Workers must run as root with bubblewrap and "
@@ -51,7 +65,8 @@ class Autograder(Configurable):
 
 #: The traits offered as ``autograder grade`` flags (the checker is the course's choice).
 CLI_TRAITS = ("jobs", "cell_timeout", "notebook_timeout", "output_limit", "max_restarts",
-              "memory_limit", "cpu_limit", "process_limit")
+              "memory_limit", "cpu_limit", "process_limit", "allow_missing_cgroups",
+              "score_timeout", "score_memory")
 
 #: Text options of ``autograder grade`` (``--db`` is every command's: see the cli).
 TEXT_TRAITS = {"cluster": "tcp://HOST:PORT"}
@@ -69,12 +84,21 @@ def _positive(kind, zero_ok=False):
 
 
 def add_arguments(parser: argparse.ArgumentParser):
-    """Add one ``--option`` per trait of :data:`CLI_TRAITS`, with the trait's help."""
+    """Add one ``--option`` per trait of :data:`CLI_TRAITS`, with the trait's help.
+
+    A Bool trait is a flag without a value (``--allow-missing-cgroups``) that turns it on.
+    """
     traits = Autograder.class_traits()
     for name in CLI_TRAITS:
         trait = traits[name]
-        kind = int if isinstance(trait, Int) else float
         flag = "--" + name.replace("_", "-")
+        if isinstance(trait, Bool):
+            parser.add_argument(flag, dest=name, action="store_const", const=True,
+                                default=None,
+                                help=f"{trait.help} Default: c.Autograder.{name} in "
+                                     f"nbgrader_config.py, else {trait.default_value!r}.")
+            continue
+        kind = int if isinstance(trait, Int) else float
         aliases = [flag, "-j"] if name == "jobs" else [flag]
         parser.add_argument(*aliases, dest=name, type=_positive(kind, name == "max_restarts"),
                             default=None,

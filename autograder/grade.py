@@ -43,7 +43,7 @@ from nbgrader import utils as nbutils
 
 from . import notebooks as nbs
 from . import protocol
-from .checker import CheckerError, load_checker
+from .checker import BudgetedChecker, CheckerError, ScoringBudget, ScoringOverrun, load_checker
 from .cluster import engine_for
 from .course import (
     Course,
@@ -140,12 +140,6 @@ class _Critical:
         return False
 
 
-#: The course's checker is called from the worker threads; a course library need not be
-#: thread-safe (lazy imports, caches), so calls into it are serialised (they are cheap next to
-#: a kernel).
-_SCORING = threading.Lock()
-
-
 def kernel_files(checker) -> dict:
     """Return the files on a jailed kernel's sys.path: the checker's and the protocol."""
     files = dict(checker.kernel_files())
@@ -165,7 +159,9 @@ def sandbox_settings(checker, options) -> SandboxSettings:
               "output_limit": options.output_limit, "max_restarts": options.max_restarts,
               "preimport": list(checker.preimport), "limits": limits}
     return SandboxSettings(kernel_files=kernel_files(checker), evaluator=checker.evaluator,
-                           forbidden_modules=list(checker.trusted_modules), **common)
+                           forbidden_modules=list(checker.trusted_modules),
+                           require_cgroups=not getattr(options, "allow_missing_cgroups", False),
+                           **common)
 
 
 class Grader:
@@ -197,9 +193,14 @@ class Grader:
             raise CheckerError(f"the checker cannot list the parts of {assignment}: "
                                f"{type(exc).__name__}: {exc}") from None
         self.settings = settings or sandbox_settings(self.checker, self.options)
+        # The worker threads call the checker through this: scoring in a killable worker per
+        # part, within the course's budget and under no lock; its other calls serialised.
+        self.scorer = BudgetedChecker(self.checker, ScoringBudget(
+            self.options.score_timeout, self.options.score_memory))
         self.files = course.data_files(assignment)
         self.fingerprint = course.fingerprint(assignment)
         self._engine = None
+        self.in_force = None  # the pool's limits line, recorded with each grade
 
     # -- one submission (worker threads) -----------------------------------------------------
 
@@ -235,7 +236,8 @@ class Grader:
                 why = f"{name}.ipynb unreadable: {exc.strerror}"
         if why:
             result.status.append(why)
-        nb, test_cells, notes = nbs.rebuild(structure, student_nb)
+        nb, test_cells, notes = nbs.rebuild(
+            structure, student_nb, {part: spec.answer for part, spec in self.parts.items()})
         result.status.extend(f"{name}: {note}" for note in notes)
 
         seeds, cases, answers, broken = {}, {}, {}, {}
@@ -245,9 +247,8 @@ class Grader:
                 broken[part] = [f"{part} is not a part the course's checker knows; it cannot "
                                 "be scored"]
                 continue
-            with _SCORING:
-                seeds[part], cases[part] = self.checker.cases(student, self.assignment, part,
-                                                              result.attempt)
+            seeds[part], cases[part] = self.scorer.cases(student, self.assignment, part,
+                                                         result.attempt)
             answers[part] = {"answer": spec.answer, "kind": spec.kind,
                              "cases": list(cases[part])}
         result.seeds.update(seeds)
@@ -275,10 +276,13 @@ class Grader:
             results, bad = validated(raw.get(part)) if part in raw else (None, None)
             missing = why or bad or (
                 why_not_ok(status, events) if status != "ok" else _no_result(part, events))
-            with _SCORING:
-                outcome = score_part(self.checker, self.assignment, part, points,
-                                     cases.get(part, []), results, status, missing,
-                                     problems.get(part, ()), seeds.get(part, 0))
+            scoring = (self.scorer, self.assignment, part, points, cases.get(part, []),
+                       results, status, missing)
+            try:
+                outcome = score_part(*scoring, problems.get(part, ()), seeds.get(part, 0))
+            except ScoringOverrun as overrun:  # the part is 0, with the reason
+                outcome = score_part(*scoring, [*problems.get(part, ()), str(overrun)],
+                                     seeds.get(part, 0))
             grades[part] = outcome.score
             if outcome.mistakes:
                 result.mistakes[part] = outcome.mistakes
@@ -471,6 +475,7 @@ class Grader:
             return rows
         jobs = engine.jobs
         pool = engine.open(len(todo) * len(self.structures))
+        self.in_force = getattr(pool, "in_force", None)
         executor = concurrent.futures.ThreadPoolExecutor(max_workers=jobs)
         bar = _progress(len(todo), progress)
         try:
@@ -514,6 +519,7 @@ class Grader:
             # what was not recorded is graded by the next run.
             executor.shutdown(wait=False, cancel_futures=True)
             pool.close()
+            self.scorer.stop()  # the threads waiting on a verdict return at once
             raise
         finally:
             bar.close()
@@ -620,7 +626,8 @@ class Grader:
                              f"{result.timestamp.isoformat(' ')}\n".encode())
             writer.record(self.assignment, result.student, result.timestamp, grades, comments,
                           {"digest": result.digest, "run_id": run_id, "score": score,
-                           "max_score": max_score, "status": status, "seeds": seeds,
+                           "max_score": max_score, "seeds": seeds,
+                           "status": f"{status}; {self.in_force}" if self.in_force else status,
                            "attempt": result.attempt, "mistakes": result.mistakes})
         except BaseException:
             remove_tree(staging)

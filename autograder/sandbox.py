@@ -15,6 +15,7 @@ used once. ``AUTOGRADER_TIMING_LOG=FILE`` appends every job's stage stamps and C
 from __future__ import annotations
 
 import base64
+import errno
 import json
 import os
 import queue
@@ -92,44 +93,65 @@ class SandboxSettings:
     startup_timeout: float = 60.0
     uid_base: int | None = None  # default: a block of uids of this run's own (see below)
     hidden_paths: list = field(default_factory=list)  # more paths no jail may name
+    require_cgroups: bool = True  # False: the run opted out of the jails' cgroup limits
 
 
 CGROUP_ROOT = Path("/sys/fs/cgroup")
 
+#: What to do when the jails' cgroups cannot be made, said with every refusal.
+CGROUP_ADVICE = ("run the grader as root where it may create cgroups (on the host, or in a "
+                 "container with cgroup delegation and a writable /sys/fs/cgroup), or grade "
+                 "without these limits on purpose with --allow-missing-cgroups "
+                 "(c.Autograder.allow_missing_cgroups = True)")
+
+
+class CgroupError(SandboxError):
+    """A jail's cgroup could not be created, limited or joined: its limits would not hold."""
+
+
+def _os_reason(exc: OSError) -> str:
+    """``EROFS (Read-only file system)`` for an OSError."""
+    code = errno.errorcode.get(exc.errno, str(exc.errno))
+    return f"{code} ({exc.strerror})"
+
 
 class _Cgroup:
-    """Best-effort cgroup (v1 or v2) of one jail: one CPU, a pids and a memory cap.
+    """The cgroup (v1 or v2) of one jail: one CPU, a pids and a memory cap, all or nothing.
 
     setrlimit already bounds each process; the cgroup bounds the jail as a whole, so a fork
-    bomb cannot take the CPU other submissions are graded with. Where cgroups cannot be
-    written the jail runs without one.
+    bomb cannot take the CPU other submissions are graded with and forked children cannot
+    add up to more memory than one jail's. Every limit is written and read back; if any
+    cannot be, what was made is removed and :class:`CgroupError` names the file and errno.
+    ``enforce=False`` (the run opted out) makes no cgroup at all.
     """
 
-    def __init__(self, name, limits: Limits):
+    def __init__(self, name, limits: Limits, enforce=True):
         self.paths = []
         self.name = name
-        values = {
-            "cpu": {"cpu.cfs_period_us": "100000", "cpu.cfs_quota_us": "100000"},
-            "pids": {"pids.max": str(limits.processes * 2)},
-            "memory": {"memory.limit_in_bytes": str(int(limits.memory_bytes * 1.5))},
-        }
-        if TIMING_LOG:  # profiling: the jail's CPU time (cgroup v1 keeps it apart)
-            values["cpuacct"] = {}
-        if (CGROUP_ROOT / "cgroup.controllers").exists():  # cgroup v2: one hierarchy
-            values = {"": {"cpu.max": "100000 100000", "pids.max": str(limits.processes * 2),
-                           "memory.max": str(int(limits.memory_bytes * 1.5))}}
-        for controller, settings in values.items():
-            path = CGROUP_ROOT / controller / name if controller else CGROUP_ROOT / name
-            try:
-                path.mkdir()
-            except OSError:
-                continue
-            self.paths.append(path)
-            for key, value in settings.items():
+        if not enforce:
+            return
+        try:
+            for controller, settings in cgroup_plan(limits).items():
+                path = CGROUP_ROOT / controller / name if controller else CGROUP_ROOT / name
                 try:
-                    (path / key).write_text(value)
-                except OSError:
-                    pass
+                    path.mkdir()
+                except OSError as exc:
+                    raise CgroupError(f"cannot create the jail's cgroup {path}: "
+                                      f"{_os_reason(exc)}") from None
+                self.paths.append(path)
+                for key, value in settings.items():
+                    try:
+                        (path / key).write_text(value)
+                        found = (path / key).read_text().strip()
+                    except OSError as exc:
+                        raise CgroupError(f"cannot set the limit {path / key} to {value}: "
+                                          f"{_os_reason(exc)}") from None
+                    if found != value:
+                        raise CgroupError(f"the limit {path / key} reads {found!r} after "
+                                          f"{value!r} was written")
+        except CgroupError:
+            self.remove()
+            raise
 
     def kill(self):
         """SIGKILL every process still in the jail's cgroup (host pids)."""
@@ -170,6 +192,63 @@ class _Cgroup:
                     break
                 except OSError:
                     time.sleep(0.05)
+
+
+def jail_memory_bytes(limits: Limits) -> int:
+    """Return the jail's memory cap: 1.5 times one process's RLIMIT_AS, in whole pages."""
+    page = os.sysconf("SC_PAGE_SIZE")
+    return int(limits.memory_bytes * 1.5) // page * page
+
+
+def cgroup_plan(limits: Limits) -> dict:
+    """Return controller folder ("" for cgroup v2's one hierarchy) -> {limit file: value}.
+
+    The memory cap (:func:`jail_memory_bytes`) is shared by the boot, the kernel and what
+    they fork, in whole pages as the kernel stores it; pids are twice one uid's
+    RLIMIT_NPROC; the CPU is one core.
+    """
+    memory = str(jail_memory_bytes(limits))
+    pids = str(limits.processes * 2)
+    if (CGROUP_ROOT / "cgroup.controllers").exists():  # cgroup v2: one hierarchy
+        return {"": {"cpu.max": "100000 100000", "pids.max": pids, "memory.max": memory}}
+    plan = {"cpu": {"cpu.cfs_period_us": "100000", "cpu.cfs_quota_us": "100000"},
+            "pids": {"pids.max": pids},
+            "memory": {"memory.limit_in_bytes": memory}}
+    if TIMING_LOG:  # profiling: the jail's CPU time (cgroup v1 keeps it apart)
+        plan["cpuacct"] = {}
+    return plan
+
+
+def cgroup_problem(limits: Limits) -> str | None:
+    """Return None if a jail's cgroup with ``limits`` can be made here, else why not.
+
+    Makes (and removes) a probe cgroup exactly as a jail's is made; the executors' joining
+    is checked by every jail itself (and so by the run's self-test).
+    """
+    try:
+        probe = _Cgroup(f"autograder-{os.getpid()}-probe-{time.monotonic_ns()}", limits)
+    except CgroupError as exc:
+        return f"the jails' memory, pids and CPU limits cannot be enforced: {exc}"
+    probe.remove()
+    return None
+
+
+def cgroup_refusal(problem: str) -> str:
+    """Return the refusal of a run that requires cgroups: ``problem`` and what to do."""
+    return f"{problem}; nothing was graded: {CGROUP_ADVICE}"
+
+
+def describe_limits(settings: SandboxSettings, cgroups: str) -> str:
+    """One line of the limits a run's jails get; ``cgroups`` says whether the cgroup holds."""
+    limits = settings.limits
+    gib = 1024**3
+    return (f"limits: memory {limits.memory_bytes / gib:.2f} GiB per process, "
+            f"{jail_memory_bytes(limits) / gib:.2f} GiB per jail; processes "
+            f"{limits.processes} per jail uid, {limits.processes * 2} per jail; CPU "
+            f"{limits.cpu_seconds} s per process, 1 core per jail; timeouts "
+            f"{settings.cell_timeout:g} s per cell, "
+            f"{settings.notebook_timeout:g} s per notebook; output {settings.output_limit} "
+            f"bytes per notebook, {settings.cell_output_limit} per cell; cgroups {cgroups}")
 
 
 def remove_stale_cgroups():
@@ -316,7 +395,7 @@ class Sandbox:
     """One jail (an executor, its kernel and its phase-2 interpreter): one job, then gone."""
 
     def __init__(self, settings: SandboxSettings, uid: int, log_dir: Path, zygote: Zygote,
-                 image: Path, boot: Path, wake_fd=None, phase2=True):
+                 image: Path, boot: Path, wake_fd=None, phase2=True, cgroups=True):
         self.settings = settings
         self.uid = uid
         self.timing = {"created": round(time.monotonic(), 4)}
@@ -336,9 +415,10 @@ class Sandbox:
             "phase2": phase2,
             "timing": bool(TIMING_LOG),
         }
-        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
+        # First: a jail whose cgroup cannot be made is not started (see SandboxPool).
         self.cgroup = _Cgroup(f"autograder-{os.getpid()}-{uid}-{time.monotonic_ns()}",
-                              settings.limits)
+                              settings.limits, enforce=cgroups)
+        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close()
         in_r, in_w = os.pipe()
         out_r, out_w = os.pipe()
         try:
@@ -530,11 +610,20 @@ class SandboxPool:
     def __init__(self, settings: SandboxSettings, warm: int, total: int,
                  zygote: Zygote | None = None):
         self.settings = settings
+        # Before anything is started: without its cgroup a jail's memory and process caps
+        # hold per process only (forked children add up), so the run refuses unless it
+        # opted out; then its jails get no cgroup and say so (``in_force``).
+        remove_stale_cgroups()
+        self.cgroup_problem = cgroup_problem(settings.limits)
+        if self.cgroup_problem and settings.require_cgroups:
+            raise CgroupError(cgroup_refusal(self.cgroup_problem))
+        self.in_force = describe_limits(
+            settings, "enforced" if self.cgroup_problem is None
+            else f"NOT ENFORCED (allowed by allow_missing_cgroups: {self.cgroup_problem})")
         self.closed = False
         self._wake_r, self._wake_w = os.pipe()
         self.log_dir = Path(tempfile.mkdtemp(prefix=f"autograder-logs-{os.getpid()}-"))
         self.zygote = zygote or Zygote(self.log_dir / "zygote.log")
-        remove_stale_cgroups()
         jail.remove_stale_runs()
         self.image = jail.build_image(settings.forbidden_modules, settings.hidden_paths)
         self.boot = jail.make_boot(_boot_files(settings))
@@ -556,7 +645,7 @@ class SandboxPool:
         uid = self.uids.take()
         try:
             return Sandbox(self.settings, uid, self.log_dir, self.zygote, self.image,
-                           self.boot, self._wake_r, phase2)
+                           self.boot, self._wake_r, phase2, self.cgroup_problem is None)
         except Exception:
             self.uids.give(uid)
             raise
