@@ -7,19 +7,29 @@ one object the course names in its ``nbgrader_config.py``::
 
 loaded with importlib in the trusted process (never in a jail) and checked by
 :func:`validate` before a run starts. The interface is :class:`Checker`.
+
+The grader's worker threads call the checker through :class:`BudgetedChecker`: ``score`` runs
+in a worker process of its own for each part, killed when it goes over the run's
+:class:`ScoringBudget` (the part then scores 0 with the reason), and no lock is held meanwhile;
+the checker's other calls are cheap and are serialised, since a course library need not be
+thread-safe.
 """
 
 from __future__ import annotations
 
 import importlib
 import math
+import multiprocessing
+import os
+import signal
+import threading
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 from .course import CourseError
 
 __all__ = ["PartSpec", "Score", "Checker", "CheckerError", "load_checker", "validate",
-           "check_score"]
+           "check_score", "ScoringBudget", "ScoringOverrun", "BudgetedChecker", "scoring_budget"]
 
 
 @dataclass(frozen=True)
@@ -75,7 +85,12 @@ class Checker(Protocol):
         ``{"subs": {...}}`` or ``{"expr": {...}}`` (send a sympy answer itself, as a tree; see
         :func:`autograder.protocol.check_expr`); ``attempt`` 0 is the first drawing.
     ``score(assignment, part, cases, results) -> Score``
-        Scored from the cases that were sent (never recomputed from a seed).
+        Scored from the cases that were sent (never recomputed from a seed). The grader calls
+        it in a worker process forked for that one part (the checker and its arguments are
+        pickled), which it kills when the part's :class:`ScoringBudget` runs out: the checker
+        need not bound its own work, and should not (a limit of its own that cuts one verdict
+        short makes the score depend on the machine's speed); :func:`scoring_budget` tells it
+        that it runs under one.
     ``feedback(score, points) -> str``
         The text shown under the test cell.
     ``kernel_files() -> dict[relative path, text]``
@@ -228,3 +243,237 @@ def check_score(score, part: str) -> Score:
     mistakes = [str(m) for m in (getattr(score, "mistakes", None) or [])]
     return Score(float(fraction), int(getattr(score, "passed", 0) or 0),
                  int(getattr(score, "total", 0) or 0), messages, mistakes)
+
+
+@dataclass(frozen=True)
+class ScoringBudget:
+    """What scoring one part of one submission may take, in all (every verdict included).
+
+    Set by the course as ``c.Autograder.score_timeout`` and ``c.Autograder.score_memory``
+    (``autograder grade --score-timeout``); see :class:`autograder.config.Autograder`.
+
+    Attributes
+    ----------
+    seconds : float
+        Wall time from the start of the part's worker to its verdict.
+    memory : int
+        Bytes of address space the worker may add to the image it was forked with.
+
+    """
+
+    seconds: float
+    memory: int
+
+    def __post_init__(self):
+        if type(self.seconds) not in (int, float) or not math.isfinite(self.seconds) or (
+                self.seconds <= 0):
+            raise CheckerError(f"the scoring budget's time must be a positive number of "
+                               f"seconds, got {self.seconds!r}")
+        if type(self.memory) is not int or self.memory <= 0:
+            raise CheckerError(f"the scoring budget's memory must be a positive number of "
+                               f"bytes, got {self.memory!r}")
+
+    def overrun(self, what: str) -> str:
+        """Say why a part scores 0 when its scoring went over the budget's ``what``."""
+        if what == "memory":
+            return (f"scoring this answer needed more than {self.memory / 1024**2:g} MiB: too "
+                    "complex to decide")
+        return f"scoring this answer took more than {self.seconds:g} s: too complex to decide"
+
+
+class ScoringOverrun(Exception):
+    """Scoring one part went over its :class:`ScoringBudget`; the message is the reason."""
+
+
+#: Seconds a scoring worker may take to start (import the checker's module), before its
+#: budget starts; longer is a fault of the machine or the course, not of the answer.
+WORKER_START_TIMEOUT = 120.0
+
+#: The budget the process is scoring under; set in a scoring worker only.
+_WORKER_BUDGET: ScoringBudget | None = None
+
+
+def scoring_budget() -> ScoringBudget | None:
+    """Return the budget this process scores under, or None outside a scoring worker.
+
+    A checker may use it to leave out limits of its own (the worker is killed as a whole).
+    """
+    return _WORKER_BUDGET
+
+
+def _address_space() -> int:
+    """Bytes of address space this process has now (``/proc/self/statm``'s first field)."""
+    with open("/proc/self/statm", encoding="ascii") as handle:
+        return int(handle.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _score_worker(connection, checker, budget: ScoringBudget, call: tuple) -> None:
+    """Score one part in the worker process and send ``(kind, value)`` back.
+
+    First ``("ready", None)``, once the worker is set up; then ``kind`` is ``"score"`` (the
+    checker's verdict), ``"memory"`` (over the budget's memory) or ``"error"`` (what the
+    checker raised, as text: the class's exception types need not unpickle in the grader).
+    """
+    global _WORKER_BUDGET
+    import resource
+
+    # A group of its own: the grader kills whatever the scoring started with it, and a Ctrl-C
+    # at the terminal reaches the grader only, which ends its workers itself.
+    os.setpgid(0, 0)
+    # If the grader is gone (SIGKILL), nobody kills this process: it ends itself a little
+    # after the budget (SIGALRM's default action ends the process, whatever Python is doing).
+    signal.alarm(math.ceil(budget.seconds) + 5)
+    _WORKER_BUDGET = budget
+    limit = _address_space() + budget.memory
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    connection.send(("ready", None))  # the checker's module is imported: the budget starts
+    try:
+        outcome = ("score", checker.score(*call))
+    except MemoryError:
+        outcome = ("memory", None)
+    except Exception as exc:  # noqa: BLE001 - reported to the grader, which raises it
+        outcome = ("error", f"{type(exc).__name__}: {exc}")
+    try:
+        connection.send(outcome)
+    except MemoryError:
+        connection.send(("memory", None))
+    connection.close()
+
+
+class BudgetedChecker:
+    """The course's checker as the grader's worker threads call it.
+
+    ``score`` runs in a worker process forked for that one part by a single-threaded fork
+    server (so nothing another thread holds is inherited, and every part starts from the
+    same state: the same answer and seed give the same score), with one :class:`ScoringBudget`
+    for all its verdicts; it holds no lock, so a slow answer delays its own submission only.
+    Over the budget, the worker and everything it started are killed and
+    :class:`ScoringOverrun` is raised with the reason. The other calls (``cases``,
+    ``feedback``, ``parts``) are cheap and serialised: a course library need not be
+    thread-safe (lazy imports, sympy's global state and caches). Everything else is the
+    checker's own attribute.
+
+    Parameters
+    ----------
+    checker : Checker
+        A validated checker; it must pickle (a module-level object does).
+    budget : ScoringBudget
+
+    """
+
+    def __init__(self, checker, budget: ScoringBudget):
+        self.checker, self.budget = checker, budget
+        self._calls = threading.Lock()
+        self._workers = threading.Lock()
+        self._live = set()
+        self._stopped = False
+        self._context = multiprocessing.get_context("forkserver")
+        # The fork server imports the checker's module once, so that a worker starts warm
+        # (where the default sys.path finds it; else each worker imports it before its budget
+        # starts). Only the first setting counts, before the server starts (once per process).
+        self._context.set_forkserver_preload([__name__, type(checker).__module__])
+
+    def __getattr__(self, name):
+        if name == "checker":  # not set yet: no recursion
+            raise AttributeError(name)
+        return getattr(self.checker, name)
+
+    def parts(self, assignment: str) -> dict:
+        """Call the checker's ``parts``, serialised."""
+        with self._calls:
+            return self.checker.parts(assignment)
+
+    def cases(self, student: str, assignment: str, part: str, attempt: int = 0):
+        """Call the checker's ``cases``, serialised."""
+        with self._calls:
+            return self.checker.cases(student, assignment, part, attempt)
+
+    def feedback(self, score, points):
+        """Call the checker's ``feedback``, serialised."""
+        with self._calls:
+            return self.checker.feedback(score, points)
+
+    def score(self, assignment: str, part: str, cases: list, results: list):
+        """Score one part in a worker within the budget; return the checker's verdict.
+
+        Raises
+        ------
+        ScoringOverrun
+            The worker went over the budget's time or memory (it is killed and reaped).
+        CheckerError
+            The checker raised, the worker died, or :meth:`stop` was called.
+
+        """
+        reader, writer = self._context.Pipe(duplex=False)
+        worker = self._context.Process(
+            target=_score_worker, name=f"score {part}", daemon=True,
+            args=(writer, self.checker, self.budget, (assignment, part, cases, results)))
+        with self._workers:
+            if self._stopped:
+                raise CheckerError("scoring stopped: the run is ending")
+            worker.start()  # multiprocessing's bookkeeping of children is not thread-safe
+            self._live.add(worker)
+        writer.close()
+        try:
+            outcome = _receive(reader, WORKER_START_TIMEOUT, ("start", None))
+            if outcome[0] == "ready":
+                outcome = _receive(reader, self.budget.seconds, ("time", None))
+        finally:
+            reader.close()
+            exit_code = _end(worker)
+            with self._workers:
+                self._live.discard(worker)
+        kind, value = outcome
+        if self._stopped:
+            raise CheckerError("scoring stopped: the run is ending")
+        if kind == "score":
+            return value
+        if kind in ("time", "memory"):
+            raise ScoringOverrun(self.budget.overrun(kind))
+        if kind == "error":
+            raise CheckerError(f"the checker's score for {part} raised {value}")
+        if kind == "start":
+            raise CheckerError(f"the worker scoring {part} did not start within "
+                               f"{WORKER_START_TIMEOUT:g} s")
+        raise CheckerError(f"the worker scoring {part} died (exit code {exit_code})")
+
+    def stop(self):
+        """Kill the workers scoring now and start no more (the run is ending); never raises."""
+        with self._workers:
+            self._stopped = True
+            live = list(self._live)
+        for worker in live:
+            _kill(worker)
+
+
+def _receive(reader, timeout: float, otherwise: tuple) -> tuple:
+    """Return the worker's next message, ``otherwise`` after ``timeout`` s, or "died"."""
+    if not reader.poll(timeout):
+        return otherwise
+    try:
+        return reader.recv()
+    except (EOFError, OSError):
+        return "died", None
+
+
+def _kill(worker) -> None:
+    """SIGKILL a worker that has not ended, and its process group (what it started)."""
+    if worker.exitcode is not None:
+        return
+    try:
+        os.killpg(worker.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass  # not yet a group of its own, or already gone
+    try:
+        worker.kill()
+    except (ProcessLookupError, OSError, ValueError):
+        pass
+
+
+def _end(worker) -> int:
+    """Kill a worker still running, wait until it is reaped, free it; return its exit code."""
+    _kill(worker)
+    worker.join()
+    exit_code = worker.exitcode
+    worker.close()
+    return exit_code

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from dataclasses import dataclass
 
 import numpy as np
 from projective_camera.homogeneous import projectively_equal
 
-__all__ = ["Allclose", "NotEquivalent", "Projective", "Symbolic", "rebuild"]
+__all__ = ["Allclose", "NotEquivalent", "Projective", "Symbolic", "judged_in_process",
+           "rebuild"]
 
 
 @dataclass(frozen=True)
@@ -240,6 +243,19 @@ def _judge(got, expected, spec: dict) -> tuple:
     return True, ""
 
 
+def _guarded_judge(got, expected, spec: dict) -> tuple:
+    """:func:`_judge`, with a tree too deep for sympy as ``(None, "too large")`` and any other
+    sympy failure as a wrong answer; a MemoryError is left to the caller (whose limit it is)."""
+    try:
+        return _judge(got, expected, spec)
+    except MemoryError:
+        raise
+    except RecursionError:
+        return None, "too large"
+    except Exception as exc:  # noqa: BLE001 - a sympy failure on a student's tree is a 0
+        return False, f"sympy could not work with it ({type(exc).__name__})"
+
+
 def _child(write_fd: int, got, expected, spec) -> None:  # pragma: no cover - forked child
     """Judge in the forked child, write the JSON verdict to ``write_fd`` and never return."""
     import json
@@ -251,11 +267,9 @@ def _child(write_fd: int, got, expected, spec) -> None:  # pragma: no cover - fo
         limit = spec["memory"]
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         try:
-            verdict = _judge(got, expected, spec)
-        except (MemoryError, RecursionError):
+            verdict = _guarded_judge(got, expected, spec)
+        except MemoryError:
             verdict = (None, "too large")
-        except Exception as exc:  # noqa: BLE001 - a sympy failure on a student's tree is a 0
-            verdict = (False, f"sympy could not work with it ({type(exc).__name__})")
         data = json.dumps(verdict).encode()
         while data:
             data = data[os.write(write_fd, data):]
@@ -306,6 +320,27 @@ def _run_child(got, expected, spec: dict, timeout: float):
     return equal, message
 
 
+#: True while the caller bounds the time and memory of the whole scoring (the grader's scoring
+#: worker, :func:`autograder.checker.scoring_budget`): see :func:`judged_in_process`.
+_IN_PROCESS = contextvars.ContextVar("judged_in_process", default=False)
+
+
+@contextlib.contextmanager
+def judged_in_process():
+    """Within the block, :class:`Symbolic` judges in this process, with no limit of its own.
+
+    For a caller that bounds the whole scoring of a part itself (one budget for every
+    verdict, the named mistakes' too, and kills the process beyond it): a per-verdict limit
+    inside it would only make the score depend on the machine's speed. A MemoryError is raised
+    to the caller.
+    """
+    token = _IN_PROCESS.set(True)
+    try:
+        yield
+    finally:
+        _IN_PROCESS.reset(token)
+
+
 @dataclass(frozen=True)
 class Symbolic:
     """Comparison of sympy answers by symbolic equivalence, bounded in time and memory.
@@ -316,6 +351,8 @@ class Symbolic:
     at random points of the ranges (a fast way to reject a wrong answer), then tries to reduce
     ``student - reference`` to 0 with ``cancel``, ``expand``, ``trigsimp`` and ``simplify``.
     A child that runs out of time or memory means the answer is too complex: no credit.
+    Within :func:`judged_in_process` (the grader's scoring worker, which bounds the whole part)
+    the verdict is reached in this process and ``timeout`` and ``memory`` do not apply.
 
     Parameters
     ----------
@@ -379,8 +416,13 @@ class Symbolic:
         ``numeric_only`` stops after the numeric pre-check (to name a catalogued mistake);
         ``seed`` draws the sample points (default: from the expected tree).
         """
-        equal, message = _run_child(got, expected, self._spec(expected, numeric_only, seed),
-                                    self.timeout)
+        spec = self._spec(expected, numeric_only, seed)
+        if _IN_PROCESS.get():
+            equal, message = _guarded_judge(got, expected, spec)
+            if equal is None:
+                return False, f"it is too complex to check ({message}); simplify it"
+            return bool(equal), message
+        equal, message = _run_child(got, expected, spec, self.timeout)
         if equal is None:
             return False, (f"it is too complex to check ({message}: more than "
                            f"{self.timeout:g} s or {self.memory // 1024**2} MiB); simplify it")

@@ -10,9 +10,11 @@ calls the graded names itself in a fresh interpreter (phase 2) and scores outsid
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 from pathlib import Path
 
+from . import compare as _compare
 from . import parts as _parts
 from . import scoring as _scoring
 from . import seeding as _seeding
@@ -49,7 +51,8 @@ class CourseChecker:
     # jail can import none of them
     trusted_modules = ["projective_camera", "coursecheck.scoring", "coursecheck.parts",
                        "coursecheck.seeding", "coursecheck.grading", "coursecheck.mistakes",
-                       "coursecheck.compare", "coursecheck.generators", "coursecheck.public"]
+                       "coursecheck.compare", "coursecheck.generators", "coursecheck.public",
+                       "coursecheck.properties"]
 
     def parts(self, assignment: str) -> dict:
         """Part id -> PartSpec(answer, kind) of an assignment's autograded parts."""
@@ -73,7 +76,19 @@ class CourseChecker:
         return seed, cases
 
     def score(self, assignment: str, part: str, cases: list, results: list):
-        """Score ``results`` on the ``cases`` that were sent (a PartResult)."""
+        """Score ``results`` on the ``cases`` that were sent (a PartResult).
+
+        In the grader's scoring worker, whose one budget bounds the whole part (every verdict,
+        the named mistakes' too), symbolic verdicts are judged in that process with no limit
+        of their own, so that the score does not depend on how fast each verdict was.
+        """
+        from autograder.checker import scoring_budget
+
+        bounded = scoring_budget() is not None
+        with _compare.judged_in_process() if bounded else contextlib.nullcontext():
+            return self._score(part, cases, results)
+
+    def _score(self, part: str, cases: list, results: list):
         score_cases = getattr(_scoring, "score_cases", None)
         if score_cases is not None:
             return score_cases(part, cases, results)
