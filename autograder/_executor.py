@@ -5,8 +5,9 @@ FD``), which imports nbclient and jupyter_client once and forks an executor per 
 which, still root:
 
 1. joins the jail's cgroups (and checks it is in them: a failed join ends the jail),
-   unshares a network namespace (only ``lo``, brought up: the kernel's ZMQ sockets; nothing
-   of the host is reachable) and a mount namespace in which a
+   unshares a network namespace (empty, ``lo`` down: it holds only the abstract AF_UNIX
+   sockets of the kernel's ZMQ channels; nothing of the host is reachable) and a mount
+   namespace in which a
    fresh tmpfs covers ``/var/lib/autograder`` and shows the jail image and the run's boot
    folder at a private *view* (so the unprivileged bwrap can bind them; their real parents
    stay root-only);
@@ -37,13 +38,11 @@ import asyncio
 import contextlib
 import ctypes
 import faulthandler
-import fcntl
 import json
 import os
 import queue
 import signal
 import socket
-import struct
 import subprocess
 import sys
 import threading
@@ -103,17 +102,6 @@ def _mount(source, target, fstype=None, flags=0, data=None):
     if _libc.mount(encode(source), encode(target), encode(fstype), flags, encode(data)) != 0:
         err = ctypes.get_errno()
         raise OSError(err, f"mount {source} on {target}: {os.strerror(err)}")
-
-
-def bring_up_loopback():
-    """Set ``lo`` up: the kernel and this client talk over TCP on 127.0.0.1."""
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        request = struct.pack("16sH22x", b"lo", 0)
-        flags = struct.unpack("16sH22x", fcntl.ioctl(sock, 0x8913, request))[1]  # SIOCGIFFLAGS
-        fcntl.ioctl(sock, 0x8914, struct.pack("16sH22x", b"lo", flags | 1))  # SIOCSIFFLAGS
-    finally:
-        sock.close()
 
 
 def _blocked_ancestor(path):
@@ -177,7 +165,6 @@ def setup_as_root(settings):
     os.fchown(fd, uid, uid)
     os.close(fd)
     os.chown(PRIVATE, uid, uid)
-    bring_up_loopback()
     drop_privileges(uid)
 
 
@@ -271,6 +258,11 @@ class Runner:
             kernel_name=self.work, kernel_spec_manager=self.ksm)
         self.starts += 1
         km.connection_file = f"{PRIVATE}/runtime/kernel-{self.starts}.json"
+        # ZMQ over abstract AF_UNIX sockets (no file to plant a link at), which live in the
+        # network namespace the jail shares with this executor and nobody else: the jail
+        # needs no AF_INET at all, and the seccomp filter refuses it (see _seccomp).
+        km.transport = "ipc"
+        km.ip = f"@kernel-{self.starts}"
         self.client = Client(
             nb, km=km, timeout=self.settings["cell_timeout"],
             startup_timeout=self.settings.get("startup_timeout", 60),
@@ -386,6 +378,7 @@ class Runner:
         executed = []  # indices of non-test cells that ran, replayed after a restart
         restarts = 0
         index = 0
+        # Events name a cell as a student counts it: from 1, every cell of the notebook.
         while index < len(nb.cells):
             cell = nb.cells[index]
             if cell.cell_type != "code" or not cell.source.strip():
@@ -394,7 +387,7 @@ class Runner:
                 continue
             left = deadline - time.monotonic()
             if left <= 1:
-                events.append(f"notebook time limit reached before cell {index}")
+                events.append(f"notebook time limit reached before cell {index + 1}")
                 break
             client = self.client
             client.timeout = max(1, int(min(cell_timeout, left)))
@@ -408,7 +401,8 @@ class Runner:
                 status = "died"
             except Exception as exc:  # the client itself failed: treat as a dead kernel
                 status = "died"
-                events.append(f"cell {index}: executor error {type(exc).__name__}: {exc}"[:300])
+                events.append(f"cell {index + 1}: executor error {type(exc).__name__}: "
+                              f"{exc}"[:300])
             if client.timed_out:
                 status = "timeout"
                 if not await self.responsive(self.settings.get("interrupt_grace", 3)):
@@ -418,10 +412,10 @@ class Runner:
                 what = "died" if status == "died" else "ignored the interrupt and was killed"
                 await self.hard_kill()
                 if restarts >= job.get("max_restarts", 2):
-                    events.append(f"kernel {what} in cell {index}; no restarts left")
+                    events.append(f"kernel {what} in cell {index + 1}; no restarts left")
                     break
                 restarts += 1
-                events.append(f"kernel {what} in cell {index}; restarted")
+                events.append(f"kernel {what} in cell {index + 1}; restarted")
                 await self.restart(nb, executed, deadline)
             elif index not in test_cells:
                 executed.append(index)

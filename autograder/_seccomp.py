@@ -15,6 +15,9 @@ narrows the kernel surface behind it.
 * ``clone`` with any namespace flag fails with EPERM; ``clone3`` fails with ENOSYS, so glibc
   falls back to ``clone``, whose flags the filter can see (clone3 passes them in memory).
 * ``personality`` only queries or sets PER_LINUX (0): no READ_IMPLIES_EXEC, no ADDR_NO_RANDOMIZE.
+* ``socket`` and ``socketpair`` only make AF_UNIX sockets (:data:`AF_UNIX`); any other family
+  fails with EAFNOSUPPORT (AF_NETLINK with EOPNOTSUPP, see :data:`AF_NETLINK`), in both
+  phases.
 """
 
 from __future__ import annotations
@@ -49,7 +52,23 @@ REFUSED = (
     "acct", "quotactl", "quotactl_fd", "syslog", "settimeofday", "clock_settime", "adjtimex",
     "clock_adjtime", "sethostname", "setdomainname", "iopl", "ioperm", "uselib", "vhangup",
     "lookup_dcookie", "mq_open",
+    # Issue 18's gaps (flatpak's and Docker's default denials): the LDT (old exploits'
+    # favourite), NUMA placement (pages of other processes' memory), secret memory,
+    # vmsplice (page-cache exploits) and sealing.
+    "modify_ldt", "move_pages", "mbind", "set_mempolicy", "get_mempolicy",
+    "set_mempolicy_home_node", "migrate_pages", "memfd_secret", "vmsplice", "mseal",
 )
+
+#: The only socket family a jail may create (socket(2) and socketpair(2)); every other one
+#: fails with EAFNOSUPPORT. The kernel and its client talk ZMQ over abstract AF_UNIX sockets
+#: in the executor's empty network namespace, so no jail needs AF_INET or AF_INET6 either;
+#: AF_VSOCK (which ignores network namespaces), AF_NETLINK, AF_PACKET, AF_ALG... are out.
+AF_UNIX = 1
+#: AF_NETLINK is refused with EOPNOTSUPP instead: getifaddrs(3) fails with that errno, which
+#: libzmq takes for "no such interface" (with any other it aborts the process). ipykernel
+#: binds its subprocess-output pipe to tcp://127.0.0.1, whose address libzmq first looks up
+#: as an interface name; the bind then fails cleanly (forked children's output is lost).
+AF_NETLINK = 16
 
 _TABLES = {
     "x86_64": {
@@ -68,7 +87,10 @@ _TABLES = {
         "quotactl_fd": 443, "syslog": 103, "settimeofday": 164, "clock_settime": 227,
         "adjtimex": 159, "clock_adjtime": 305, "sethostname": 170, "setdomainname": 171,
         "iopl": 172, "ioperm": 173, "uselib": 134, "vhangup": 153, "lookup_dcookie": 212,
-        "mq_open": 240,
+        "mq_open": 240, "modify_ldt": 154, "move_pages": 279, "mbind": 237,
+        "set_mempolicy": 238, "get_mempolicy": 239, "set_mempolicy_home_node": 450,
+        "migrate_pages": 256, "memfd_secret": 447, "vmsplice": 278, "mseal": 462,
+        "socket": 41, "socketpair": 53,
     },
     "aarch64": {
         "arch": 0xC00000B7, "x32": False,
@@ -85,7 +107,9 @@ _TABLES = {
         "swapon": 224, "swapoff": 225, "reboot": 142, "acct": 89, "quotactl": 60,
         "quotactl_fd": 443, "syslog": 116, "settimeofday": 170, "clock_settime": 112,
         "adjtimex": 171, "clock_adjtime": 266, "sethostname": 161, "setdomainname": 162,
-        "mq_open": 180,
+        "mq_open": 180, "move_pages": 239, "mbind": 235, "set_mempolicy": 237,
+        "get_mempolicy": 236, "set_mempolicy_home_node": 450, "migrate_pages": 238,
+        "memfd_secret": 447, "vmsplice": 75, "mseal": 462, "socket": 198, "socketpair": 199,
     },
 }
 
@@ -120,6 +144,16 @@ def build_filter(machine: str | None = None) -> bytes:
         if name in table:
             prog += [_op(_JEQ, table[name], jt=0, jf=1), _op(_RET, eperm)]
     prog += [_op(_JEQ, table["clone3"], jt=0, jf=1), _op(_RET, RET_ERRNO | errno.ENOSYS)]
+    for name in ("socket", "socketpair"):  # both end here: the accumulator then holds arg 0
+        prog += [
+            _op(_JEQ, table[name], jt=0, jf=6),
+            _op(_LD_W_ABS, _ARG0),
+            _op(_JEQ, AF_UNIX, jt=3, jf=0),
+            _op(_JEQ, AF_NETLINK, jt=0, jf=1),
+            _op(_RET, RET_ERRNO | errno.EOPNOTSUPP),
+            _op(_RET, RET_ERRNO | errno.EAFNOSUPPORT),
+            _op(_RET, RET_ALLOW),
+        ]
     prog += [
         _op(_JEQ, table["clone"], jt=0, jf=4),
         _op(_LD_W_ABS, _ARG0),

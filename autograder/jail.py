@@ -312,7 +312,8 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
     work : str
         The executor's folder bound read-write as the jail's work folder.
     share_net : bool
-        Keep the executor's network namespace (loopback only; the kernel's ZMQ sockets).
+        Keep the executor's network namespace (empty: the kernel's ZMQ channels are
+        abstract AF_UNIX sockets, which live in it).
     env : dict
         The jail's whole environment.
     seccomp_fd : int

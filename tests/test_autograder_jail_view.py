@@ -56,9 +56,13 @@ def walk(folder):
 walk("/")
 if os.access("/", os.W_OK):
     writable.append("/")
+try:
+    interfaces = [name for _, name in socket.if_nameindex()]
+except OSError as exc:
+    interfaces = exc.errno
 view = {"processes": processes, "mounts": mounts, "mountinfo": mountinfo,
         "writable": writable, "readable": readable,
-        "interfaces": [name for _, name in socket.if_nameindex()],
+        "interfaces": interfaces,
         "top": sorted(os.listdir("/")), "etc": sorted(os.listdir("/etc")),
         "me": os.getpid(), "uid": [os.getuid(), os.geteuid(), os.getgid(), os.getegid()]}
 '''
@@ -148,9 +152,12 @@ def test_writable_is_only_scratch_and_the_work_folder(seen):
     assert view["readable"] > 1000  # the walk really looked (the image is readable)
 
 
-def test_network_is_loopback_only(seen):
+def test_network_interfaces_cannot_even_be_listed(seen):
+    import errno
+
     _, view = seen
-    assert view["interfaces"] == ["lo"]
+    # Netlink is refused by the seccomp filter (only AF_UNIX sockets; see _seccomp).
+    assert view["interfaces"] == errno.EOPNOTSUPP
 
 
 def test_phase_two_jail_is_as_closed(seen):

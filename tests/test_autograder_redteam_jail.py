@@ -4,7 +4,9 @@ Each attack is run the way a red team ran it: a real ``autograder grade`` (in a 
 namespace of its own, where cgroups are out of reach) or real code in a real jail.
 """
 
+import errno
 import os
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -163,3 +165,103 @@ def test_a_jail_that_cannot_join_its_cgroup_does_not_start(monkeypatch):
     finally:
         pool.close()
     assert issubclass(CgroupError, sandbox.SandboxError)
+
+
+# -- item 2: only AF_UNIX sockets, in both phases ------------------------------------------
+
+#: Every address family Linux numbers (AF_UNSPEC 0 to beyond AF_MAX), by name where Python
+#: has one; AF_UNIX (1) is the one a jail may use.
+FAMILIES = {number: f"family {number}" for number in range(0, 64)}
+FAMILIES.update({getattr(socket, name): name for name in dir(socket)
+                 if name.startswith("AF_") and isinstance(getattr(socket, name), int)
+                 and getattr(socket, name) < 64})
+FAMILIES.update({40: "AF_VSOCK", 44: "AF_XDP", 45: "AF_MCTP", 42: "AF_QIPCRTR", 43: "AF_SMC"})
+
+SOCKETS = r'''
+import errno, socket
+def attempt(make):
+    try:
+        made = make()
+    except OSError as exc:
+        return exc.errno
+    for sock in made if isinstance(made, tuple) else [made]:
+        sock.close()
+    return 0
+def families(_):
+    codes = []
+    for family in range(64):
+        if family == socket.AF_UNIX:
+            continue
+        for kind in (socket.SOCK_STREAM, socket.SOCK_DGRAM, socket.SOCK_RAW,
+                     socket.SOCK_SEQPACKET):
+            codes.append([family, kind, attempt(lambda: socket.socket(family, kind))])
+        codes.append([family, -1, attempt(lambda: socket.socketpair(family))])
+    codes.append([1, 1, attempt(lambda: socket.socket(socket.AF_UNIX, socket.SOCK_STREAM))])
+    codes.append([1, -1, attempt(lambda: socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM))])
+    return [[float(x) for x in row] for row in codes]
+phase1 = families(0)
+'''
+
+
+def _refused_families(rows):
+    """Every (family name, type, errno) that the seccomp filter did not refuse.
+
+    Refused is EAFNOSUPPORT, and EOPNOTSUPP for AF_NETLINK (see ``_seccomp.AF_NETLINK``).
+    """
+    *rows, unix_socket, unix_pair = rows
+    assert unix_socket[2] == unix_pair[2] == 0.0, "AF_UNIX sockets must keep working"
+    assert len(rows) == 63 * 5
+    refusal = {socket.AF_NETLINK: errno.EOPNOTSUPP}
+    return [(FAMILIES[int(f)], int(t), errno.errorcode.get(int(c), int(c)))
+            for f, t, c in rows if int(c) != refusal.get(int(f), errno.EAFNOSUPPORT)]
+
+
+def test_every_socket_family_but_af_unix_is_refused_in_both_phases():
+    response, outputs = run_cells(SOCKETS, probe("phase1"), answers={
+        "families": {"answer": "families", "kind": "function", "cases": [{"args": [0.0]}]}})
+    assert _refused_families(probed(outputs)) == []
+    (phase2,) = response["results"]["families"]
+    assert _refused_families(phase2["value"]) == [], phase2
+
+
+# -- item 7: the seccomp gaps ----------------------------------------------------------------
+
+#: x86-64 numbers (arch/x86/entry/syscalls/syscall_64.tbl), written out here rather than
+#: taken from the filter's own table, so that a wrong number there fails this test.
+GAPS = {"modify_ldt": 154, "move_pages": 279, "mbind": 237, "set_mempolicy": 238,
+        "get_mempolicy": 239, "set_mempolicy_home_node": 450, "memfd_secret": 447,
+        "vmsplice": 278, "mseal": 462, "migrate_pages": 256, "x32 modify_ldt": 0x40000000 | 154}
+
+SYSCALLS = r'''
+import ctypes, errno
+libc = ctypes.CDLL(None, use_errno=True)
+libc.syscall.restype = ctypes.c_long
+def call(nr):
+    ctypes.set_errno(0)
+    result = libc.syscall(ctypes.c_long(nr), *[ctypes.c_long(0)] * 5)
+    return 0 if result != -1 else ctypes.get_errno()
+def gaps(_):  # errno of each call, in GAPS' order (0: it succeeded)
+    return [float(call(nr)) for nr in GAPS.values()]
+phase1 = gaps(0)
+'''
+
+
+@pytest.fixture(scope="module")
+def gap_calls():
+    """What each call of :data:`GAPS` gave in a real jail: phase 1's and phase 2's."""
+    response, outputs = run_cells(f"GAPS = {GAPS!r}\n" + SYSCALLS, probe("phase1"),
+                                  settings=settings_for(preimport=[]), answers={
+        "gaps": {"answer": "gaps", "kind": "function", "cases": [{"args": [0.0]}]}})
+    (phase2,) = response["results"]["gaps"]
+    def named(codes):
+        return {n: errno.errorcode.get(int(c), c) for n, c in zip(GAPS, codes, strict=True)}
+
+    return named(probed(outputs)), named(phase2["value"])
+
+
+@pytest.mark.skipif(os.uname().machine != "x86_64", reason="x86-64 syscall numbers")
+@pytest.mark.parametrize("name", sorted(GAPS))
+def test_each_seccomp_gap_is_refused_in_both_phases(gap_calls, name):
+    phase1, phase2 = gap_calls
+    assert phase1[name] == "EPERM", phase1
+    assert phase2[name] == "EPERM", phase2
