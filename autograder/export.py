@@ -22,6 +22,7 @@ from nbgrader import api
 
 from .course import Course, CourseError
 from .gradebook import course_id_of
+from .protocol import clean_text
 
 __all__ = ["NBGRADER_COLUMNS", "CANVAS_COLUMNS", "MOODLE_COLUMNS", "FORMATS", "grade_rows",
            "export_csv"]
@@ -76,11 +77,15 @@ def grade_rows(course: Course, assignment: str, final: bool = False):
         rows = []
         for student in gb.students:
             row = dict.fromkeys(NBGRADER_COLUMNS, "")
+            # Names and e-mails come from the LMS (typed by the students) or from nbgrader's
+            # own tools: cleaned here too, as everything student-controlled that is written.
             row.update(assignment=assignment, duedate=assignment_row.duedate or "",
-                       student_id=student.id, last_name=student.last_name or "",
-                       first_name=student.first_name or "", email=student.email or "",
+                       student_id=clean_text(student.id),
+                       last_name=clean_text(student.last_name or ""),
+                       first_name=clean_text(student.first_name or ""),
+                       email=clean_text(student.email or ""),
                        max_score=assignment_row.max_score, waiting=[],
-                       lms_user_id=student.lms_user_id or "")
+                       lms_user_id=clean_text(student.lms_user_id or ""))
             try:
                 submission = gb.find_submission(assignment, student.id)
             except api.MissingEntry:

@@ -1,10 +1,11 @@
 """Reading students' notebooks strictly, and rebuilding the notebook that is executed.
 
-The executed notebook is the release's structure: its markdown and locked cells, the
-source's test cells (with the hidden tests), and from the student only the contents of the
-solution cells (matched by grade_id, first occurrence, same cell type) plus the student's own
-unmarked cells, kept after the marked cell they followed. Editing, deleting, duplicating or
-re-ordering test cells or their metadata therefore changes nothing.
+The executed notebook is the release's structure: its markdown and locked cells, its test
+cells (the visible tests, with a stub where the source's hidden tests were: the kernel never
+receives hidden test code), and from the student only the contents of the solution cells
+(matched by grade_id, first occurrence, same cell type) plus the student's own unmarked
+cells, kept after the marked cell they followed. Editing, deleting, duplicating or re-ordering
+test cells or their metadata therefore changes nothing.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import base64
 import copy
 import html
 import json
+import keyword
 import re
 
 import nbformat
@@ -20,8 +22,24 @@ import nbformat
 from .course import NotebookStructure, grade_id_of, is_solution, is_test, nb_meta
 from .protocol import clean_text
 
+# The limits on what a student's notebook may hold, in one place: collect refuses a notebook
+# beyond them (with a row saying which limit and what came) and grade refuses it again if it
+# reached submitted/ another way, since every cell costs time in each stage (60,000 cells of
+# 5 MB took collect 56 s, a grade slot 336 s and feedback 275 s).
+
 #: Largest notebook accepted from a student.
 MAX_NOTEBOOK_BYTES = 8 * 1024**2
+#: Most cells in a student's notebook. The released notebooks have 34 to 49 cells; a student
+#: who adds scratch cells under every question might reach 3-5 times that (about 250). 1,000
+#: leaves four times that again, and bounds a notebook's cost to seconds per stage.
+MAX_NOTEBOOK_CELLS = 1_000
+#: Longest source of one cell, in characters. The longest cell of any release is 2.7 kB; a
+#: pasted table or a long derivation stays far below 256 KiB.
+MAX_CELL_SOURCE = 256 * 1024
+#: Bytes of one cell's outputs (as JSON): the most a student's saved notebook may hold (the
+#: rebuild keeps none of them), and the most of a graded cell's outputs that is recorded (the
+#: sandbox caps new outputs; this bounds anything that reaches a page whatever it did).
+MAX_OUTPUT_BYTES = 2 * 1024**2
 
 
 class BadNotebook(ValueError):
@@ -45,7 +63,9 @@ def read_student_notebook(data: bytes, max_bytes: int = MAX_NOTEBOOK_BYTES):
     Raises
     ------
     BadNotebook
-        With a reason a student can act on.
+        With a reason a student can act on: not UTF-8 JSON in nbformat 4, over
+        ``max_bytes``, more than :data:`MAX_NOTEBOOK_CELLS` cells, a cell's source longer
+        than :data:`MAX_CELL_SOURCE` characters or its outputs over :data:`MAX_OUTPUT_BYTES`.
 
     """
     if len(data) > max_bytes:
@@ -69,8 +89,12 @@ def read_student_notebook(data: bytes, max_bytes: int = MAX_NOTEBOOK_BYTES):
     if raw.get("nbformat") != 4:
         raise BadNotebook(f"notebook is nbformat {raw.get('nbformat')}; only nbformat 4 "
                           "is accepted (open and save it with a current Jupyter)")
+    if len(raw["cells"]) > MAX_NOTEBOOK_CELLS:
+        # Counted before any cell is built: the refusal costs no more than the parse.
+        raise BadNotebook(f"notebook has {len(raw['cells'])} cells; at most "
+                          f"{MAX_NOTEBOOK_CELLS} are accepted (delete scratch cells)")
     cells = []
-    for cell in raw["cells"]:
+    for number, cell in enumerate(raw["cells"], start=1):
         if not isinstance(cell, dict) or cell.get("cell_type") not in ("code", "markdown", "raw"):
             continue  # a cell we cannot use is dropped, not the whole notebook
         source = cell.get("source", "")
@@ -80,6 +104,10 @@ def read_student_notebook(data: bytes, max_bytes: int = MAX_NOTEBOOK_BYTES):
             source = "".join(source)
         if not isinstance(source, str):
             continue
+        if len(source) > MAX_CELL_SOURCE:
+            raise BadNotebook(f"cell {number} holds {len(source)} characters of source; at "
+                              f"most {MAX_CELL_SOURCE} are accepted in one cell")
+        _check_output_size(cell.get("outputs"), number)
         metadata = cell.get("metadata") if isinstance(cell.get("metadata"), dict) else {}
         maker = {"code": nbformat.v4.new_code_cell, "markdown": nbformat.v4.new_markdown_cell,
                  "raw": nbformat.v4.new_raw_cell}[cell["cell_type"]]
@@ -89,6 +117,20 @@ def read_student_notebook(data: bytes, max_bytes: int = MAX_NOTEBOOK_BYTES):
     nb = nbformat.v4.new_notebook()
     nb.cells = cells
     return nb
+
+
+def _check_output_size(outputs, number: int):
+    """Refuse a cell whose saved outputs exceed :data:`MAX_OUTPUT_BYTES` (as JSON)."""
+    if not outputs:
+        return
+    try:
+        size = len(json.dumps(outputs))
+    except (TypeError, ValueError, RecursionError):
+        return  # outputs are never kept: what cannot be measured is dropped with them
+    if size > MAX_OUTPUT_BYTES:
+        raise BadNotebook(f"cell {number} has {size / 1024**2:.1f} MiB of saved outputs; at "
+                          f"most {MAX_OUTPUT_BYTES / 1024**2:.0f} MiB are accepted in one cell "
+                          "(clear the outputs, save and submit again)")
 
 
 def _normal(text: str) -> str:
@@ -114,7 +156,31 @@ def _student_text(cell) -> str:
     return clean_text(cell.source)
 
 
-def rebuild(structure: NotebookStructure, student_nb):
+def hidden_tests_stub(answer: str | None) -> str:
+    """Return the code run in the kernel in place of a test cell's hidden tests.
+
+    The grader scores a part itself, calling its answer on the hidden cases in phase 2, so in
+    phase 1 the hidden tests (in this course one ``check(part, answer, points=...)`` call,
+    which only records) have nothing left to do but fail when the answer is not defined. The
+    stub keeps exactly that: it names the answer (a ``NameError`` if it is missing, the
+    semicolon keeps it from being displayed) and carries nothing of the hidden code.
+
+    Examples
+    --------
+    >>> print(hidden_tests_stub("to_homogeneous"))
+    # (hidden tests: run by the grader, outside this kernel)
+    to_homogeneous;
+    >>> print(hidden_tests_stub(None))
+    # (hidden tests: run by the grader, outside this kernel)
+
+    """
+    note = "# (hidden tests: run by the grader, outside this kernel)"
+    if answer is None or not answer.isidentifier() or keyword.iskeyword(answer):
+        return note
+    return f"{note}\n{answer};"
+
+
+def rebuild(structure: NotebookStructure, student_nb, answer_names=None):
     """Build the notebook to execute from the trusted structure and a student's notebook.
 
     Parameters
@@ -124,13 +190,21 @@ def rebuild(structure: NotebookStructure, student_nb):
     student_nb : nbformat.NotebookNode or None
         The student's notebook from :func:`read_student_notebook`; None if not submitted
         (the release's blank cells are used).
+    answer_names : dict, optional
+        Part id -> the name its answer has in the notebook (the checker's
+        ``PartSpec.answer``), named by the stub that replaces the part's hidden tests.
 
     Notes
     -----
     Nothing of the student's notebook but cell sources is kept: its cell and notebook
     metadata, attachments and outputs are not carried over (the release's are), so they cannot
-    be large or active. Sources are cleaned (lone surrogates, NUL) and markdown is made inert
-    (:func:`clean_markdown`).
+    be large or active. Sources are cleaned (:func:`autograder.protocol.clean_text`) and
+    markdown is made inert (:func:`clean_markdown`).
+
+    A test cell is the release's text, what nbgrader shows the student (the visible tests),
+    followed, if the source's cell held more (hidden tests), by :func:`hidden_tests_stub`:
+    no hidden test code reaches the kernel, where a hook (``pre_run_cell``, ``In``,
+    ``sys.settrace``) of the student's could print it into the feedback.
 
     Returns
     -------
@@ -184,7 +258,11 @@ def rebuild(structure: NotebookStructure, student_nb):
         gid = grade_id_of(release_cell)
         if gid is not None and is_test(release_cell):
             test_cells[gid] = len(cells)
-            cells.append(_clean(release_cell, source=source_cell.source))
+            visible = release_cell.source
+            if _normal(source_cell.source) != _normal(visible):
+                stub = hidden_tests_stub((answer_names or {}).get(gid))
+                visible = f"{visible.rstrip()}\n{stub}" if visible.strip() else stub
+            cells.append(_clean(release_cell, source=visible))
         elif gid is not None and is_solution(release_cell) and answers.get(gid) is not None:
             cells.append(_clean(release_cell, source=answers[gid]))
         else:
@@ -211,9 +289,6 @@ def cell_points(cell) -> float:
 
 # -- making what a student wrote safe to record and to open ------------------------------------
 
-#: Bytes of one cell's outputs kept when rebuilding or recording (the sandbox caps new
-#: outputs; this bounds anything that reaches a page whatever the sandbox did).
-MAX_OUTPUT_BYTES = 2 * 1024**2
 #: Output types a page may show: everything else (scripts, widgets, unknown types) is dropped.
 _SAFE_IMAGES = ("image/png", "image/jpeg", "image/gif")
 _BASE64 = re.compile(r"^[A-Za-z0-9+/=\s]*$")

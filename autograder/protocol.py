@@ -72,7 +72,18 @@ MAX_EXPR_INT = 10**40
 #: A symbol's name: an identifier that does not start with an underscore, at most 40 characters.
 SYMBOL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,39}")
 _SURROGATE = re.compile("[\ud800-\udfff]")
-_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+# What a terminal, a log viewer or a page would act on rather than show: C0 controls but tab
+# and newline, DEL, the C1 controls (U+0080-U+009F: U+009B is CSI and U+009D OSC, which a
+# terminal obeys like ESC [ and ESC ], e.g. an OSC 52 clipboard write) and the bidi controls
+# that reorder what is shown (U+202A-U+202E embeddings and overrides, U+2066-U+2069 isolates,
+# U+200E/U+200F marks, U+061C Arabic letter mark), which can make a file name or a line of code
+# read as something else ("Trojan Source").
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f"
+                      "\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+# A terminal escape sequence as ESC starts it (IPython's coloured tracebacks: ESC [ 0;31m),
+# dropped whole: removing only the ESC would leave "[0;31m" in the text. CSI (ESC [ ... final
+# byte), OSC (ESC ] ... BEL or ESC \) and the two-character escapes.
+_ANSI = re.compile(r"\x1b\[[0-?]*[ -/]*[@-~]|\x1b\][^\x07\x1b]*(?:\x07|\x1b\\)?|\x1b[@-Z\\-_]")
 
 
 class Rejected(ValueError):
@@ -87,7 +98,10 @@ class Malformed(ValueError):
 
 
 def clean_text(text, limit: int | None = None) -> str:
-    r"""Make any text safe to record: valid UTF-8, no NUL, no other C0 control but tab/newline.
+    r"""Make any text safe to print, log or record: valid UTF-8, no control character.
+
+    The one cleaning of student-controlled text (file names, cell sources, outputs, MIME
+    types, messages) before it reaches a terminal, a log, the gradebook or a page.
 
     Parameters
     ----------
@@ -100,8 +114,10 @@ def clean_text(text, limit: int | None = None) -> str:
     Returns
     -------
     str
-        Lone surrogates and undecodable bytes become U+FFFD, NUL and control characters are
-        dropped.
+        Lone surrogates and undecodable bytes become U+FFFD; dropped: C0 controls but tab and
+        newline (NUL, ESC...), DEL, the C1 controls U+0080-U+009F (CSI, OSC...) and the bidi
+        controls U+202A-U+202E, U+2066-U+2069, U+200E, U+200F and U+061C. Every other
+        character (accents, CJK, emoji) is kept.
 
     Examples
     --------
@@ -109,6 +125,10 @@ def clean_text(text, limit: int | None = None) -> str:
     True
     >>> clean_text(b"caf\xe9") == "caf\ufffd"
     True
+    >>> clean_text("\x9b31mJos\u00e9\u202e \u5f20\x9d52;c;eA==\x07")  # CSI, RLO, OSC
+    '31mJosé 张52;c;eA=='
+    >>> clean_text("\x1b[0;31mKeyError\x1b[0m")  # an IPython traceback's colours
+    'KeyError'
     >>> clean_text("x" * 10, limit=6)
     'xxx...'
 
@@ -120,6 +140,7 @@ def clean_text(text, limit: int | None = None) -> str:
     # A lone surrogate cannot be encoded to UTF-8 (json, sqlite and every file writer fail on
     # it): mark it the way a decoder marks a broken character.
     text = _SURROGATE.sub("\ufffd", text)
+    text = _ANSI.sub("", text)
     text = _CONTROL.sub("", text)
     if limit is not None and len(text) > limit:
         text = text[: max(limit - 3, 0)] + "..."

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .course import Course
 from .export import grade_rows
+from .protocol import clean_text
 
 __all__ = ["class_report"]
 
@@ -69,7 +70,10 @@ def class_report(course: Course, assignment: str, folder: Path | None = None,
     max_score = float(rows[0]["max_score"]) if rows else 0.0
     scores = [float(r["score"]) for r in submitted]
     mistakes = _mistakes(course, assignment)
-    esc = html.escape
+
+    def esc(text):
+        # Recorded text is cleaned already; a page never shows a control character anyway.
+        return html.escape(clean_text(text))
 
     lines = []
     for notebook, name, points in parts:

@@ -20,6 +20,7 @@ import re
 from pathlib import Path
 
 from .course import CourseError, atomic_write, valid_student_id
+from .protocol import clean_text
 
 __all__ = ["import_roster", "load_roster", "Roster", "REQUIRED", "OPTIONAL"]
 
@@ -40,7 +41,9 @@ def parse_roster(data: bytes) -> list:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise CourseError(f"the roster is not UTF-8 text ({exc})") from None
-    reader = csv.reader(io.StringIO(text))
+    # Names and e-mail addresses are what students typed into the LMS: no control character
+    # of theirs reaches the gradebook, a terminal or an export.
+    reader = csv.reader(io.StringIO(clean_text(text)))
     try:
         header = [_header(h) for h in next(reader)]
     except StopIteration:

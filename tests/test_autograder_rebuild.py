@@ -44,7 +44,10 @@ def test_answers_taken_tests_from_source(structure):
     nb, tests, notes = rebuild(structure, student)
     assert _ids(nb) == _ids(structure.source)
     assert nb.cells[2].source == T.CORRECT["to_homogeneous_answer"]
-    assert "BEGIN HIDDEN TESTS" in nb.cells[tests["ps1_to_homogeneous"]].source
+    # Issue 18: the release's visible tests and a stub; no hidden test code reaches the kernel.
+    test_source = nb.cells[tests["ps1_to_homogeneous"]].source
+    assert test_source.startswith("assert callable(to_homogeneous)")
+    assert "HIDDEN TESTS" not in test_source and "check(" not in test_source
     assert notes == []
 
 
