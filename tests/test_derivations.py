@@ -187,3 +187,74 @@ def test_identity_kinds():
     assert {i.kind for i in IDENTITIES} <= set(d.KINDS)
     with pytest.raises(ValueError, match="kind"):
         d.Identity("bad", sp.Integer(1), sp.Integer(1), "Note 1", kind="guess")
+
+
+# The proofs a review found proving nothing (K^-1 (K x) = x, a value divided by itself, a
+# number typed twice, an angle defined from the conclusion) or a special case only (one
+# pose, a pixel with third coordinate 1, a sufficient condition read as an iff), each with
+# the symbols its general statement is about. A statement that does not contain them is
+# not general in them; one that survives changing one of them on one side only holds
+# whatever that quantity is, so it says nothing about it.
+GENERAL_IN = {
+    "b_field_of_view": ("theta", "p_x", "alpha_x"),
+    "n2_canonical_on_unit_plane": ("X_1", "X_3"),
+    "n2_canonical_from_pixels": ("xi_1", "c_{01}", "s_1", "f"),
+    "erratum_sensor_centre": ("W",),
+    "b_affine_limit": ("t", "d_0", "C_x", "a"),       # a, b, c, d: any rotation
+    "b_dlt_third_row_dependent": ("x_1", "x_3", "p_11", "X"),
+    "b_principal_axis_sign": ("lambda", "alpha_x", "a"),
+    "b_affine_rank_3": ("m_11", "m_13", "m_23"),
+}
+ONE_SIDED = {
+    "b_field_of_view": "theta",
+    "n2_canonical_on_unit_plane": "X_3",
+    "n2_canonical_from_pixels": "c_{01}",
+    "erratum_sensor_centre": "W",
+    "b_affine_limit": "C_x",
+    "b_principal_axis_sign": "alpha_x",
+    "b_affine_rank_3": "m_13",
+}
+
+
+def _identity(name):
+    rights = {err.right.name: err.right for err in ERRATA}
+    return {**d.identities_by_name(), **d.beyond_identities(), **rights}[name]
+
+
+def _symbols(ident):
+    return {str(s): s for side in (ident.lhs, ident.rhs) for s in sp.sympify(side).free_symbols}
+
+
+@pytest.mark.parametrize("name", sorted(GENERAL_IN))
+def test_reviewed_proofs_are_general(name):
+    ident = _identity(name)
+    assert ident.kind == "proof" and ident.holds(), name
+    missing = set(GENERAL_IN[name]) - set(_symbols(ident))
+    assert not missing, f"{name} is not a statement about {sorted(missing)}"
+
+
+@pytest.mark.parametrize("name", sorted(ONE_SIDED))
+def test_reviewed_proofs_depend_on_what_they_are_about(name):
+    ident = _identity(name)
+    sym = _symbols(ident)[ONE_SIDED[name]]
+    changed = d.Identity(name, sp.sympify(ident.lhs).subs(sym, sym + 1), ident.rhs, ident.note,
+                         ident.relation)
+    assert not changed.holds(), f"{name} holds whatever {sym} is: it assumes its conclusion"
+
+
+def test_errata_are_fair_and_complete():
+    errata = {err.name: err for err in ERRATA}
+    # right under the note's own convention: remarks, with no false claim put in its mouth
+    for name in ("n2_xi_equals_PX", "n1_extrinsic_words", "n1_extrinsic_order"):
+        assert errata[name].kind == "remark" and errata[name].wrong is None, name
+    # note 1 is careful about directions (its line 49); note 2's 'half-line' is the slip
+    assert {q.note for q in errata["direction_sign"].quotes} == {2}
+    # the slips a line-by-line reading found, each at its line, each corrected in code
+    found = {"n1_line_without_origin": (1, 27), "n1_ray_of_the_limit": (1, 41),
+             "n2_canonical_needs_X3": (2, 129), "n2_defined_up_to_scale": (2, 77),
+             "n1_rank_needs_focal_length": (1, 133)}
+    for name, (note, line) in found.items():
+        err = errata[name]
+        assert err.kind == "error" and err.right.holds(), name
+        assert any(q.note == note and q.line == line for q in err.quotes), name
+        assert err.wrong is None or not err.wrong.holds(), name

@@ -15,7 +15,15 @@ from __future__ import annotations
 import sympy as sp
 
 from .common import I3, ZERO3, C_w, alpha_x, alpha_y, p_x, p_y, q_a, q_b, q_c, q_d, skew
-from .core import Identity, general_matrix, h, rotation_from_quaternion, vector
+from .core import (
+    Identity,
+    e,
+    general_matrix,
+    h,
+    product,
+    rotation_from_quaternion,
+    vector,
+)
 
 B_AXIS = "Beyond the notes, rotation about an axis"
 B_ANATOMY = "Beyond the notes, anatomy of P"
@@ -167,10 +175,15 @@ def camera_anatomy() -> tuple[Identity, ...]:
         Identity(
             "b_principal_axis_sign",
             (lam * M).det() * (lam * m3),
-            lam**4 * (M.det() * m3),
-            f"{B_ANATOMY}: det(M) m^3 is unchanged in direction when P is scaled by any "
-            "lambda != 0 (lambda^4 > 0), so it points forward whatever the sign of P",
-            statement=r"\det(\lambda M)\,(\lambda\mathbf{m}^3) = \lambda^4 \det(M)\,\mathbf{m}^3",
+            lam**4 * alpha_x * alpha_y * R.row(2).T,
+            f"{B_ANATOMY}: for every scale lambda != 0 of P = K R [I | -C] (every K, every "
+            "rotation R, every C), det(M) m^3 is lambda^4 alpha_x alpha_y times the forward "
+            "axis r^3: a positive multiple of it when alpha_x alpha_y > 0, whatever the sign "
+            "of lambda",
+            assumptions="lambda != 0; forward when alpha_x alpha_y > 0 (K with a positive "
+            "diagonal)",
+            statement=r"\det(\lambda M)\,(\lambda\mathbf{m}^3) = \lambda^4 \alpha_x "
+            r"\alpha_y\,\mathbf{r}^3",
         ),
     ]
     return tuple(out)
@@ -181,9 +194,9 @@ def back_projection() -> tuple[Identity, ...]:
     K, R, P = _finite_camera()
     mu = sp.Symbol("mu", nonzero=True)
     dvec = vector(*sp.symbols("d_1 d_2 d_3"))
-    W, ax = sp.symbols("W alpha_x", positive=True)
-    theta = sp.atan(W / (2 * ax))
-    u = ax * sp.tan(theta) + W / 2
+    theta = sp.Symbol("theta", real=True)
+    # a direction of the camera's x-z plane at angle theta from the optical axis
+    tilted = vector(sp.sin(theta), 0, sp.cos(theta))
     return (
         Identity(
             "b_ray_projects_to_pixel",
@@ -196,13 +209,16 @@ def back_projection() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_field_of_view",
-            u,
-            W,
-            f"{B_BACK}: a direction at angle atan(W / (2 alpha_x)) from the axis lands on the "
-            "image's edge, so the horizontal field of view is 2 atan(W / (2 alpha_x))",
-            assumptions="no skew, principal point at the centre column W/2",
-            statement=r"\alpha_x \tan\theta + \tfrac{W}{2} = W \quad\text{for}\quad"
-            r" \theta = \arctan\frac{W}{2\alpha_x}",
+            e(K * tilted)[0],
+            p_x + alpha_x * sp.tan(theta),
+            f"{B_BACK}: the direction at angle theta from the optical axis, in the camera's "
+            "x-z plane, lands on column p_x + alpha_x tan(theta), for every K (the skew "
+            "does not enter); so the edge at column u is seen at the angle "
+            "atan((u - p_x) / alpha_x), and with the principal point half-way between the "
+            "edges, W / 2 from each, the horizontal field of view is 2 atan(W / (2 alpha_x))",
+            assumptions="cos(theta) != 0 (the direction is not parallel to the image plane)",
+            statement=r"e\big(K\,(\sin\theta, 0, \cos\theta)^T\big)_1 = p_x + "
+            r"\alpha_x \tan\theta",
         ),
     )
 
@@ -311,28 +327,50 @@ def lines_and_vanishing() -> tuple[Identity, ...]:
 
 
 def camera_models() -> tuple[Identity, ...]:
-    """Return the affine camera as the limit of a dolly zoom, and RQ from QR by flipping rows."""
-    X, Y, Z = sp.symbols("X Y Z", real=True)
-    dist = sp.Symbol("d", positive=True)
-    # A camera at distance d from the scene whose focal length grows with d (a dolly
-    # zoom) so that the plane Z = 0 keeps its magnification: x = f d X / (d + Z).
-    f0 = sp.Symbol("f", positive=True)
-    x_persp = f0 * dist * X / (dist + Z)
+    """Return the affine camera as the limit of a dolly zoom, and RQ from QR by flipping rows.
+
+    The dolly zoom (H&Z 6.3.1): every finite camera K R [I | -C] backs away along its
+    forward axis r^3 to the centre C - t r^3 while its focal length grows by the factor
+    (d_0 + t) / d_0, so that the plane through the scene point at depth d_0 keeps its
+    magnification. Scaled by d_0 / (d_0 + t) (the same camera), it is K E_t, and E_t is
+    exactly E_oo plus a term that d_0 / (d_0 + t) sends to zero as t -> oo: the limit is the
+    affine camera K E_oo.
+    """
+    _, R, _ = _finite_camera()
+    t = sp.Symbol("t", positive=True)
+    d0 = sp.Symbol("d_0", positive=True)
+    r3 = R.row(2)
+    zoom = (d0 + t) / d0
+    # P_t = K diag(zoom, zoom, 1) R [I | -(C - t r^3)], so (1 / zoom) P_t = K E_t: the
+    # identity is proved for E_t, and K (fixed as t grows) multiplies both sides
+    E_t = sp.diag(1, 1, 1 / zoom) * R * I3.row_join(-(C_w - t * r3.T))
+    E_oo = R[:2, :].row_join(-R[:2, :] * C_w).col_join(sp.Matrix([[0, 0, 0, d0]]))
+    vanishing = sp.Matrix([0, 0, 1]) * r3.row_join(sp.Matrix([[-(r3 * C_w)[0] - d0]]))
     J = sp.Matrix([[0, 0, 1], [0, 1, 0], [1, 0, 0]])
     U = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"u_{i + 1}{j + 1}") if j >= i else 0)
     flipped = J * U.T * J
     return (
         Identity(
             "b_affine_limit",
-            sp.limit(x_persp, dist, sp.oo),
-            f0 * X,
-            f"{B_MODELS}: as the camera backs away with the focal length scaled to keep the "
-            "magnification, the perspective image tends to the affine (scaled orthographic) one",
-            statement=r"\lim_{d \to \infty} \frac{f d X}{d + Z} = f X",
+            E_t,
+            E_oo + d0 / (d0 + t) * vanishing,
+            f"{B_MODELS}: a finite camera K R [I | -C] that backs away along its axis r^3 by t "
+            "while its focal length grows by (d_0 + t) / d_0 is, up to scale, K E_t with E_t "
+            "equal to E_oo plus a term that vanishes as t -> oo; so the perspective camera "
+            "tends to the affine camera P_oo = K E_oo, whose last row is proportional to "
+            "(0, 0, 0, 1) and whose first two rows are those of the original camera (every "
+            "K, every rotation R, every centre C)",
+            assumptions="d_0 > 0, t > 0; K upper triangular with K_33 = 1, R a rotation",
+            statement=r"\tfrac{d_0}{d_0 + t}\,P_t = K E_t, \quad E_t = E_\infty + "
+            r"\tfrac{d_0}{d_0 + t}\,\mathbf{e}_3\,[\,\mathbf{r}^{3T} \mid "
+            r"-\mathbf{r}^{3T}\mathbf{C} - d_0\,] \xrightarrow{t \to \infty} E_\infty = "
+            r"\begin{bmatrix} \mathbf{r}^{1T} & -\mathbf{r}^{1T}\mathbf{C} \\ "
+            r"\mathbf{r}^{2T} & -\mathbf{r}^{2T}\mathbf{C} \\ \mathbf{0}^T & d_0 "
+            r"\end{bmatrix}",
         ),
         Identity(
             "b_flip_is_involution",
-            J * J,
+            product(J, J),
             I3,
             f"{B_MODELS}: the row-reversing permutation J satisfies J J = I",
             statement=r"J^2 = I",
@@ -349,9 +387,17 @@ def camera_models() -> tuple[Identity, ...]:
 
 
 def dlt_equations() -> tuple[Identity, ...]:
-    """Return the DLT's equations: ``h(xi) x P h(X)`` is linear in P's entries, rank 2."""
+    """Return the DLT's equations: ``x x P h(X)`` is linear in P's entries, of rank 2.
+
+    For a homogeneous pixel ``x`` (any third coordinate, 0 included) the three equations
+    are ``([x]_x kron h(X)^T) p``; ``x^T (x x P h(X)) = 0`` makes them dependent, and the
+    adjugate of ``[x]_x`` is ``x x^T``, nonzero for ``x != 0``, so ``[x]_x`` has rank
+    exactly 2 and the block ``[x]_x kron h(X)^T`` rank 2 x 1 = 2: two independent
+    equations per correspondence, never fewer.
+    """
     Xw = vector(*sp.symbols("X Y Z", real=True))
     x, y = sp.symbols("x y", real=True)
+    pixel = vector(*sp.symbols("x_1 x_2 x_3", real=True))
     P = general_matrix("p", 3, 4)
     p = sp.Matrix(12, 1, list(P))                      # P's rows stacked
     Xh = h(Xw).T
@@ -360,6 +406,7 @@ def dlt_equations() -> tuple[Identity, ...]:
     second = zero.row_join(Xh).row_join(-y * Xh)       # [0, h(X)^T, -y h(X)^T]
     cross = h(vector(x, y)).cross(P * h(Xw))
     rows = sp.Matrix.vstack(-second, first, x * second - y * first)
+    general = pixel.cross(P * h(Xw))
     return (
         Identity(
             "b_dlt_cross_is_linear",
@@ -374,14 +421,33 @@ def dlt_equations() -> tuple[Identity, ...]:
                       r"\end{bmatrix} \mathbf{p}, \quad \tilde{\mathbf{X}} = h(\mathbf{X})",
         ),
         Identity(
+            "b_dlt_rows_kronecker",
+            rows,
+            sp.kronecker_product(_cross_matrix(h(vector(x, y))), Xh),
+            f"{B_DLT}: the three rows are the Kronecker product [h(xi)]_x (x) h(X)^T",
+            statement=r"A_i = [\,h(\boldsymbol{\xi})\,]_\times \otimes \tilde{\mathbf{X}}^T",
+        ),
+        Identity(
             "b_dlt_third_row_dependent",
-            cross[2],
-            -x * cross[0] - y * cross[1],
-            f"{B_DLT}: the third equation is a combination of the first two, so each "
-            "correspondence gives two independent equations, and P's 11 degrees of freedom "
-            "need six points (5 1/2)",
-            statement=r"c_3 = -x\,c_1 - y\,c_2, \quad \mathbf{c} = h(\boldsymbol{\xi}) "
-                      r"\times P\tilde{\mathbf{X}}",
+            (pixel.T * general)[0],
+            0,
+            f"{B_DLT}: for every homogeneous pixel x = (x_1, x_2, x_3), every P and X, the "
+            "equations c = x x P h(X) satisfy x_1 c_1 + x_2 c_2 + x_3 c_3 = 0, so at most two "
+            "are independent",
+            statement=r"\mathbf{x}^T (\mathbf{x} \times P\tilde{\mathbf{X}}) = "
+                      r"x_1 c_1 + x_2 c_2 + x_3 c_3 = 0",
+        ),
+        Identity(
+            "b_dlt_two_independent_rows",
+            _cross_matrix(pixel).adjugate(),
+            pixel * pixel.T,
+            f"{B_DLT}: the adjugate of [x]_x (its 2x2 minors) is x x^T, nonzero for every "
+            "pixel x != 0, so [x]_x has rank exactly 2, and [x]_x (x) h(X)^T rank 2 x 1 = 2: "
+            "each correspondence gives exactly two independent equations, and P's 11 degrees "
+            "of freedom need six points (5 1/2)",
+            assumptions="x != 0 (a homogeneous pixel), h(X) != 0",
+            statement=r"\operatorname{adj}\,[\mathbf{x}]_\times = \mathbf{x}\mathbf{x}^T "
+                      r"\neq 0 \implies \operatorname{rank}\,[\mathbf{x}]_\times = 2",
         ),
     )
 
@@ -413,6 +479,7 @@ def degenerate_cameras() -> tuple[Identity, ...]:
     line = A.col(0).cross(A.col(1))
     # an affine camera: last row (0, 0, 0, 1)
     Pa = general_matrix("m", 2, 4).col_join(sp.Matrix([[0, 0, 0, 1]]))
+    cross = Pa[0, :3].T.cross(Pa[1, :3].T)
     rank2 = "P = A B, A 3x2 and B 2x4 symbolic (every rank-2 P is such a product)"
     return (
         Identity(
@@ -476,13 +543,18 @@ def degenerate_cameras() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_affine_rank_3",
-            Pa[:, [0, 1, 3]].det(),
-            (Pa[0, 0] * Pa[1, 1] - Pa[0, 1] * Pa[1, 0]),
-            f"{B_DEGEN}: an affine camera's minor of columns 1, 2, 4 is the 2x2 determinant "
-            "of its first two rows, nonzero for a real camera: rank 3, unlike a rank-2 P",
+            _minors_3x3(Pa),
+            sp.Matrix([cross[0], -cross[1], cross[2], 0]),
+            f"{B_DEGEN}: the four 3x3 minors of an affine camera are, up to sign, the "
+            "components of m_1 x m_2 (the cross product of the first two rows' left 3-blocks) "
+            "and det M = 0; so rank P = 3 exactly when m_1 x m_2 != 0, i.e. when the top "
+            "2x3 block has rank 2, whatever the fourth column",
             assumptions="P = [m_1^T; m_2^T; (0, 0, 0, 1)], m_1, m_2 symbolic",
-            statement=r"\det P_{\hat 3} = m_{11} m_{22} - m_{12} m_{21} \neq 0 \implies "
-            r"\operatorname{rank} P = 3",
+            statement=r"(\det P_{\hat 1}, \det P_{\hat 2}, \det P_{\hat 3}, \det P_{\hat 4}) "
+            r"= (c_1, -c_2, c_3, 0),\ \mathbf{c} = \bar{\mathbf{m}}_1 \times "
+            r"\bar{\mathbf{m}}_2 \\ \operatorname{rank} P = 3 \iff \mathbf{c} \neq "
+            r"\mathbf{0} \iff \operatorname{rank} \begin{bmatrix} \bar{\mathbf{m}}_1^T \\ "
+            r"\bar{\mathbf{m}}_2^T \end{bmatrix} = 2",
         ),
     )
 

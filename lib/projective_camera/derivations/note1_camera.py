@@ -291,6 +291,7 @@ def projection_rank_nullspace() -> tuple[Identity, ...]:
             Pf.rank(),
             3,
             f"{N1_PROJ}: the projection matrix has rank 3",
+            assumptions="f != 0 (for f = 0 the rank is 1: erratum n1_rank_needs_focal_length)",
             statement=(
                 r"\operatorname{rank} \begin{bmatrix} f & 0 & 0 & 0 \\ 0 & f & 0 & 0 "
                 r"\\ 0 & 0 & 1 & 0 \end{bmatrix} = 3"

@@ -371,11 +371,15 @@ def canonical_camera() -> tuple[Identity, ...]:
     Ks = block(sp.diag(s1, s2), vector(c01, c02))
     Kf = sp.diag(f, f, 1)
     K = Ks * Kf
-    xv = vector(*sp.symbols("x_1 x_2 x_3"))
     X3n = sp.Symbol("X_3", nonzero=True)
     X4n = sp.Symbol("X_4", nonzero=True)
     Xf = vector(X1, X2, X3n, X4n)
     xn = PI * Xf / X3n  # canonical image point scaled to x_3 = 1
+    xi = vector(*sp.symbols("xi_1 xi_2"))
+    # where the ray mu e(X) from the centre meets the plane X_3 = 1, mu solved for
+    mu = sp.Symbol("mu")
+    (mu_on_plane,) = sp.solve(sp.Eq(mu * e(Xf)[2], 1), mu)
+    on_plane = mu_on_plane * e(Xf)
     return (
         Identity(
             "n2_canonical_camera_is_Pi",
@@ -403,9 +407,14 @@ def canonical_camera() -> tuple[Identity, ...]:
         ),
         Identity(
             "n2_canonical_from_pixels",
-            K.inv() * (K * xv),
-            xv,
-            f"{N2_CANON}: canonical coordinates are recovered from pixels as x = K^-1 xi",
+            K.inv() * h(xi),
+            vector((xi[0] - c01) / (s1 * f), (xi[1] - c02) / (s2 * f), 1),
+            f"{N2_CANON}: canonical coordinates are recovered from pixels as x = K^-1 h(xi): "
+            "subtract the principal point c_0 and divide by the focal length in pixels, "
+            "s_i f",
+            assumptions="s_1, s_2, f != 0 (K = K_s K_f invertible)",
+            statement=r"K^{-1} h(\boldsymbol{\xi}) = \left(\frac{\xi_1 - c_{01}}{s_1 f}, "
+            r"\frac{\xi_2 - c_{02}}{s_2 f}, 1\right)^T",
         ),
         Identity(
             "n2_canonical_coincidence",
@@ -420,10 +429,15 @@ def canonical_camera() -> tuple[Identity, ...]:
         ),
         Identity(
             "n2_canonical_on_unit_plane",
-            xn[2],
-            1,
-            f"{N2_CANON}: its third Euclidean coordinate is 1, the canonical focal distance",
-            statement=(r"\left(\frac{\Pi\mathbf{X}}{X_3}\right)_3 = 1"),
+            on_plane,
+            h(e(PI * Xf)),
+            f"{N2_CANON}: the ray from the centre through e(X) meets the canonical image "
+            "plane X_3 = 1 (focal distance 1) at the 3D point h(e(Pi X)) = (x_1/x_3, x_2/x_3, "
+            "1): the canonical image point, read as a Euclidean 3-vector, is that point",
+            assumptions="X_3 != 0 (a ray parallel to the image plane never meets it), "
+            "X_4 != 0",
+            statement=r"\mu\, e(\mathbf{X}) \text{ with } \mu\, e(\mathbf{X})_3 = 1"
+            r" \implies \mu\, e(\mathbf{X}) = h(e(\Pi\mathbf{X}))",
         ),
     )
 

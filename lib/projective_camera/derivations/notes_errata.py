@@ -37,6 +37,7 @@ from .common import (
     embed,
     f,
     f2,
+    focal_projection,
     m_x,
     m_y,
     p_x,
@@ -124,7 +125,7 @@ def _n2_xi_equals_PX() -> Erratum:
     Xg = vector(X1, X2, X3, X4)
     # The note defines its image points only up to scale: x ~ Pi X (line 89), so
     # x = beta Pi X, and xi ~ K_s K_f x (line 89), so xi = alpha K_s K_f x, for some
-    # nonzero alpha, beta. The claim xi = P X is about that xi, for every representative.
+    # nonzero alpha, beta. Every such representative is ~ P X; the note's = picks one.
     alpha, beta = sp.symbols("alpha beta", nonzero=True)
     xi = alpha * (K * (beta * (PI * Xg)))
     P = K * PI
@@ -141,28 +142,23 @@ def _n2_xi_equals_PX() -> Erratum:
                   r"\quad \text{where} \quad P = K_s K_f \Pi \quad \text{and} \quad "
                   r"P' = K'_s K'_f \Pi G.$"),
         ),
-        r"With the note's own definitions, $\mathbf{x} = \beta\,\Pi\mathbf{X}$ and "
-        r"$\boldsymbol{\xi} = \alpha K_s K_f \mathbf{x}$ for some $\alpha, \beta \neq 0$, "
-        r"so $\boldsymbol{\xi} = \alpha\beta\, P\mathbf{X}$: only projective equality "
-        r"holds, $\boldsymbol{\xi} \sim P\mathbf{X}$ and $\boldsymbol{\eta}' \sim "
-        r"P'\mathbf{X}$. The $=$ is true for one representative of $\boldsymbol{\xi}$ "
-        r"only ($\alpha\beta = 1$), not for the image point.",
+        r"Not an error: homogeneous coordinates are defined only up to a nonzero factor, and "
+        r"$\boldsymbol{\xi} = P\mathbf{X}$ chooses one representative of the image point. "
+        r"With the note's own definitions a representative is $\boldsymbol{\xi} = "
+        r"\alpha\beta\, P\mathbf{X}$ for some $\alpha, \beta \neq 0$, so the statement "
+        r"about the *point* is $\boldsymbol{\xi} \sim P\mathbf{X}$ (and $\boldsymbol{\eta}' "
+        r"\sim P'\mathbf{X}$), which is how this book writes it; the $=$ is right for the "
+        r"representative it defines.",
         right=Identity(
             "erratum_xi_sim_PX",
             xi,
             P * Xg,
-            f"{N2_PROJ}: corrected: xi ~ P X for every representative xi of the image point",
+            f"{N2_PROJ}: xi ~ P X for every representative xi of the image point",
             relation="~",
             assumptions="alpha != 0, beta != 0 (xi ~ K_s K_f x and x ~ Pi X, as the note "
             "defines them)",
         ),
-        wrong=Identity(
-            "erratum_xi_equals_PX_as_printed",
-            xi,
-            P * Xg,
-            f"{N2_PROJ}: as printed: xi = P X, for xi as the note defines it (up to scale)",
-            assumptions="alpha != 0, beta != 0",
-        ),
+        kind="remark",
     )
 
 
@@ -200,18 +196,21 @@ def _direction_sign() -> Erratum:
     a, b = sp.symbols("a b")
     return Erratum(
         "direction_sign",
-        f"{N1_INF}; {N2_HOMOG}",
+        N2_HOMOG,
         (
-            Quote(1, 41, r"We thus identify the limit (X, Y, Z, 0) as $\epsilon \to 0$ with a "
-                  "3D point at infinity, namely a point in direction (X, Y, Z)."),
+            Quote(2, 57, "If c tends to zero, the point moves further and further from the "
+                  "origin and in either direction, depending on the sign of c ."),
             Quote(2, 59, r"A projective point at infinity, $[a, b, 0]^T$ with $(a, b) \neq "
                   r"(0, 0)$, can be usefully used to represent the *direction* of the "
                   r"half-line through the origin and Euclidean point $[a, b]^T$."),
         ),
         r"Projective equality allows negative $\alpha$, so $(a, b, 0) \sim (-a, -b, 0)$: a "
         r"point at infinity is an unoriented direction, shared by both half-lines of a line "
-        r"through the origin (note 2 itself says $c \to 0$ from either sign reaches it). "
-        r"Keeping a sign requires restricting to $\alpha > 0$ (oriented projective geometry).",
+        r"through the origin, as line 57 itself says ($c \to 0$ from either sign reaches "
+        r"it). It cannot tell the half-line through $[a, b]^T$ from the opposite one; keeping "
+        r"the sign requires restricting to $\alpha > 0$ (oriented projective geometry). "
+        r"Note 1's 'a point in direction (X, Y, Z)' (line 41) is fair: it warns (line 49) "
+        r"that a point at infinity is not a vector.",
         right=Identity(
             "erratum_direction_unsigned",
             vector(a, b, 0),
@@ -219,8 +218,8 @@ def _direction_sign() -> Erratum:
             f"{N2_HOMOG}: corrected: (a, b, 0) ~ (-a, -b, 0)",
             relation="~",
         ),
-        # No `wrong`: neither note writes an identity that could be checked false; the
-        # slip is in the words 'direction' and 'half-line'.
+        # No `wrong`: the note writes no identity that could be checked false; the
+        # slip is in the word 'half-line'.
     )
 
 
@@ -239,11 +238,10 @@ def _n1_extrinsic_order() -> Erratum:
                   r"0 & 1 \end{array}\right] \left[\begin{array}{cc} \mathbf{I} & "
                   r"-\mathbf{C} \\ 0 & 1 \end{array}\right]$"),
         ),
-        r"Not an error: the displayed product is in the right order, rotation times "
-        r"translation, so that the translation by $-C$ acts first. The sentence names the "
-        r"factors in the order in which they act, which is the reverse of the order in "
-        r"which they are written; multiplying them in the sentence's order would give "
-        r"$[R\ {-C};\ 0\ 1]$, a different matrix.",
+        r"Not an error: the sentence names the two factors, and the display fixes their "
+        r"order, rotation times translation, so that the translation by $-\mathbf{C}$ acts "
+        r"first. The order matters, which the sentence leaves to the display: the other "
+        r"product is $[R\ {-\mathbf{C}};\ \mathbf{0}^T\ 1]$, a different matrix.",
         right=Identity(
             "erratum_extrinsic_order_right",
             block(A, -A * C),
@@ -265,11 +263,12 @@ def _n1_extrinsic_words() -> Erratum:
                   r"$\mathbf{C}$ define the camera's extrinsic coordinates, namely its "
                   "orientation and position, respectively, in world coordinates."),
         ),
-        r"$\mathbf{C}$ is the camera's *position* (its centre), not the translation of the "
-        r"world-to-camera map: written as $[R\ \mathbf{t};\ \mathbf{0}^T\ 1]$ that map "
-        r"translates by $\mathbf{t} = -R\mathbf{C}$, and the centre is recovered as "
-        r"$\mathbf{C} = -R^T\mathbf{t}$. This $\mathbf{t}$ is what OpenCV calls `tvec`. "
-        r"And $R$, $\mathbf{C}$ are the extrinsic *parameters*, not coordinates.",
+        r"Right under the note's convention: $\mathbf{C}$ is the camera's position, and "
+        r"it is the translation of the factor $[I\ {-\mathbf{C}};\ \mathbf{0}^T\ 1]$ "
+        r"(by $-\mathbf{C}$). A reader who knows $[R\ \mathbf{t};\ \mathbf{0}^T\ 1]$ "
+        r"(OpenCV's `tvec`) should not take 'the translation vector' for that $\mathbf{t}$: "
+        r"it is $\mathbf{t} = -R\mathbf{C}$, and the centre is recovered as $\mathbf{C} = "
+        r"-R^T\mathbf{t}$. And 'extrinsic coordinates' means the extrinsic *parameters*.",
         right=Identity(
             "erratum_centre_from_translation",
             -R.T * t,
@@ -277,6 +276,7 @@ def _n1_extrinsic_words() -> Erratum:
             f"{N1_EXT}: with t = -R C, the centre is C = -R^T t (R any rotation)",
             statement=r"\mathbf{t} = -R\mathbf{C} \implies -R^T\mathbf{t} = \mathbf{C}",
         ),
+        kind="remark",
     )
 
 
@@ -374,6 +374,8 @@ def _n1_reflections() -> Erratum:
 
 
 def _n1_sensor_centre() -> Erratum:
+    column = sp.Symbol("i", integer=True, nonnegative=True)
+    width = sp.Symbol("W", integer=True, positive=True)
     return Erratum(
         "n1_sensor_centre",
         N1_INT,
@@ -384,14 +386,20 @@ def _n1_sensor_centre() -> Erratum:
                   r"(\*,\*) as mentioned above."),
         ),
         r"The placeholder is $(1023.5, 767.5)$ (column, row) for the $2048 \times 1536$ "
-        r"sensor counted from 0, i.e. $((W-1)/2, (H-1)/2)$. The 'square grid' is a regular "
+        r"sensor counted from 0 with pixel centres at the integers (OpenCV's convention), "
+        r"i.e. $((W-1)/2, (H-1)/2)$: the mean of the pixel centres $0, \dots, W - 1$. "
+        r"(Counting pixel *corners* from 0, pixel $i$ covering $[i, i + 1)$, the same "
+        r"point is $(W/2, H/2)$.) The 'square grid' is a regular "
         r"grid, not a square sensor, and its cells need not be square ($m_x \ne m_y$ "
         r"in general).",
         right=Identity(
             "erratum_sensor_centre",
-            sp.Tuple(sp.Rational(2048 - 1, 2), sp.Rational(1536 - 1, 2)),
-            sp.Tuple(sp.Rational(2047, 2), sp.Rational(1535, 2)),
-            f"{N1_INT}: centre of a 2048 x 1536 grid counted from 0",
+            sp.summation(column, (column, 0, width - 1)) / width,
+            (width - 1) / 2,
+            f"{N1_INT}: the centre of a grid of W pixels whose centres are 0, ..., W - 1 is "
+            "the mean of those centres, (W - 1) / 2 (W = 2048: 1023.5)",
+            assumptions="pixel centres at the integers 0, ..., W - 1, W >= 1",
+            statement=r"\frac{1}{W}\sum_{i=0}^{W-1} i = \frac{W - 1}{2}",
         ),
     )
 
@@ -542,21 +550,199 @@ def _camera_y_axis() -> Erratum:
     )
 
 
+def _n1_line_without_origin() -> Erratum:
+    X, Y, Z = sp.symbols("X Y Z")
+    point = vector(X, Y, Z, 1)
+    return Erratum(
+        "n1_line_without_origin",
+        N1_HOMOG,
+        (
+            Quote(1, 25, r"$\{\ (wX,wY,wZ,w)\ :\ w\neq 0\ \}$"),
+            Quote(1, 27, r"is a line in $\Re^4$ that passes through the origin and through "
+                  r"the point (X, Y, Z, 1) in $\Re^4$ ."),
+        ),
+        r"The set leaves out $w = 0$, so it does not pass through the origin: it is the line "
+        r"through the origin and $(X, Y, Z, 1)$ *with the origin removed*. Every point of it "
+        r"is $\sim (X, Y, Z, 1)$; the origin $(0, 0, 0, 0)$, which would be $w = 0$, is no "
+        r"vector of homogeneous coordinates at all (note 2 says so, line 49), and is "
+        r"$\sim$ to nothing.",
+        right=Identity(
+            "erratum_line_points_represent_one_point",
+            w * point,
+            point,
+            f"{N1_HOMOG}: every (wX, wY, wZ, w), w != 0, represents (X, Y, Z)",
+            relation="~",
+            assumptions="w != 0",
+        ),
+        wrong=Identity(
+            "erratum_origin_on_the_set_as_printed",
+            sp.zeros(4, 1),
+            point,
+            f"{N1_HOMOG}: as printed, the origin would be a point of the set, w (X, Y, Z, 1) "
+            "with some w != 0",
+            relation="~",
+        ),
+    )
+
+
+def _n1_ray_of_the_limit() -> Erratum:
+    X, Y, Z = sp.symbols("X Y Z")
+    epsilon = sp.Symbol("epsilon", positive=True)
+    moving = vector(X, Y, Z, epsilon)
+    return Erratum(
+        "n1_ray_of_the_limit",
+        N1_INF,
+        (
+            Quote(1, 41, r"If we let $\epsilon \to 0$ , then the corresponding 3D point "
+                  r"$(\frac{X}{\epsilon}, \frac{Y}{\epsilon}, \frac{Z}{\epsilon})$ goes to "
+                  "infinity, and stays along the line from the origin through the point "
+                  "(X, Y, Z, 1)."),
+        ),
+        r"The moving point is a point of $\Re^3$ and stays on the line (indeed the "
+        r"half-line, $\epsilon > 0$) from the origin of $\Re^3$ through the 3D point "
+        r"$(X, Y, Z)$. The line of $\Re^4$ through the origin and $(X, Y, Z, 1)$ is another "
+        r"thing: it is the homogeneous representation of the *fixed* point $(X, Y, Z)$ "
+        r"(line 27), and the moving point's representative $(\frac{X}{\epsilon}, "
+        r"\frac{Y}{\epsilon}, \frac{Z}{\epsilon}, 1) \sim (X, Y, Z, \epsilon)$ lies on it "
+        r"only for $\epsilon = 1$.",
+        right=Identity(
+            "erratum_limit_stays_on_the_3d_line",
+            e(moving),
+            vector(X, Y, Z),
+            f"{N1_INF}: (X, Y, Z) / epsilon is on the line of R^3 through 0 and (X, Y, Z)",
+            relation="~",
+            assumptions="epsilon > 0, (X, Y, Z) != 0",
+        ),
+        wrong=Identity(
+            "erratum_limit_on_the_4d_line_as_printed",
+            h(e(moving)),
+            vector(X, Y, Z, 1),
+            f"{N1_INF}: as printed, (X/eps, Y/eps, Z/eps, 1) on the line of R^4 through the "
+            "origin and (X, Y, Z, 1), for every epsilon > 0",
+            relation="~",
+        ),
+    )
+
+
+def _n1_rank_needs_focal_length() -> Erratum:
+    focal = sp.Symbol("f")  # any real number, 0 included: the claim is about which f
+    Pf = focal_projection(focal)
+    minors = sp.Matrix([Pf[:, [j for j in range(4) if j != k]].det() for k in range(4)])
+    return Erratum(
+        "n1_rank_needs_focal_length",
+        N1_PROJ,
+        (Quote(1, 133, "The projection matrix is not invertible. It is of rank 3."),),
+        r"Only when $f \neq 0$. The four $3 \times 3$ minors of the matrix are "
+        r"$0, 0, 0$ and $f^2$, so its rank is 3 exactly when $f \neq 0$; for $f = 0$ it is "
+        r"$[\mathbf{0}\ \mathbf{0}\ \mathbf{e}_3\ \mathbf{0}]$, of rank 1, whose null "
+        r"space is three-dimensional (every point goes to $(0, 0, Z)$), and the centre "
+        r"$(0, 0, 0, 1)$ is no longer the only point without an image. A camera has "
+        r"$f \neq 0$, which the note assumes without saying.",
+        right=Identity(
+            "erratum_projection_minors",
+            minors,
+            vector(0, 0, 0, focal**2),
+            f"{N1_PROJ}: the 3x3 minors (column k left out) are 0, 0, 0, f^2: rank 3 iff "
+            "f != 0",
+            statement=r"\det P_{\hat 1} = \det P_{\hat 2} = \det P_{\hat 3} = 0, \quad "
+            r"\det P_{\hat 4} = f^2 \implies (\operatorname{rank} P = 3 \iff f \neq 0)",
+        ),
+        wrong=Identity(
+            "erratum_rank_3_for_every_f_as_printed",
+            focal_projection(0).rank(),
+            3,
+            f"{N1_PROJ}: as printed, rank 3 for every f, f = 0 included",
+        ),
+    )
+
+
+def _n2_canonical_needs_X3() -> Erratum:
+    return Erratum(
+        "n2_canonical_needs_X3",
+        N2_CANON,
+        (
+            Quote(2, 121, "So all points with *Euclidean* coordinates"),
+            Quote(2, 129, "project to image point"),
+            Quote(2, 131, r"$e(\mathbf{x}) = \begin{bmatrix} \frac{x_1}{x_3} \\ "
+                  r"\frac{x_2}{x_3} \end{bmatrix} = \begin{bmatrix} \frac{X_1}{X_3} \\ "
+                  r"\frac{X_2}{X_3} \end{bmatrix}.$"),
+        ),
+        r"'All points' must be the points with $X_3 \neq 0$: for $X_3 = 0$ the fractions "
+        r"are undefined, and $\Pi\mathbf{X} = (X_1, X_2, 0)$ is a point at infinity of the "
+        r"image (as the note says itself at line 133), or no point at all for the centre "
+        r"(erratum `n2_centre_excluded`). With $X_3 \neq 0$ the formula holds for finite "
+        r"points and points at infinity alike.",
+        right=find_identity("n2_canonical_finite"),
+    )
+
+
+def _n2_defined_up_to_scale() -> Erratum:
+    R = rotation_from_quaternion(q_a, q_b, q_c, q_d)
+    t = vector(*sp.symbols("t_1 t_2 t_3"))
+    G = block(R, -R * t)
+    s1, s2, c01, c02 = sp.symbols("s_1 s_2 c_{01} c_{02}")
+    Ks = block(sp.diag(s1, s2), vector(c01, c02))
+    lam, kappa = sp.symbols("lambda kappa", nonzero=True)
+    G_any, Ks_any = lam * G, kappa * Ks  # any matrices the relations G ~ ..., K_s ~ ... allow
+    return Erratum(
+        "n2_defined_up_to_scale",
+        N2_PROJ,
+        (
+            Quote(2, 77, r"$\mathbf{X}' \sim G\mathbf{X} \quad \text{where} \quad G \sim "
+                  r"\begin{bmatrix} R & -R\mathbf{t} \\ \mathbf{0}^T & 1 \end{bmatrix}$"),
+            Quote(2, 79, "be the rigid transformation between the two reference systems."),
+            Quote(2, 89, r"$K_s \sim \left[\begin{array}{c|c} S & \mathbf{c}_0 \\ \hline "
+                  r"\mathbf{0}_2^T & 1 \end{array} \right]$"),
+        ),
+        r"With $\sim$, $G$ and $K_s$ are fixed only up to a nonzero factor: $\lambda\,[R\ "
+        r"{-R\mathbf{t}};\ \mathbf{0}^T\ 1]$ satisfies the relation for every $\lambda "
+        r"\neq 0$, but its upper-left block $\lambda R$ is a rotation only for $\lambda = "
+        r"\pm 1$ (and $(\lambda R)^T(\lambda R) = \lambda^2 I$), and the last column of "
+        r"$\kappa K_s$ is $\kappa\,(\mathbf{c}_0, 1)$, not the principal point. The "
+        r"blocks the note reads off ($R$ a rotation, equation (2); $\mathbf{s}' = "
+        r"-R\mathbf{t}$, equation (3); $s_1, s_2, \mathbf{c}_0$ in pixels, line 99) belong "
+        r"to the one representative whose last diagonal entry is 1. So $G$ and $K_s$ should "
+        r"be defined with $=$, as $K_f$ is (line 89), or read after dividing by that entry.",
+        right=Identity(
+            "erratum_normalise_by_last_entry",
+            sp.diag(G_any / G_any[3, 3], Ks_any / Ks_any[2, 2]),
+            sp.diag(G, Ks),
+            f"{N2_PROJ}: dividing any representative by its last diagonal entry gives back "
+            "G = [R -Rt; 0 1] and K_s = [S c_0; 0 1]",
+            assumptions="lambda != 0, kappa != 0",
+            statement=r"\frac{\lambda G}{(\lambda G)_{44}} = G, \quad \frac{\kappa K_s}"
+            r"{(\kappa K_s)_{33}} = K_s",
+        ),
+        wrong=Identity(
+            "erratum_scaled_block_is_rotation_as_printed",
+            G_any[:3, :3].T * G_any[:3, :3],
+            I3,
+            f"{N2_PROJ}: as printed, every G ~ [R -Rt; 0 1] has a rotation as its block",
+            assumptions="lambda != 0",
+        ),
+    )
+
+
 ERRATA: tuple[Callable[[], Erratum], ...] = (
     _n2_x_sim_h_e_X,
     _n2_shapes,
     _n2_xi_equals_PX,
+    _n2_defined_up_to_scale,
     _n1_scaling_2d_symbols,
+    _n1_line_without_origin,
+    _n1_ray_of_the_limit,
     _direction_sign,
     _n1_extrinsic_order,
     _n1_extrinsic_words,
     _n1_equiv_symbol,
     _n1_reflections,
+    _n1_rank_needs_focal_length,
     _camera_y_axis,
     _n1_sensor_centre,
     _n1_grid_origin,
     _n2_y_prime_two_meanings,
     _n2_centre_excluded,
+    _n2_canonical_needs_X3,
     _notation_clashes,
 )
 """Every erratum, in the order the appendix lists them."""
