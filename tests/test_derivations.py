@@ -3,6 +3,7 @@
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sympy as sp
 from projective_camera import derivations as d
@@ -258,3 +259,41 @@ def test_errata_are_fair_and_complete():
         assert err.kind == "error" and err.right.holds(), name
         assert any(q.note == note and q.line == line for q in err.quotes), name
         assert err.wrong is None or not err.wrong.holds(), name
+
+
+# The problem sets' model answers must teach the book's rules (camera_anatomy: a point is in
+# front when sign(det M) w > 0; projection_matrix: affine = last row (0, 0, 0, 1), not just
+# det M = 0). Their claims are read from the authoring files and checked here.
+AUTHORING = ROOT / "exercises" / "authoring"
+
+
+def _written_answer(assignment: str, grade_id: str) -> str:
+    text = (AUTHORING / f"{assignment}.md").read_text(encoding="utf-8")
+    start = text.index(f'"grade_id": "{grade_id}"')
+    return text[start:text.index("=== END MARK SCHEME ===", start)]
+
+
+def test_ps3_mirror_answer_follows_the_sign_det_M_w_rule():
+    from projective_camera import camera as cam
+
+    answer = _written_answer("ps3_rotations_extrinsics", "ps3_written_reflection")
+    model, scheme = answer.split("=== BEGIN MARK SCHEME ===")
+    P = np.diag([1.0, 1.0, -1.0]) @ np.eye(3, 4)
+    X = np.array([0.0, 0.0, -5.0, 1.0])
+    M = P[:, :3]
+    w = (P @ X)[2]
+    # the rule, the principal axis and the library agree: behind a camera looking along +Z
+    assert np.sign(np.linalg.det(M)) * w < 0 and cam.point_depth(P, X) == -5.0
+    assert np.allclose(np.linalg.det(M) * M[2], [0.0, 0.0, 1.0])
+    assert "is behind it" in model and "in front of the mirrored camera" not in model
+    assert "looks\nalong $+Z$" in model or "looks along $+Z$" in model
+    # every argument the book teaches for front and back earns the point
+    for argument in (r"\operatorname{sign}(\det\mathbf{M})\,w", r"\det(\mathbf{M})\,\mathbf{m}^3",
+                     r"\mathbf{k}^T(\mathbf{X} - \mathbf{C})", r"\mu\det\mathbf{M}"):
+        assert argument in scheme, argument
+
+
+def test_ps4_affine_answer_says_why_it_is_affine():
+    model = _written_answer("ps4_projection_matrix", "ps4_written_affine_camera")
+    assert "$\\det\\mathbf{M} = 0$, so it is an affine camera" not in model
+    assert "camera at infinity" in model and "last row is $(0, 0, 0, 1)$" in model
