@@ -73,16 +73,29 @@ def selfcheck_cell(part_id: str, answer: str):
     if PARTS[part_id].kind == "sympy" and answer.isidentifier():
         answer = f'"{answer}"'
     cell = nbformat.v4.new_code_cell(
-        f"{SELFCHECK_NOTE}\nfrom selfcheck import self_check\n\n"
-        f'self_check("{part_id}", {answer})')
+        f"{SELFCHECK_NOTE}\nfrom selfcheck import report\n\n"
+        f'report("{part_id}", {answer})')
     cell.metadata["nbgrader"] = {"grade": False, "grade_id": f"{part_id}_selfcheck",
                                  "locked": True, "schema_version": 3, "solution": False,
                                  "task": False}
     return cell
 
 
+SUMMARY_NOTE = ("# Summary of the self-checks (not graded): every part's verdict; it fails if "
+                "a part fails.\n# `python selfcheck.py` in a terminal says the same.")
+
+
+def summary_cell():
+    """The locked, ungraded last cell: every part's self-check verdict, raising if one failed
+    (the self-check cells print and go on, so that one Run All shows every part)."""
+    cell = nbformat.v4.new_code_cell(f"{SUMMARY_NOTE}\nfrom selfcheck import summary\n\nsummary()")
+    cell.metadata["nbgrader"] = {"grade": False, "grade_id": "selfcheck_summary", "locked": True,
+                                 "schema_version": 3, "solution": False, "task": False}
+    return cell
+
+
 def with_selfchecks(nb):
-    """Insert a self-check cell before every autograded test cell."""
+    """Insert a self-check cell before every autograded test cell, and the summary at the end."""
     cells = []
     for cell in nb.cells:
         meta = cell.metadata.get("nbgrader", {})
@@ -90,6 +103,8 @@ def with_selfchecks(nb):
         if found and meta.get("grade") and not meta.get("solution"):
             cells.append(selfcheck_cell(*found))
         cells.append(cell)
+    if len(cells) > len(nb.cells):  # the summary of the self-checks just inserted
+        cells.append(summary_cell())
     nb.cells = cells
     return nb
 

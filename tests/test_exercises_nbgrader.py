@@ -273,17 +273,17 @@ def test_release_ships_the_self_check_and_no_reference(graded_course):
 
 
 def test_self_check_fails_before_hand_in_and_names_the_mistake(graded_course):
-    """In a graded mistake notebook, the self-check cell before a broken part failed with the
-    mistake's name, and the hidden test cell after it still ran."""
+    """In a graded mistake notebook, the self-check cell before a broken part printed its
+    failure with the mistake's name without raising, and the hidden test cell after it ran."""
     course, state = graded_course
     student, assignment = "mistake-divide_by_last", "ps1_homogeneous"
     path = course / "autograded" / student / assignment / f"{assignment}.ipynb"
     nb = nbformat.read(path, as_version=4)
     ids = [c.metadata.get("nbgrader", {}).get("grade_id") for c in nb.cells]
     cell = nb.cells[ids.index("ps1_projectively_equal_selfcheck")]
-    errors = [o for o in cell.outputs if o.output_type == "error"]
-    assert errors and errors[0].ename == "SelfCheckFailed"
-    text = "\n".join(errors[0].traceback)
+    assert not [o for o in cell.outputs if o.output_type == "error"]  # Run All goes on
+    text = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream")
+    assert text.startswith("Self-check failed: ps1_projectively_equal")
     assert "(divide_by_last)" in text and "#sec-projective-equality" in text
     assert "Traceback" not in text
     got = state["scores"][f"{assignment}/{student}/ps1_projectively_equal"]
@@ -292,8 +292,8 @@ def test_self_check_fails_before_hand_in_and_names_the_mistake(graded_course):
 
 
 def test_validate_shows_the_self_check_message(tmp_path, tool_env):
-    """``nbgrader validate`` on a notebook with a wrong answer lists the failing self-check
-    with its message: the named mistake and the book link, no traceback."""
+    """``nbgrader validate`` on a notebook with a wrong answer lists the failing summary cell
+    with the failing part: the named mistake and the book link, no traceback."""
     folder = tmp_path / "ps1_homogeneous"
     shutil.copytree(ROOT / "exercises" / "source" / "ps1_homogeneous", folder)
     path = folder / "ps1_homogeneous.ipynb"
@@ -306,5 +306,5 @@ def test_validate_shows_the_self_check_message(tmp_path, tool_env):
     out = subprocess.run(["nbgrader", "validate", str(path)], capture_output=True, text=True,
                          cwd=folder, env=dict(tool_env), timeout=600)
     text = out.stdout + out.stderr
-    assert "Self-check failed: ps1_projectively_equal" in text, text
+    assert "Self-check failed: summary" in text and "ps1_projectively_equal: fail" in text, text
     assert "(divide_by_last)" in text and "#sec-projective-equality" in text

@@ -80,7 +80,8 @@ def test_the_solution_passes_and_every_mistake_fails_its_self_check_named(pid, c
         if not differs_publicly(pid, name):
             continue  # a mistake of a shared function that this part does not show
         text = failure(pid, wrong)
-        assert f"({name})" in text and MISTAKES[name].description.rstrip(".") in text
+        flat = " ".join(text.split())  # the message is wrapped at 100 characters
+        assert f"({name})" in text and MISTAKES[name].description.rstrip(".") in flat
         assert "Read: http" in text and data["parts"][pid]["book"] in text
 
 
@@ -153,7 +154,8 @@ def test_blank_exception_and_bad_values_say_so_in_one_sentence():
                           (lambda X: sp.Matrix([[1, 2]]), "sympy object"),
                           (lambda X: "hello", "string")):
         text = failure("ps1_to_homogeneous", answer)
-        assert words in text and text.count("\n") == 1, text  # one sentence and the link
+        sentence, link = text.split("\nRead: ")  # one sentence (wrapped at 100) and the link
+        assert words in sentence and "\n" not in link and sentence.endswith("."), text
     text = failure("ps1_to_homogeneous", lambda X: np.ones((len(X), 7)))
     assert "shape" in text
     text = failure("ps1_scaled_transform", lambda: 1)

@@ -20,7 +20,7 @@ from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
 from .seeding import rng_for
-from .selfcheck import differing
+from .selfcheck import describe_call, differing
 
 __all__ = ["PartResult", "book_link", "cases_for", "expected_for", "format_feedback", "score",
            "score_cases"]
@@ -135,14 +135,7 @@ def _fmt(value, boolean: bool = False) -> str:
 def _describe_call(part: Part, case: dict) -> str:
     if "expr" in case:
         return f"your expression {part.call}"
-    if "subs" in case:
-        subs = ", ".join(f"{k}={v:.6g}" for k, v in case["subs"].items())
-        return f"{part.call} at {subs}"
-    names = part.arg_names or tuple(f"arg{i}" for i in range(len(case["args"])))
-    args = ", ".join(f"{n}={_fmt(a)}" for n, a in zip(names, case["args"], strict=False))
-    if part.call.startswith("lambda"):
-        return f"({part.call})({args})"
-    return f"{part.call}({args})"
+    return describe_call(part.call, part.arg_names, case)  # the self-check's wording
 
 
 def _is_boolean(part: Part) -> bool:

@@ -82,8 +82,10 @@ def run_self_checks(nb, replace: dict) -> dict:
                 continue  # the graded cells run at grading time, not here
             try:
                 exec(compile(source, f"<{gid}>", "exec"), namespace)  # our own notebooks
-                if gid.endswith("_selfcheck"):
-                    found[gid[: -len("_selfcheck")]] = ""
+                if gid.endswith("_selfcheck"):  # it printed its verdict and went on
+                    part = gid[: -len("_selfcheck")]
+                    verdict = sys.modules["selfcheck"].verdicts()[part]
+                    found[part] = "" if verdict.status == "pass" else verdict.message
             except Exception as exc:  # a failing self-check (or a broken cell) is measured
                 if gid.endswith("_selfcheck"):
                     found[gid[: -len("_selfcheck")]] = f"{type(exc).__name__}: {exc}"
