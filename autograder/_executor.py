@@ -41,6 +41,7 @@ import faulthandler
 import json
 import os
 import queue
+import shutil
 import signal
 import socket
 import subprocess
@@ -149,11 +150,15 @@ def setup_as_root(settings):
     boot_fd = os.open(settings["boot"], O_PATH | os.O_DIRECTORY | os.O_NOFOLLOW)
     _mount("tmpfs", str(jail.STATE), "tmpfs", MS_NOSUID | MS_NODEV,
            f"size={settings.get('scratch_mb', 512)}m,mode=755")
-    for name, fd in (("image", image_fd), ("boot", boot_fd)):
-        target = f"{VIEW}/{name}"
-        os.makedirs(target, 0o755)
-        _mount(f"/proc/self/fd/{fd}", target, None, MS_BIND | MS_REC)
-        _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+    target = f"{VIEW}/image"
+    os.makedirs(target, 0o755)
+    _mount(f"/proc/self/fd/{image_fd}", target, None, MS_BIND | MS_REC)
+    _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+    # The boot folder and /etc are small: copied into this tmpfs, so that no bind source the
+    # jail's mountinfo shows names the run's folder (its pid); the jail binds them read-only.
+    shutil.copytree(f"/proc/self/fd/{boot_fd}", f"{VIEW}/boot", symlinks=True)
+    shutil.copytree(f"{target}/etc", f"{VIEW}/etc", symlinks=True)
+    for fd in (image_fd, boot_fd):
         os.close(fd)
     os.chmod(VIEW, 0o755)
     os.mkdir(PRIVATE, 0o700)

@@ -260,11 +260,16 @@ def _say_limits(settings, options):
         The cgroups cannot be made and the run did not opt out (nothing is graded).
 
     """
-    from .sandbox import cgroup_problem, cgroup_refusal, describe_limits, sandbox_available
+    from .sandbox import (
+        cgroup_problem,
+        cgroup_refusal,
+        cgroups_on_workers,
+        describe_limits,
+        sandbox_available,
+    )
 
     if options.cluster:  # each worker checks its own before it builds a jail
-        problem, cgroups = None, ("required on every worker" if settings.require_cgroups
-                                  else "not required (allow_missing_cgroups)")
+        problem, cgroups = None, cgroups_on_workers(settings)
     elif sandbox_available():
         return None  # the run itself says why no jail can be built here
     else:

@@ -60,9 +60,18 @@ USR_BINDS = (f"/usr/lib/{sysconfig.get_config_var('MULTIARCH') or 'x86_64-linux-
 _STDLIB_SKIP = {"site-packages", "test", "idlelib", "tkinter", "turtledemo", "ensurepip",
                 "__phello__", "config-3.11-x86_64-linux-gnu"}
 
+#: The instructor's packages: the grader's own stack (gradebook, databases, the cluster,
+#: notebook running, conversion and sanitizing, formgrader, the book). No kernel needs them
+#: and student code has no business with them: they stay out of the image, and the run's
+#: self-test proves that none imports in a jail.
+INSTRUCTOR_ONLY = ("nbgrader", "sqlalchemy", "alembic", "psycopg2", "dask", "distributed",
+                   "nbclient", "nbconvert", "jupyter_server", "jupyterlab", "jupyterlab_server",
+                   "notebook", "jupyter_book", "nh3")
+
 #: Packages of the environment no jail needs. debugpy is ipykernel's debugger: importing it
 #: costs a kernel about 0.3 s of CPU at every start; without it ipykernel has no debugger.
-_NOT_IN_JAIL = {"debugpy"}
+#: psycopg2_binary is psycopg2's distribution (and its bundled libraries).
+_NOT_IN_JAIL = {"debugpy", "psycopg2_binary", *INSTRUCTOR_ONLY}
 
 PASSWD = ("root:x:0:0:root:/:/usr/sbin/nologin\n"
           f"student:x:{UID}:{UID}:student:{HOME}:/bin/sh\n"
@@ -308,7 +317,8 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
     Parameters
     ----------
     view : str
-        The executor's view folder holding ``image/`` and ``boot/`` (see the executor).
+        The executor's view folder holding ``image/`` (a bind), ``boot/`` and ``etc/``
+        (copies in the executor's tmpfs; see the executor).
     work : str
         The executor's folder bound read-write as the jail's work folder.
     share_net : bool
@@ -336,8 +346,8 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
             args += ["--symlink", os.readlink("/" + top), "/" + top]
     args += ["--ro-bind", f"{image}/python", PY, "--ro-bind", f"{image}/venv", VENV,
              "--ro-bind", f"{view}/boot", BOOT]
-    for name in sorted(os.listdir(f"{image}/etc")):
-        args += ["--ro-bind", f"{image}/etc/{name}", f"/etc/{name}"]
+    for name in sorted(os.listdir(f"{view}/etc")):
+        args += ["--ro-bind", f"{view}/etc/{name}", f"/etc/{name}"]
     args += ["--proc", "/proc", "--dev", "/dev",
              "--size", str(64 * 1024**2), "--tmpfs", "/dev/shm",
              "--size", str(256 * 1024**2), "--tmpfs", "/tmp",

@@ -251,6 +251,16 @@ def describe_limits(settings: SandboxSettings, cgroups: str) -> str:
             f"bytes per notebook, {settings.cell_output_limit} per cell; cgroups {cgroups}")
 
 
+def cgroups_on_workers(settings: SandboxSettings) -> str:
+    """Return what :func:`describe_limits` says of cgroups on a cluster's workers.
+
+    Each worker's pool checks its own cgroups (and refuses without them) before its first
+    jail; the client only knows whether the run requires them.
+    """
+    return ("required on every worker" if settings.require_cgroups
+            else "not required on the workers (allow_missing_cgroups)")
+
+
 def remove_stale_cgroups():
     """Remove cgroups and logs left by runs that were killed (their jails are gone)."""
     for path in Path(tempfile.gettempdir()).glob("autograder-[lz]*-*"):
@@ -739,6 +749,9 @@ class SandboxPool:
     def self_test(self):
         """Prove in a real jail that nothing forbidden can be imported or named.
 
+        Forbidden: the checker's trusted modules and the instructor's packages
+        (:data:`autograder.jail.INSTRUCTOR_ONLY`).
+
         Raises
         ------
         SandboxError
@@ -748,7 +761,8 @@ class SandboxPool:
         import nbformat
 
         hidden = jail.hidden_roots(self.settings.hidden_paths)
-        source = (SELF_TEST.replace("FORBIDDEN", repr(list(self.settings.forbidden_modules)))
+        forbidden = [*self.settings.forbidden_modules, *jail.INSTRUCTOR_ONLY]
+        source = (SELF_TEST.replace("FORBIDDEN", repr(forbidden))
                   .replace("HIDDEN", repr(hidden)))
         nb = nbformat.v4.new_notebook()
         nb.cells = [nbformat.v4.new_code_cell(source)]

@@ -265,3 +265,34 @@ def test_each_seccomp_gap_is_refused_in_both_phases(gap_calls, name):
     phase1, phase2 = gap_calls
     assert phase1[name] == "EPERM", phase1
     assert phase2[name] == "EPERM", phase2
+
+
+# -- item 8 (in part): what a jail can learn -------------------------------------------------
+
+LEARN = r'''
+import importlib
+mountinfo = open("/proc/self/mountinfo").read()
+imports = {}
+for name in INSTRUCTOR_ONLY:
+    try:
+        importlib.import_module(name)
+        imports[name] = "imported"
+    except ImportError as exc:
+        imports[name] = type(exc).__name__
+learned = {"mountinfo": mountinfo, "imports": imports}
+'''
+
+
+def test_a_jail_cannot_import_the_instructors_packages_nor_see_the_runs_folder():
+    from autograder import jail
+
+    code = f"INSTRUCTOR_ONLY = {list(jail.INSTRUCTOR_ONLY)!r}\n" + LEARN
+    _, outputs = run_cells(code, probe("learned"), settings=settings_for(preimport=[]))
+    learned = probed(outputs)
+    assert "nbgrader" in learned["imports"]
+    assert set(learned["imports"].values()) == {"ModuleNotFoundError"}, learned["imports"]
+    # The boot folder and /etc are copies in the executor's tmpfs: no bind source names the
+    # run's folder, which carries the grader's pid.
+    assert str(jail.RUNS) not in learned["mountinfo"]
+    assert f" /{os.getpid()}-" not in learned["mountinfo"]
+    assert "/view/boot /opt/boot ro," in learned["mountinfo"]
