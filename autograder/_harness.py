@@ -153,6 +153,7 @@ def parent(job, pid, channel, out, protocol):
     cell_timeout = job["cell_timeout"]
     deadline = time.monotonic() + job["notebook_timeout"]
     dropped = []
+    # Cells are named as the student counts them: from 1, every cell of the notebook.
 
     def tampered(where):
         event(f"something in the notebook's code wrote into the grader's private channel "
@@ -165,23 +166,25 @@ def parent(job, pid, channel, out, protocol):
             start = channel.receive(max(0.0, min(deadline - time.monotonic(), cell_timeout)))
             if start != {"cell": index, "start": True}:
                 if start is None:
-                    event("time limit reached while running the notebook as a script")
+                    event(f"the notebook's time limit of {job['notebook_timeout']:g} s was "
+                          f"reached before cell {index + 1}")
                 else:
-                    tampered(f"before cell {index}")
+                    tampered(f"before cell {index + 1}")
                 return
             cell_deadline = min(time.monotonic() + cell_timeout, deadline)
             message = channel.receive(max(0.0, cell_deadline - time.monotonic()))
             if message is None:
                 message = _stop(pid, channel, 2)
                 if message is None:
-                    event(f"cell {index} did not stop at its time limit; nothing is graded")
+                    event(f"cell {index + 1} did not stop at its time limit of "
+                          f"{cell_timeout:g} s; nothing is graded")
                     return
             if message.get("cell") != index or message.get("status") not in (
                     "ok", "error", "timeout"):
-                tampered(f"in cell {index}")
+                tampered(f"in cell {index + 1}")
                 return
             if message.get("dropped"):
-                dropped.append(index)
+                dropped.append(index + 1)
         if channel.receive(max(0.0, min(deadline - time.monotonic(), 5))) != {
                 "cells_done": True}:
             tampered("after the last cell")
@@ -200,7 +203,8 @@ def parent(job, pid, channel, out, protocol):
             channel.send({"part": part, "answer": spec["answer"], "cases": spec["cases"],
                           "nonce": nonce})
             reply = channel.receive(min(left, cell_timeout))
-            if reply is None:
+            interrupted = reply is None
+            if interrupted:
                 reply = _stop(pid, channel, 2)
                 if reply is None:
                     event(f"{part}: calling {spec['answer']} did not end in time")
@@ -213,7 +217,10 @@ def parent(job, pid, channel, out, protocol):
                 event(f"{part}: {spec['answer']} is not defined after running the notebook")
                 continue
             if "failed" in reply:
-                event(f"{part}: the evaluator failed ({reply['failed']})")
+                # Our own interrupt at the time limit arrives as a KeyboardInterrupt.
+                event(f"{part}: calling {spec['answer']} reached the time limit of "
+                      f"{min(left, cell_timeout):.3g} s" if interrupted
+                      else f"{part}: the evaluator failed ({reply['failed']})")
                 continue
             try:
                 results = protocol.check_results(reply.get("results"))

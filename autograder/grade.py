@@ -64,7 +64,14 @@ from .gradebook import (
     expected_schema,
     run_lock,
 )
-from .results import score_part, validated, why_not_ok
+from .results import (
+    cell_failures,
+    cell_label,
+    output_cut_cells,
+    score_part,
+    validated,
+    zero_reasons,
+)
 from .sandbox import SandboxError, SandboxPool, SandboxSettings, Zygote, sandbox_available
 from .stamps import read_attempt, read_stamp, stamp_bytes, submission_digest
 
@@ -253,18 +260,24 @@ class Grader:
                              "cases": list(cases[part])}
         result.seeds.update(seeds)
 
-        statuses, raw, problems, events = None, {}, {}, []
+        statuses, raw, problems, events, failures = None, {}, {}, [], {}
         if student_nb is not None:
             response = pool.run(nb, sorted(test_cells.values()), answers, self.files)
             raw = response.get("results")
             raw = raw if isinstance(raw, dict) else {}
             statuses = list(response["statuses"])
             events = [protocol.clean_text(e, 500) for e in response.get("events", [])]
-            result.status.extend(f"{name}: {event}" for event in events)
-            raw = self._retry_without_fatal_cells(nb, test_cells, answers, statuses, events,
-                                                  raw, result, name)
             executed = response.get("notebook") or {}
+            failures, notes = self._say_what_failed(nb, executed, statuses, result, name)
+            result.status.extend(f"{name}: {event}" for event in events)
+            raw, statuses = self._retry_without_fatal_cells(nb, test_cells, answers, statuses,
+                                                            events, raw, result, name)
             nb = self._take_outputs(nb, executed, result, name)
+            for index, note in notes.items():
+                # Shown under the cell's own output (a KeyboardInterrupt is our time limit).
+                nb.cells[index].outputs.append(nbformat.v4.new_output(
+                    "stream", name="stderr", text=f"[autograder: {note}; cells are counted "
+                    "from the top of the notebook, from 1]\n"))
         for part, extra in broken.items():
             problems.setdefault(part, []).extend(extra)
 
@@ -274,15 +287,23 @@ class Grader:
             index = test_cells[part]
             status = statuses[index] if statuses and index < len(statuses) else "not-run"
             results, bad = validated(raw.get(part)) if part in raw else (None, None)
-            missing = why or bad or (
-                why_not_ok(status, events) if status != "ok" else _no_result(part, events))
+            # Each part on its own: what failed in its answer's cell or its test cell.
+            answer = answers.get(part, {}).get("answer")
+            missing, why_zero = zero_reasons(part, answer, status, failures, nb.cells,
+                                             test_cells, events)
+            if missing and missing.startswith(f"function {answer} is not defined because"):
+                # Phase 2's "is not defined" said only half of it, which this now says whole.
+                result.status = [line for line in result.status if not line.startswith(
+                    f"{name}: phase 2: {part}: {answer} is not defined")]
+            missing = why or bad or missing or _no_result(part, events)
             scoring = (self.scorer, self.assignment, part, points, cases.get(part, []),
                        results, status, missing)
             try:
-                outcome = score_part(*scoring, problems.get(part, ()), seeds.get(part, 0))
+                outcome = score_part(*scoring, problems.get(part, ()), seeds.get(part, 0),
+                                     why_zero=why_zero)
             except ScoringOverrun as overrun:  # the part is 0, with the reason
                 outcome = score_part(*scoring, [*problems.get(part, ()), str(overrun)],
-                                     seeds.get(part, 0))
+                                     seeds.get(part, 0), why_zero=why_zero)
             grades[part] = outcome.score
             if outcome.mistakes:
                 result.mistakes[part] = outcome.mistakes
@@ -307,26 +328,65 @@ class Grader:
         result.comments[name] = comments
         result.notebooks[name] = nb
 
+    def _say_what_failed(self, nb, executed, statuses, result, name):
+        """Return :func:`~autograder.results.cell_failures` and a note per cell to show.
+
+        Each is said in the run's details and noted under its cell (``notes``: index -> text).
+        Cells are named from our rebuilt notebook (trusted metadata), causes read from the
+        executed one's outputs. A failed test cell is said in its part's line and feedback
+        instead; a cell whose output was cut at the output limit is said too (it costs
+        nothing).
+        """
+        cells = executed.get("cells") if isinstance(executed, dict) else None
+        if not isinstance(cells, list) or len(cells) != len(nb.cells):
+            cells = [{}] * len(nb.cells)
+        merged = [{"cell_type": ours.cell_type, "metadata": ours.metadata, "source": ours.source,
+                   "outputs": theirs.get("outputs") if isinstance(theirs, dict) else None}
+                  for ours, theirs in zip(nb.cells, cells, strict=True)]
+        failures = cell_failures(merged, statuses, self.settings.cell_timeout,
+                                 self.settings.limits.memory_bytes)
+        notes = {index: failure.text() for index, failure in failures.items()
+                 if not is_test(nb.cells[index])}
+        for index in output_cut_cells(merged):
+            cut = f"output limit reached in {cell_label(nb.cells, index)}; the rest was cut"
+            notes[index] = f"{notes[index]}; {cut}" if index in notes else cut
+        result.status.extend(f"{name}: {note}" for note in notes.values())
+        return failures, notes
+
     def _retry_without_fatal_cells(self, nb, test_cells, answers, statuses, events, raw,
                                    result, name):
-        """Run the notebook once more without the cells that killed the kernel in phase 1.
+        """Run the notebook once more without the cells that killed the kernel or timed out.
 
         Phase 2 runs the whole notebook as one script before calling any part, so code that
         ends the interpreter (``os._exit``, a cell that ignores its time limit) costs every
         part, also those whose test cell passed in phase 1, where the kernel was restarted
-        past that cell (as stock nbgrader goes on after a dead kernel). At most one more run
-        per notebook, with the cells that died or timed out in phase 1 left empty, for the
-        parts whose test cell ended "ok" and that got no results.
+        past that cell (as stock nbgrader goes on after a dead kernel). And phase 1 stops where
+        the notebook's time or its restarts run out: the test cells after that did not run,
+        through no fault of theirs. At most one more run per notebook, with the cells that died
+        or timed out in phase 1 left empty, for the parts whose test cell ended "ok" and got no
+        results, and for those whose test cell did not run: these take their test cell's status
+        from this run (their visible tests decide, as for every part), and its results if the
+        first run had none. A part whose answer needs a left-out cell fails there, as it should.
+
+        Returns
+        -------
+        raw : dict
+            The results, by part.
+        statuses : list of str
+            Phase 1's statuses, those of the re-run test cells replaced.
+
         """
         fatal = [i for i, status in enumerate(statuses)
                  if status in ("died", "timeout", "timeout-killed")]
-        if not fatal or not any(e.startswith("phase 2:") for e in events):
-            return raw
+        not_run = {part for part, index in test_cells.items()
+                   if index < len(statuses) and statuses[index] == "not-run"}
+        if not fatal or not (not_run or any(e.startswith("phase 2:") for e in events)):
+            return raw, statuses
         wanted = {part: spec for part, spec in answers.items()
-                  if part not in raw and test_cells[part] < len(statuses)
-                  and statuses[test_cells[part]] == "ok"}
+                  if part in not_run or (part not in raw and test_cells[part] < len(statuses)
+                                         and statuses[test_cells[part]] == "ok")}
         if not wanted:
-            return raw
+            return raw, statuses
         again_nb = nbformat.from_dict(json.loads(json.dumps(nb)))
         for index in fatal:
             again_nb.cells[index].source = ""
@@ -337,11 +397,17 @@ class Grader:
             pool.close()
         found = again.get("results") if isinstance(again.get("results"), dict) else {}
         raw = dict(raw)
-        raw.update({part: found[part] for part in wanted if part in found})
-        cells = ", ".join(str(i) for i in fatal)
+        raw.update({part: found[part] for part in wanted if part in found and part not in raw})
+        again_statuses = again.get("statuses") if isinstance(again.get("statuses"), list) else []
+        statuses = list(statuses)
+        for part in not_run & set(wanted):
+            index = test_cells[part]
+            statuses[index] = (again_statuses[index] if index < len(again_statuses)
+                               and isinstance(again_statuses[index], str) else "not-run")
+        cells = ", ".join(str(i + 1) for i in fatal)
         result.status.append(f"{name}: run again without cell(s) {cells} (the kernel died or "
                              f"timed out there) for {', '.join(wanted)}")
-        return raw
+        return raw, statuses
 
     def _take_outputs(self, nb, executed, result, name):
         """Copy the executed notebook's outputs into our own rebuilt cells, made inert.
