@@ -652,6 +652,8 @@ def _n1_rank_needs_focal_length() -> Erratum:
             focal_projection(0).rank(),
             3,
             f"{N1_PROJ}: as printed, rank 3 for every f, f = 0 included",
+            statement=r"\operatorname{rank} \begin{bmatrix} f & 0 & 0 & 0 \\ 0 & f & 0 & 0 "
+            r"\\ 0 & 0 & 1 & 0 \end{bmatrix}_{f = 0} = 3",
         ),
     )
 
@@ -715,10 +717,12 @@ def _n2_defined_up_to_scale() -> Erratum:
         ),
         wrong=Identity(
             "erratum_scaled_block_is_rotation_as_printed",
-            G_any[:3, :3].T * G_any[:3, :3],
+            # factored, so that the book shows lambda^2 I rather than its quaternion terms
+            (G_any[:3, :3].T * G_any[:3, :3]).applyfunc(sp.factor),
             I3,
             f"{N2_PROJ}: as printed, every G ~ [R -Rt; 0 1] has a rotation as its block",
             assumptions="lambda != 0",
+            statement=r"(\lambda R)^T (\lambda R) = I",
         ),
     )
 
