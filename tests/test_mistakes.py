@@ -179,6 +179,17 @@ def test_mistake_differs_from_reference_on_generic_input(name, function):
         assert differs, f"{name} agrees with {function} on generic input"
 
 
+def test_R_transpose_instead_of_R_rotates_the_wrong_way_by_hand():
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 degrees about z
+    C = np.array([1.0, 0.0, 0.0])
+    wrong = MISTAKES["R_transpose_instead_of_R"].variants
+    E = wrong["world_to_camera"](R, C)
+    np.testing.assert_allclose(E[:3, :3], [[0, 1, 0], [-1, 0, 0], [0, 0, 1]])
+    np.testing.assert_allclose(E[:3, 3], [0.0, 1.0, 0.0])  # the right -RC is [0, -1, 0]
+    P = wrong["projection_matrix"](np.eye(3), R, C)
+    np.testing.assert_allclose(P, [[0, 1, 0, 0], [-1, 0, 0, 1], [0, 0, 1, 0]])
+
+
 def test_specific_wrong_values_by_hand():
     R = pc.rotation_z(0.5)
     C = np.array([1.0, 2.0, 3.0])

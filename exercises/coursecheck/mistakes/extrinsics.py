@@ -17,6 +17,11 @@ R_instead_of_R_transpose = Mistake(
     "writes [R | C] for camera to world: the inverse of a rotation is its transpose, so the "
     "block is R^T, [R^T | C]",
 )
+R_transpose_instead_of_R = Mistake(
+    "R_transpose_instead_of_R",
+    "uses R^T where R belongs: world to camera rotates by R itself (its rows are the camera's "
+    "axes in world coordinates), [R -RC; 0 1]; R^T is the rotation back, from camera to world",
+)
 wrong_sign_of_C = Mistake(
     "wrong_sign_of_C",
     "gets the sign of the camera centre C wrong: camera to world is [R^T | +C], and C solves "
@@ -48,6 +53,19 @@ def world_to_camera_plus_RC(R, C):
     E[:3, :3] = R
     E[:3, 3] = R @ C
     return E
+
+
+@R_transpose_instead_of_R.replaces("world_to_camera")
+def world_to_camera_R_transposed(R, C):
+    E = np.eye(4)
+    E[:3, :3] = R.T
+    E[:3, 3] = -R.T @ C
+    return E
+
+
+@R_transpose_instead_of_R.replaces("projection_matrix")
+def projection_matrix_R_transposed(K, R, C):
+    return K @ R.T @ np.hstack([np.eye(3), -np.reshape(C, (3, 1))])
 
 
 @translate_then_rotate_wrong_order.replaces("world_to_camera")
