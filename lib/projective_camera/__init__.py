@@ -1,13 +1,16 @@
 """Reference mathematics of the course: homogeneous coordinates and the projective camera.
 
 One module per concept (``homogeneous``, ``transforms``, ``rotations``, ``extrinsics``,
-``intrinsics``, ``camera``, ``canonical``, ``two_view``, ``calibration``); their public
-functions are re-exported here. ``projective_camera.derivations`` (sympy) is not imported by
-this package so that importing the numerical library stays fast: import it explicitly.
+``intrinsics``, ``camera``, ``canonical``, ``two_view``, ``calibration``,
+``epipolar``, ``homography``, ``absolute_conic``, ``zhang``, ``perspective_n_point``,
+``distortion``, ``opengl``); their public functions are re-exported here.
+``projective_camera.derivations`` (sympy) is not imported by this package so that
+importing the numerical library stays fast: import it explicitly.
 """
 
 from __future__ import annotations
 
+from .absolute_conic import calibration_from_vanishing_points, image_of_absolute_conic
 from .calibration import (
     calibrate_camera,
     dlt_projection,
@@ -34,6 +37,17 @@ from .canonical import (
     canonical_image_coordinates,
     pixels_from_canonical,
 )
+from .distortion import distort, undistort
+from .epipolar import (
+    eight_point,
+    epipolar_lines,
+    epipoles,
+    essential_matrix,
+    essential_poses,
+    fundamental_from_projections,
+    fundamental_matrix,
+    pose_from_essential,
+)
 from .extrinsics import (
     center_in_second_frame,
     check_rigid_transform,
@@ -49,6 +63,7 @@ from .homogeneous import (
     projectively_equal,
     to_homogeneous,
 )
+from .homography import homography_dlt, plane_homography
 from .intrinsics import (
     calibration_from_focal_pixels,
     calibration_matrix,
@@ -59,6 +74,8 @@ from .intrinsics import (
     principal_point_matrix,
     sensor_matrix,
 )
+from .opengl import opengl_projection
+from .perspective_n_point import pnp
 from .rotations import (
     check_rotation,
     is_reflection,
@@ -87,6 +104,7 @@ from .two_view import (
     transfer_pixels,
     triangulate,
 )
+from .zhang import calibrate_planar
 
 __all__ = [
     "homogeneous",
@@ -159,16 +177,47 @@ __all__ = [
     "rms_reprojection_error",
     "rq_decomposition",
     "calibrate_camera",
+    "epipolar",
+    "essential_matrix",
+    "fundamental_matrix",
+    "fundamental_from_projections",
+    "epipoles",
+    "epipolar_lines",
+    "eight_point",
+    "essential_poses",
+    "pose_from_essential",
+    "homography",
+    "plane_homography",
+    "homography_dlt",
+    "absolute_conic",
+    "image_of_absolute_conic",
+    "calibration_from_vanishing_points",
+    "zhang",
+    "calibrate_planar",
+    "perspective_n_point",
+    "pnp",
+    "distortion",
+    "distort",
+    "undistort",
+    "opengl",
+    "opengl_projection",
 ]
 
 from . import (  # the modules themselves, after their functions
+    absolute_conic,
     calibration,
     camera,
     canonical,
+    distortion,
+    epipolar,
     extrinsics,
     homogeneous,
+    homography,
     intrinsics,
+    opengl,
+    perspective_n_point,
     rotations,
     transforms,
     two_view,
+    zhang,
 )

@@ -300,14 +300,23 @@ def triangulate(P1, P2, x1, x2):
     b = as_points(x2, "x2", dims=(2,))
     if a.ndim != 2 or a.shape != b.shape:
         raise ValueError(f"x1 and x2 must both have shape (N, 2), got {a.shape} and {b.shape}")
+    X = _triangulate_homogeneous(p1, p2, a, b)
+    w = X[:, 3]
+    if np.any(np.abs(w) <= 1e-12 * np.linalg.norm(X, axis=1)):
+        raise ValueError("a triangulated point is at infinity (w = 0): its rays are parallel")
+    return X[:, :3] / w[:, None]
+
+
+def _triangulate_homogeneous(p1: np.ndarray, p2: np.ndarray, a: np.ndarray,
+                             b: np.ndarray) -> np.ndarray:
+    """Return the (N, 4) homogeneous DLT solutions, unchecked; w may be 0 or negative.
+
+    Shared with ``epipolar.pose_from_essential``, which needs the sign of w for cheirality.
+    """
     A = np.stack([
         a[:, :1] * p1[2] - p1[0], a[:, 1:] * p1[2] - p1[1],
         b[:, :1] * p2[2] - p2[0], b[:, 1:] * p2[2] - p2[1],
     ], axis=1)  # (N, 4, 4)
     # Scale each equation to unit norm so that neither view dominates by its pixel units.
     A = A / np.linalg.norm(A, axis=2, keepdims=True)
-    X = np.linalg.svd(A)[2][:, -1, :]
-    w = X[:, 3]
-    if np.any(np.abs(w) <= 1e-12 * np.linalg.norm(X, axis=1)):
-        raise ValueError("a triangulated point is at infinity (w = 0): its rays are parallel")
-    return X[:, :3] / w[:, None]
+    return np.linalg.svd(A)[2][:, -1, :]
