@@ -8,13 +8,16 @@ class where three students answer the symbolic part with ``ref + exp(exp(exp(exp
 lock), next to honest students.
 """
 
+import json
 import os
+import signal
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
 
+import nbformat
 import pytest
 
 from autograder import testing as T
@@ -180,3 +183,141 @@ def test_the_course_scores_alike_in_its_worker_and_the_tower_costs_one_budget():
         scorer.score(T.ASSIGNMENT, SYMBOLIC_PART, cases, tower)
     # one budget for the verdict and the mistakes' (20 s each of old), plus the worker's start
     assert time.monotonic() - started < 3.0 + 10
+
+
+# -- the attack: a class with three exp-tower answers ------------------------------------------
+
+#: The test's scoring budget (the course's default is 20 s): small, so that the test is short.
+BUDGET = 6.0
+#: What the three towers may add to the run on top of one budget: the run grades two
+#: submissions at once on two cores, so three towers hold a slot for 1.5 budgets of the run at
+#: least; the rest is the noise of a shared machine. Under the old lock they added 3 x 40 s.
+MARGIN = BUDGET + 10.0
+SOLUTION = ("v = M * sp.Matrix([w * x, w * y, w])\n"
+            "e_of_scaled = sp.Matrix([v[0] / v[2], v[1] / v[2]])\n")
+TOWER = SOLUTION + ("e_of_scaled = e_of_scaled + sp.Matrix([sp.exp(sp.exp(sp.exp(sp.exp("
+                    "sp.exp(sp.exp(x)))))), 0])\n")
+HONEST = {"a-correct": dict(T.CORRECT, e_of_scaled_code=SOLUTION),
+          "b-mistake": dict(T.CORRECT, from_homogeneous_answer=T.MISTAKE_DROP_W,
+                            e_of_scaled_code=SOLUTION)}
+OFFENDERS = ("c-tower", "d-tower", "e-tower")
+
+
+def _graded_cell(source, **nbgrader):
+    cell = nbformat.v4.new_code_cell(source)
+    cell.metadata["nbgrader"] = {"grade": False, "locked": False, "solution": False,
+                                 "schema_version": 3, **nbgrader}
+    return cell
+
+
+def _symbolic_course(root: Path) -> Path:
+    """The tiny course (autograder.testing) with ps1's symbolic part added, and BUDGET."""
+    course = T.make_course(root)
+    nb = T.source_notebook()
+    nb.cells[-2:-2] = [
+        _graded_cell("import sympy as sp\nM = sp.Matrix(3, 3, sp.symbols('m1:4(1:4)'))\n"
+                     "x, y, w = sp.symbols('x y w')", grade_id="ps1_symbols", locked=True),
+        _graded_cell(f"### BEGIN SOLUTION\n{SOLUTION}### END SOLUTION\n",
+                     grade_id="e_of_scaled_code", solution=True),
+        _graded_cell("assert isinstance(e_of_scaled, sp.MatrixBase)\n"
+                     "### BEGIN HIDDEN TESTS\n"
+                     "check(\"ps1_scaled_transform\", e_of_scaled, points=2)\n"
+                     "### END HIDDEN TESTS", grade_id=SYMBOLIC_PART, grade=True, locked=True,
+                     points=2)]
+    nbformat.write(nb, course / "source" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb")
+    config = course / "nbgrader_config.py"
+    config.write_text(config.read_text() + f"c.Autograder.score_timeout = {BUDGET}\n")
+    return course
+
+
+def _autograder(course, *args):
+    proc = subprocess.run([sys.executable, "-m", "autograder", "--course", str(course),
+                           "--no-progress", *args], capture_output=True, text=True,
+                          env={**os.environ, "PATH": PATH}, timeout=900)
+    assert proc.returncode == 0, f"autograder {args}: {proc.stdout}\n{proc.stderr}"
+    return proc
+
+
+def _submit_and_grade(course, inbox, answers: dict, table: Path) -> tuple:
+    """Collect ``answers`` (student -> answer cells), grade everyone: (rows, seconds)."""
+    release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
+    for student, cells in answers.items():
+        T.write_submission(inbox, student, T.student_notebook(release_nb, cells))
+    _autograder(course, "collect", T.ASSIGNMENT, str(inbox))
+    started = time.monotonic()
+    _autograder(course, "grade", T.ASSIGNMENT, "--force", "--jobs", "2", "--json", str(table))
+    took = time.monotonic() - started
+    return {r["student"]: r for r in json.loads(table.read_text())}, took
+
+
+@pytest.fixture(scope="module")
+def towers(tmp_path_factory):
+    """The class graded honest (after a warm-up run), then with three towers: timings, rows."""
+    root = tmp_path_factory.mktemp("towers")
+    course = _symbolic_course(root / "course")
+    _autograder(course, "release", T.ASSIGNMENT)
+    honest_class = {**HONEST, **{s: HONEST["a-correct"] for s in OFFENDERS}}
+    _submit_and_grade(course, root / "inbox", honest_class, root / "warm.json")
+    honest_rows, honest = _submit_and_grade(course, root / "inbox", honest_class,
+                                            root / "honest.json")
+    attack = {**HONEST, **{s: dict(HONEST["a-correct"], e_of_scaled_code=TOWER)
+                           for s in OFFENDERS}}
+    rows, attacked = _submit_and_grade(course, root / "inbox2", attack, root / "attack.json")
+    return {"course": course, "honest_rows": honest_rows, "honest": honest, "rows": rows,
+            "attacked": attacked}
+
+
+def test_three_exp_towers_cost_one_budget_each_not_everyones_scoring(towers):
+    assert {s: r["score"] for s, r in towers["honest_rows"].items()} == {
+        "a-correct": 7, "b-mistake": 4, **{s: 7 for s in OFFENDERS}}
+    rows, course = towers["rows"], towers["course"]
+    assert rows["a-correct"]["score"] == 7 and rows["a-correct"]["status"] == "ok"
+    assert rows["b-mistake"]["score"] == 4
+    reason = f"scoring this answer took more than {BUDGET:g} s: too complex to decide"
+    for student in OFFENDERS:
+        assert rows[student]["result"] == "graded" and rows[student]["score"] == 5
+        assert f"{SYMBOLIC_PART}: 0 ({reason})" in rows[student]["status"]
+        feedback = nbformat.read(course / "autograded" / student / T.ASSIGNMENT
+                                 / f"{T.NOTEBOOK}.ipynb", 4)
+        assert reason in json.dumps(feedback)
+    honest, attacked = towers["honest"], towers["attacked"]
+    print(f"honest run {honest:.1f} s, with three towers {attacked:.1f} s, budget {BUDGET:g} s")
+    assert attacked <= honest + BUDGET + MARGIN, (honest, attacked)
+
+
+def test_sigterm_while_a_tower_is_scored_ends_the_run_and_its_workers(towers):
+    """A long budget, so that the signal lands while a worker scores a tower."""
+    from test_autograder_stop import STOP_BOUND, _alive, _descendants
+
+    course = towers["course"]
+    run = subprocess.Popen(
+        [sys.executable, "-m", "autograder", "--course", str(course), "--no-progress",
+         "grade", T.ASSIGNMENT, "--force", "--jobs", "2", "--score-timeout", "600"],
+        env={**os.environ, "PATH": PATH}, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    seen, scoring = {}, None
+    deadline = time.monotonic() + 600
+    while scoring is None and run.poll() is None and time.monotonic() < deadline:
+        for pid, start in _descendants(run.pid):
+            try:
+                parent = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1]
+                server = Path(f"/proc/{parent}/cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"multiprocessing.forkserver" in server:  # a scoring worker
+                first = seen.setdefault((pid, start), time.monotonic())
+                if time.monotonic() - first > 8:  # an honest part takes well under a second
+                    scoring = (pid, start)
+        time.sleep(0.2)
+    assert scoring is not None, "no worker scored a tower"
+    everything = _descendants(run.pid)
+    sent = time.monotonic()
+    run.send_signal(signal.SIGTERM)
+    out, err = run.communicate(timeout=60)
+    took = time.monotonic() - sent
+    assert took <= STOP_BOUND, f"stopping took {took:.1f} s"
+    assert run.returncode == 130 and "stopped by SIGTERM" in err, (out, err)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(_alive(*p) for p in everything):
+        time.sleep(0.1)
+    assert not [p for p in everything if _alive(*p)], "processes outlived the run"
