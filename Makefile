@@ -34,10 +34,16 @@ postgres:
 	@# the Dask TLS test makes its throwaway CA with the openssl command line
 	@test -x /usr/bin/openssl || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openssl >/dev/null)
 
-# Student versions of every assignment: the book links each chapter to its download.
+# Student versions of every assignment: the book links each chapter to its download. Their
+# "Read:" links start with the book's address, c.Course.book_url in exercises/nbgrader_config.py
+# (what `make site` serves); `make site PORT=N` serves the book elsewhere, so its release says so.
+ifeq ($(origin PORT),command line)
+release: export COURSE_BOOK_URL := http://127.0.0.1:$(PORT)/
+endif
 release: setup
 	cd exercises && for a in $(ASSIGNMENTS); do \
 	  nbgrader generate_assignment "$$a" --force --log-level=WARN || exit 1; done
+	$(BIN)/python exercises/build_source.py --stamp-release
 
 book: release
 	$(BIN)/python book/build.py

@@ -2,16 +2,22 @@
 
 ``authoring/<assignment>.md`` (jupytext MyST, nbgrader cell metadata in the cell metadata)
 becomes ``source/<assignment>/<assignment>.ipynb``, with a locked, ungraded self-check cell
-inserted before every autograded test cell, and next to it ``selfcheck.py`` (a copy of
-``coursecheck/selfcheck.py``) and ``selfcheck.json`` (the public cases with their expected and
-mistake outputs, from ``coursecheck.public``; book links start with ``$COURSE_BOOK_URL``),
-which nbgrader copies into the release. The output is deterministic (cell ids are
-derived from the position and grade id), so ``--check`` can tell whether the committed
-notebooks are up to date::
+inserted before every autograded test cell and a locked cell before the first code cell that
+stops the notebook, saying why, when it was opened without the files next to it, and next to it
+``selfcheck.py`` (a copy of ``coursecheck/selfcheck.py``) and ``selfcheck.json`` (the public cases
+with their expected and mistake outputs, from ``coursecheck.public``; book links start with the
+course's ``c.Course.book_url``), which nbgrader copies into the release. The output is
+deterministic (cell ids are derived from the position and grade id), so ``--check`` can tell
+whether the committed notebooks are up to date::
 
     python exercises/build_source.py            # write every source notebook
     python exercises/build_source.py --check    # exit 1 if a notebook is stale or invalid
     python exercises/build_source.py ps3_rotations_extrinsics   # just one assignment
+    python exercises/build_source.py --stamp-release   # release/*/selfcheck.json: book_url
+
+``--stamp-release`` (run by ``make release`` after ``nbgrader generate_assignment``) writes the
+book's address as configured now (``$COURSE_BOOK_URL`` or ``c.Course.book_url``) into the
+released ``selfcheck.json`` files, so that a release for another address needs no new source.
 
 Besides converting, it checks what a hidden test cell must satisfy: it contains exactly one
 ``check("<part id>", <answer>, points=<points>)`` call, the part id equals the cell's
@@ -24,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import json
 import re
 import sys
 from pathlib import Path
@@ -62,6 +69,46 @@ def check_answer(source: str) -> tuple[str, str] | None:
         if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "check":
             return node.args[0].value, ast.get_source_segment(hidden, node.args[1])
     return None
+
+
+#: The files the notebook's self-checks need next to it (the release's zip holds them).
+HELPERS = ("selfcheck.py", "selfcheck.json")
+
+#: The first code cell: a notebook opened without its folder stops here with the reason, and
+#: every later cell stops with it too (an input transformer replaces their code), so that
+#: neither Run All nor ``nbgrader validate`` can pass a notebook whose self-checks never ran.
+FILES_CELL = """# Locked: checks that the problem set's files are next to this notebook.
+import pathlib as _pathlib
+
+_missing = [name for name in {helpers!r}
+            if not _pathlib.Path(name).is_file()]
+if _missing:
+    from IPython import get_ipython as _get_ipython
+
+    _message = (f"{{', '.join(_missing)}} missing: unzip "
+                "{assignment}.zip "
+                "(the download in the book's chapter) and open the notebook in the folder it "
+                "makes; the self-checks need the files next to the notebook.")
+    if _get_ipython() is not None:  # every later cell stops with the same message
+        _get_ipython().input_transformers_cleanup.append(
+            lambda lines: [f"raise FileNotFoundError({{_message!r}})\\n"])
+    raise FileNotFoundError(_message)"""
+
+
+def files_cell(assignment: str):
+    """The locked cell, before the first code cell, that stops a notebook without its files."""
+    cell = nbformat.v4.new_code_cell(FILES_CELL.format(helpers=HELPERS, assignment=assignment))
+    cell.metadata["nbgrader"] = {"grade": False, "grade_id": "selfcheck_files", "locked": True,
+                                 "schema_version": 3, "solution": False, "task": False}
+    return cell
+
+
+def with_files_check(nb, assignment: str):
+    """Insert :func:`files_cell` before the notebook's first code cell."""
+    first = next((i for i, cell in enumerate(nb.cells) if cell.cell_type == "code"),
+                 len(nb.cells))
+    nb.cells.insert(first, files_cell(assignment))
+    return nb
 
 
 def selfcheck_cell(part_id: str, answer: str):
@@ -213,7 +260,7 @@ def build(assignment: str) -> str:
                                  "name": "python3"}
     nb.metadata["language_info"] = {"name": "python"}
     nb.nbformat, nb.nbformat_minor = 4, 5
-    nb = with_selfchecks(nb)
+    nb = with_files_check(with_selfchecks(nb), assignment)
     for i, cell in enumerate(nb.cells):
         cell["id"] = _cell_id(i, cell)
         if cell.cell_type == "code":
@@ -236,14 +283,41 @@ def release_files(assignment: str) -> dict[str, str]:
     """The files that go next to the notebook (and into the release): the self-check module
     and its public data, computed here in the trusted process."""
     sys.path.insert(0, str(HERE))
-    import json
-
     from coursecheck.public import selfcheck_data
 
-    data = json.dumps(selfcheck_data(assignment), indent=1, sort_keys=True, allow_nan=False)
     module = (HERE / "coursecheck" / "selfcheck.py").read_text(encoding="utf-8")
-    return {"selfcheck.py": module, "selfcheck.json": data + "\n",
+    return {"selfcheck.py": module, "selfcheck.json": selfcheck_json(selfcheck_data(assignment)),
             "nbgrader_config.py": STUDENT_CONFIG}
+
+
+def selfcheck_json(data: dict) -> str:
+    """The text of a ``selfcheck.json`` (one format for the source and the stamped release)."""
+    return json.dumps(data, indent=1, sort_keys=True, allow_nan=False) + "\n"
+
+
+def stamp_release(release: Path = HERE / "release") -> list[Path]:
+    """Write the book's address into every released ``selfcheck.json`` under ``release``.
+
+    Parameters
+    ----------
+    release : Path, optional
+        nbgrader's release folder (default ``exercises/release``).
+
+    Returns
+    -------
+    changed : list of Path
+        The files whose address changed.
+    """
+    sys.path.insert(0, str(HERE))
+    from coursecheck.public import book_url
+
+    url, changed = book_url(), []
+    for path in sorted(release.glob("*/selfcheck.json")):
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if data.get("book_base") != url:
+            path.write_text(selfcheck_json({**data, "book_base": url}), encoding="utf-8")
+            changed.append(path)
+    return changed
 
 
 def assignments() -> list[str]:
@@ -260,7 +334,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("assignments", nargs="*", help="default: every authoring/*.md")
     parser.add_argument("--check", action="store_true",
                         help="do not write; fail if a notebook is missing or out of date")
+    parser.add_argument("--stamp-release", action="store_true",
+                        help="only write the book's address into release/*/selfcheck.json")
     args = parser.parse_args(argv)
+    if args.stamp_release:
+        for path in stamp_release():
+            print(f"stamped {path.relative_to(HERE)} with the book's address")
+        return 0
     stale = []
     for assignment in args.assignments or assignments():
         files = {f"{assignment}.ipynb": build(assignment), **release_files(assignment)}

@@ -27,3 +27,9 @@ c.Autograder.checker = "coursecheck.grading:CHECKER"
 c.Autograder.cell_timeout = 30.0
 c.Autograder.notebook_timeout = 180.0
 c.Autograder.output_limit = 1024**2
+
+# The book's address: every "Read:" link of a self-check and of the feedback starts with it.
+# `make site` serves the book here (`make site PORT=N` stamps its own port into the release it
+# makes); set the public address when the book is published elsewhere, then run
+# `python exercises/build_source.py` and release again.
+c.Course.book_url = "http://127.0.0.1:8000/"

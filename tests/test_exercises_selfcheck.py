@@ -4,6 +4,7 @@ data that ships with a release, and what a student sees when an answer is wrong;
 from __future__ import annotations
 
 import json
+import math
 import re
 import subprocess
 import sys
@@ -46,18 +47,93 @@ def test_every_part_has_public_cases_that_are_not_hidden_ones():
             assert not any(c in hidden for c in cases), (pid, student)
 
 
+def assert_same_data(shipped, fresh, where: str = "") -> None:
+    """Assert that two JSON values are equal, floats within one unit of their 12th significant
+    digit (another CPU's BLAS and libm may move a value across a rounding boundary of
+    ``generators.portable``); keys, lengths, strings, booleans and None exactly."""
+    if isinstance(shipped, bool) or isinstance(fresh, bool) or not (
+            isinstance(shipped, (int, float)) and isinstance(fresh, (int, float))):
+        assert type(shipped) is type(fresh), f"{where}: {shipped!r} != {fresh!r}"
+    if isinstance(shipped, dict):
+        assert sorted(shipped) == sorted(fresh), f"{where}: keys {sorted(shipped)} != " \
+                                                 f"{sorted(fresh)}"
+        for key in shipped:
+            assert_same_data(shipped[key], fresh[key], f"{where}/{key}")
+    elif isinstance(shipped, list):
+        assert len(shipped) == len(fresh), f"{where}: {len(shipped)} items != {len(fresh)}"
+        for i, (a, b) in enumerate(zip(shipped, fresh, strict=True)):
+            assert_same_data(a, b, f"{where}[{i}]")
+    elif isinstance(shipped, float) or isinstance(fresh, float):
+        assert math.isclose(shipped, fresh, rel_tol=1e-11, abs_tol=1e-14), \
+            f"{where}: {shipped!r} != {fresh!r}"
+    else:
+        assert shipped == fresh, f"{where}: {shipped!r} != {fresh!r}"
+
+
 def test_the_shipped_data_is_up_to_date_and_holds_only_public_cases():
     for assignment in ASSIGNMENTS:
         data = data_of(assignment)
-        assert data == json.loads(json.dumps(public.selfcheck_data(
-            assignment, book_base=data["book_base"])))
+        assert_same_data(data, json.loads(json.dumps(public.selfcheck_data(
+            assignment, book_base=data["book_base"]))), assignment)
         for pid, part in data["parts"].items():
             plain = [{k: v for k, v in c.items() if k not in ("expected", "mistakes")}
                      for c in part["cases"]]
-            assert plain == public.public_cases(pid)
+            assert_same_data(plain, public.public_cases(pid), pid)
         module = (SOURCE / assignment / "selfcheck.py").read_text(encoding="utf-8")
         assert module == (ROOT / "exercises" / "coursecheck" / "selfcheck.py").read_text(
             encoding="utf-8")
+
+
+def _floats(value):
+    if isinstance(value, float):
+        yield value
+    elif isinstance(value, dict):
+        for item in value.values():
+            yield from _floats(item)
+    elif isinstance(value, list):
+        for item in value:
+            yield from _floats(item)
+
+
+def _last_ulp_moved(value):
+    """The value as another CPU might compute it: every float one ulp away."""
+    if isinstance(value, float):
+        return float(np.nextafter(value, np.inf))
+    if isinstance(value, dict):
+        return {k: _last_ulp_moved(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_last_ulp_moved(v) for v in value]
+    return value
+
+
+def test_the_shipped_data_comparison_ignores_the_last_ulp_but_not_a_stale_case():
+    data = data_of("ps3_rotations_extrinsics")
+    assert_same_data(data, _last_ulp_moved(data))  # another CPU's last bits
+    pid = "ps3_world_to_camera"
+    changed = json.loads(json.dumps(data))
+    changed["parts"][pid]["cases"][-1]["args"][1][0] *= 1 + 1e-9
+    with pytest.raises(AssertionError, match=r"ps3_world_to_camera/cases\[\d+\]/args"):
+        assert_same_data(changed, data, "ps3")
+    missing = json.loads(json.dumps(data))
+    del missing["parts"][pid]
+    with pytest.raises(AssertionError, match="keys"):
+        assert_same_data(missing, data)
+    renamed = json.loads(json.dumps(data))
+    renamed["mistakes"][next(iter(renamed["mistakes"]))] += " (old wording)"
+    with pytest.raises(AssertionError, match="old wording"):
+        assert_same_data(renamed, data)
+
+
+def test_cases_and_shipped_results_hold_no_bits_beyond_12_significant_digits():
+    """What a generator computes through BLAS or libm is rounded (generators.portable), so the
+    hidden cases of a seed and the shipped data are the same on every CPU."""
+    for assignment in ASSIGNMENTS:
+        shipped = list(_floats(data_of(assignment)["parts"]))
+        assert shipped and all(float(f"{x:.12g}") == x for x in shipped), assignment
+    for pid in PARTS:
+        drawn = list(_floats(scoring.cases_for(pid, 12345))) + list(
+            _floats(public.public_cases(pid)))
+        assert all(float(f"{x:.12g}") == x for x in drawn), pid
 
 
 def test_chapters_edge_cases_are_public():

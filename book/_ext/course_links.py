@@ -1,11 +1,12 @@
 """Sphinx extension: link a chapter to its student notebook, only if it exists.
 
 ``{assignment} ps1_homogeneous`` renders a "Problem set" admonition with a
-download link to ``exercises/release/ps1_homogeneous/ps1_homogeneous.ipynb``
-(produced by ``nbgrader generate_assignment`` before the book build) and to a zip of the
-whole release folder (the notebook with the self-check files it imports), written to
+download link to a zip of the whole release folder
+``exercises/release/ps1_homogeneous/`` (produced by ``nbgrader generate_assignment`` before
+the book build: the notebook with the self-check files it needs), written to
 ``exercises/handout/ps1_homogeneous.zip`` with fixed timestamps so that it only changes when
-the release does.  When the
+the release does. The notebook is not offered alone: without the files next to it, its first
+cell stops it (``build_source.py`` puts that cell there).  When the
 notebook does not exist the directive renders nothing, so the site never has a
 dead link.  A page is rebuilt when a notebook appears, disappears or changes.
 """
@@ -50,7 +51,7 @@ def _release_path(srcdir: str | Path, name: str) -> Path:
 
 
 class AssignmentDirective(SphinxDirective):
-    """Download link to the released student notebook of one assignment."""
+    """Download link to the zip of one assignment's released folder."""
 
     required_arguments = 1
     has_content = True
@@ -82,17 +83,12 @@ class AssignmentDirective(SphinxDirective):
         ref += nodes.literal(text=f"{name}.zip")
         para += ref
         para += nodes.Text(
-            ": unzip it and open the notebook in Jupyter; keep the files next to it "
-            "(its self-checks read them) and keep the cell structure intact: the hidden "
-            "tests of the autograder look for the answer cells by name. The notebook alone: "
+            f": one zip with the notebook {name}.ipynb and the files its self-checks need "
+            "(selfcheck.py, selfcheck.json, nbgrader_config.py). Unzip it and open the "
+            "notebook in the folder it makes; the notebook does not run without those files "
+            "next to it. Keep the cell structure intact: the hidden tests of the autograder "
+            "look for the answer cells by name."
         )
-        alone = addnodes.download_reference(
-            "", "", reftarget="/" + rel, refdoc=self.env.docname, refdomain="",
-            reftype="download", refexplicit=True, refwarn=True,
-        )
-        alone += nodes.literal(text=f"{name}.ipynb")
-        para += alone
-        para += nodes.Text(".")
         admonition = nodes.admonition(classes=["tip", "assignment"])
         admonition += title
         admonition += para

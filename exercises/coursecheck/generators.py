@@ -16,6 +16,7 @@ __all__ = [
     "center",
     "intrinsics",
     "points_in_front",
+    "portable",
     "rotation",
     "rotation_from_quaternion",
     "rounded",
@@ -32,6 +33,35 @@ def rounded(x, decimals: int = 3):
     [0.123, 2.0]
     """
     return np.round(np.asarray(x, dtype=float), decimals).tolist()
+
+
+#: Significant digits :func:`portable` keeps: far below every part's tolerance (1e-9 and up), far
+#: above the last-ulp noise (about 1e-16) of BLAS kernels and libm variants.
+PORTABLE_DIGITS = 12
+
+
+def portable(value, digits: int = PORTABLE_DIGITS):
+    """Round every float of a JSON-like case (or result) to ``digits`` significant digits.
+
+    The same seed draws the same numbers on every machine (PCG64 and ``uniform`` are exact), but
+    what the generators compute from them (a norm, ``K @ R``, ``exp`` in ``normal``) goes
+    through BLAS and libm, whose CPU-specific kernels may differ in the last bit. Rounding to
+    a decimal grid far coarser than that makes cases and shipped results the same everywhere,
+    except for a value within an ulp of a rounding boundary (a chance of about 1e-5 each),
+    which then differs by one unit of the 12th digit. Integers, booleans and strings stay.
+
+    Examples
+    --------
+    >>> portable({"args": [[0.1 + 0.2, 2], 1e-9 / 3, True, "x"]})
+    {'args': [[0.3, 2], 3.33333333333e-10, True, 'x']}
+    """
+    if isinstance(value, float):
+        return float(f"{value:.{digits}g}")
+    if isinstance(value, dict):
+        return {key: portable(item, digits) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [portable(item, digits) for item in value]
+    return value
 
 
 def rotation_from_quaternion(q) -> np.ndarray:

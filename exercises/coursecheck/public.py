@@ -8,6 +8,11 @@ in the trusted process, their expected outputs and the outputs of each catalogue
 it differs; ``build_source.py`` writes that as ``source/<assignment>/selfcheck.json`` next to
 ``selfcheck.py`` (a copy of :mod:`coursecheck.selfcheck`), and nbgrader copies both into the
 release. The reference library and the hidden cases never ship.
+
+Every number shipped (the cases' arguments, the expected and mistake outputs) is rounded to 12
+significant digits (:func:`coursecheck.generators.portable`), so that the data is the same on
+every CPU. Book links start with the book's address, :func:`book_url`: ``c.Course.book_url`` in
+``exercises/nbgrader_config.py``, set once for the course.
 """
 
 from __future__ import annotations
@@ -15,22 +20,65 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import urllib.parse
+from pathlib import Path
 
 import numpy as np
 
 from .compare import Allclose, Symbolic
+from .generators import portable
 from .kernel import evaluate
 from .mistakes import mistake_description
 from .parts import PARTS, parts_of
 from .seeding import rng_for
 
-__all__ = ["BOOK", "BOOK_BASE", "EDGE_CASES", "book_section", "public_cases",
-           "selfcheck_data"]
+__all__ = ["BOOK", "CHAPTERS", "COURSE_CONFIG", "EDGE_CASES", "book_section", "book_url",
+           "public_cases", "selfcheck_data"]
 
-#: Where the book is served (``make site``); ``$COURSE_BOOK_URL`` overrides it at release time.
-BOOK_BASE = "http://127.0.0.1:8000/"
+#: The course's nbgrader configuration, which holds the book's address (``c.Course.book_url``).
+COURSE_CONFIG = Path(__file__).resolve().parents[1] / "nbgrader_config.py"
 
-#: Part id -> the book section that explains it (chapter page and anchor).
+#: Where the chapters' pages are under the book's address: ``_toc.yml`` names them
+#: ``book/<chapter>`` and Sphinx writes a page ``<docname>.html``.
+CHAPTERS = "book/"
+
+
+def book_url() -> str:
+    """Return the address the book is served at, which every book link starts with.
+
+    It is ``c.Course.book_url`` in ``exercises/nbgrader_config.py`` (``make site`` serves the
+    book at its default), or ``$COURSE_BOOK_URL`` for one release (``make site PORT=N`` sets it).
+
+    Returns
+    -------
+    url : str
+        An ``http`` or ``https`` URL ending with ``/``.
+
+    Raises
+    ------
+    ValueError
+        If the configuration sets no address, or not an http(s) URL of a folder.
+    """
+    url = os.environ.get("COURSE_BOOK_URL")
+    where = "$COURSE_BOOK_URL"
+    if not url:
+        from traitlets.config.loader import PyFileConfigLoader
+
+        config = PyFileConfigLoader(COURSE_CONFIG.name, path=str(COURSE_CONFIG.parent))
+        url = config.load_config().get("Course", {}).get("book_url")
+        where = f"c.Course.book_url in {COURSE_CONFIG}"
+        if url is None:
+            raise ValueError(f"{COURSE_CONFIG} sets no c.Course.book_url: expected the book's "
+                             "address, for example c.Course.book_url = "
+                             '"http://127.0.0.1:8000/"')
+    parts = urllib.parse.urlsplit(str(url))
+    if parts.scheme not in ("http", "https") or not parts.netloc or not str(url).endswith("/"):
+        raise ValueError(f"{where} must be an http(s) URL of the site's folder, ending with "
+                         f"'/' (for example http://127.0.0.1:8000/), got {url!r}")
+    return str(url)
+
+
+#: Part id -> the book section that explains it (chapter page and anchor, under CHAPTERS).
 BOOK = {
     "ps1_to_homogeneous": "homogeneous_coordinates.html#sec-2d-points",
     "ps1_from_homogeneous": "homogeneous_coordinates.html#sec-2d-points",
@@ -96,9 +144,9 @@ BOOK = {
 
 
 def book_section(part_id: str) -> str:
-    """The book page and anchor of a part (a new part not yet in :data:`BOOK`: the book's
-    first page)."""
-    return BOOK.get(part_id, "intro.html")
+    """The book page and anchor of a part, relative to :func:`book_url` (a new part not yet in
+    :data:`BOOK`: the list of chapters on the book's first page)."""
+    return CHAPTERS + BOOK.get(part_id, "intro.html#chapters")
 
 
 _RZ90 = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
@@ -190,7 +238,7 @@ def public_cases(part_id: str) -> list:
     part = PARTS[part_id]
     drawn = (part.public_make_cases or part.make_cases)(rng_for(public_seed(part_id)))
     cases = EDGE_CASES.get(part_id, []) + list(drawn)
-    return json.loads(json.dumps(cases, allow_nan=False))
+    return portable(json.loads(json.dumps(cases, allow_nan=False)))
 
 
 def _compare_spec(compare) -> dict:
@@ -225,7 +273,7 @@ def part_data(part_id: str) -> dict:
             (res,) = evaluate(variant, [case])
             if "value" in res and not compare(res["value"], exp["value"]):
                 wrong[name] = res["value"]
-        out.append({**case, "expected": exp["value"], "mistakes": wrong})
+        out.append({**case, "expected": portable(exp["value"]), "mistakes": portable(wrong)})
     return {"call": part.call, "kind": part.kind, "arg_names": list(part.arg_names),
             "compare": _compare_spec(compare), "boolean": _is_boolean(part, cases[0]),
             "book": book_section(part_id), "cases": out}
@@ -239,14 +287,14 @@ def selfcheck_data(assignment: str, book_base: str | None = None) -> dict:
     assignment : str
         The assignment id.
     book_base : str, optional
-        The URL the book links start with (default: ``$COURSE_BOOK_URL`` or :data:`BOOK_BASE`).
+        The URL the book links start with (default: :func:`book_url`).
 
     Returns
     -------
     data : dict
         ``{"assignment", "book_base", "parts": {part id: ...}, "mistakes": {name: sentence}}``.
     """
-    base = book_base or os.environ.get("COURSE_BOOK_URL") or BOOK_BASE
+    base = book_base or book_url()
     parts = {pid: part_data(pid) for pid in parts_of(assignment)}
     names = sorted({n for p in parts.values() for c in p["cases"] for n in c["mistakes"]})
     return {"assignment": assignment, "book_base": base, "parts": parts,

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .compare import Allclose, Symbolic
+from .generators import portable
 from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
@@ -28,12 +29,11 @@ __all__ = ["PartResult", "book_link", "cases_for", "expected_for", "format_feedb
 
 
 def book_link(part_id: str) -> str:
-    """The URL of the book section that explains a part (``$COURSE_BOOK_URL`` as its base)."""
-    import os
+    """The URL of the book section that explains a part (the course's ``book_url`` as its
+    base)."""
+    from .public import book_section, book_url
 
-    from .public import BOOK_BASE, book_section
-
-    return (os.environ.get("COURSE_BOOK_URL") or BOOK_BASE) + book_section(part_id)
+    return book_url() + book_section(part_id)
 
 
 @dataclass(frozen=True)
@@ -83,10 +83,11 @@ def cases_for(part_id: str, seed: int) -> list:
     -------
     cases : list of dict
         ``{"args": [...]}`` or ``{"subs": {...}}`` cases, JSON round-tripped so that what the
-        kernel receives from a file is exactly what this function returns.
+        kernel receives from a file is exactly what this function returns, and rounded
+        (:func:`coursecheck.generators.portable`) so that no CPU's last bits show.
     """
     cases = _part(part_id).make_cases(rng_for(seed))
-    return json.loads(json.dumps(cases, allow_nan=False))
+    return portable(json.loads(json.dumps(cases, allow_nan=False)))
 
 
 def expected_for(part_id: str, cases: list) -> list:
