@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import as_vector
+from .epipolar import _collinear
 from .intrinsics import check_calibration_matrix
 
 __all__ = ["calibration_from_vanishing_points", "image_of_absolute_conic"]
@@ -93,6 +94,9 @@ def calibration_from_vanishing_points(v1, v2, v3):
 
     """
     pts = np.array([as_vector(v, name, 2) for v, name in ((v1, "v1"), (v2, "v2"), (v3, "v3"))])
+    if _collinear(pts):
+        raise ValueError("degenerate vanishing points: they are collinear or coincide, so "
+                         "they cannot be the images of three orthogonal directions")
     h = np.hstack([pts, np.ones((3, 1))])
     rows = []
     for i, j in ((0, 1), (0, 2), (1, 2)):
