@@ -247,7 +247,7 @@ def _db(args) -> int:
 
 
 def _say_limits(settings, options):
-    """Print the limits the run's jails get; refuse if their cgroups cannot be made here.
+    """Print the limits the run's jails get (stdout, first); refuse without their cgroups.
 
     Returns
     -------
@@ -277,7 +277,7 @@ def _say_limits(settings, options):
         cgroups = "enforced" if problem is None else "NOT ENFORCED"
     if problem and settings.require_cgroups:
         raise CourseError(cgroup_refusal(problem))
-    print(f"autograder: {describe_limits(settings, cgroups)}", file=sys.stderr)
+    print(f"autograder: {describe_limits(settings, cgroups)}", flush=True)
     if problem:
         print(f"autograder: WARNING: grading WITHOUT the jails' cgroup limits, as "
               f"allow_missing_cgroups asks: {problem}", file=sys.stderr)

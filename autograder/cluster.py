@@ -33,7 +33,13 @@ from importlib import metadata
 from pathlib import Path
 
 from .course import CourseError
-from .sandbox import SandboxError, SandboxPool, sandbox_available
+from .sandbox import (
+    SandboxError,
+    SandboxPool,
+    cgroups_on_workers,
+    describe_limits,
+    sandbox_available,
+)
 
 HERE = Path(__file__).resolve().parent
 
@@ -177,6 +183,7 @@ class DaskPool:
 
     def __init__(self, engine, name):
         self.engine, self.name = engine, name
+        self.in_force = describe_limits(engine.settings, cgroups_on_workers(engine.settings))
         self.futures = set()
         self.lock = threading.Lock()
         self.closed = False

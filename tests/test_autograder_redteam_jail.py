@@ -79,10 +79,10 @@ def test_grade_refuses_without_cgroups_and_grades_when_told_to_loudly(one_submis
         _without_cgroups(_cli(course, "grade", T.ASSIGNMENT, "--allow-missing-cgroups")),
         env=env, capture_output=True, text=True, timeout=600)
     assert allowed.returncode == 0, (allowed.stdout, allowed.stderr)
-    start = allowed.stderr.splitlines()
-    assert any(line.startswith("autograder: limits: memory 2.00 GiB per process")
-               and line.endswith("cgroups NOT ENFORCED") for line in start), allowed.stderr
-    assert any("WARNING: grading WITHOUT the jails' cgroup limits" in line for line in start)
+    first = allowed.stdout.splitlines()[0]
+    assert first.startswith("autograder: limits: memory 2.00 GiB per process"), allowed.stdout
+    assert first.endswith("cgroups NOT ENFORCED")
+    assert "WARNING: grading WITHOUT the jails' cgroup limits" in allowed.stderr
     assert "WARNING: graded WITHOUT the jails' cgroup limits" in allowed.stdout
     (student, status), = _journal(course)
     assert student == "alice"
@@ -96,7 +96,8 @@ def test_grade_with_cgroups_prints_and_records_the_limits_in_force(one_submissio
                          timeout=600)
     assert run.returncode == 0, (run.stdout, run.stderr)
     assert "WARNING" not in run.stderr + run.stdout
-    line, = [x for x in run.stderr.splitlines() if x.startswith("autograder: limits:")]
+    line = run.stdout.splitlines()[0]
+    assert line.startswith("autograder: limits:")
     assert "memory 3.00 GiB per process, 4.50 GiB per jail" in line
     assert line.endswith("cgroups enforced")
     (_, status), = _journal(course)
