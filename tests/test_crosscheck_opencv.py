@@ -9,6 +9,7 @@ sign, and a K whose signs follow the sign of P.
 
 import cv2
 import numpy as np
+import projective_camera as pc
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -29,6 +30,8 @@ from strategies import (
     seeded_camera,
     seeded_points_in_front,
 )
+from test_calibration_practice import GRID, planar_views
+from test_epipolar import scene
 
 SETTINGS = settings(deadline=None, max_examples=30)
 
@@ -148,3 +151,135 @@ def test_rotation_about_any_axis_agrees_with_cv2_Rodrigues(seed, theta, length):
     axis = np.random.default_rng(seed).normal(size=3) * length
     R_cv, _ = cv2.Rodrigues(theta * axis / np.linalg.norm(axis))
     np.testing.assert_allclose(rotation_about_axis(axis, theta), R_cv, atol=1e-12)
+
+
+# --- Two views and calibration in practice (issue 20) --------------------------------------
+# OpenCV's (R, t) in recoverPose, solvePnP and calibrateCamera is the library's: x_cam = R X + t.
+
+def _distance_up_to_scale(A, B):
+    """Frobenius distance of A and B, each scaled to unit norm with the sign that fits best.
+
+    Entrywise relative tests fail on F's tiny entries (~1e-8 of the largest), which OpenCV
+    computes (from the eigenvectors of A^T A) to ~1e-9 of the largest only.
+    """
+    a, b = A / np.linalg.norm(A), B / np.linalg.norm(B)
+    return min(np.linalg.norm(a - b), np.linalg.norm(a + b))
+
+
+def _two_view_scene(seed, n=30, noise=0.0):
+    (K1, _, _), (K2, _, _), R, t, X, x1, x2 = scene(seed, n)
+    rng = np.random.default_rng(seed + 1000)
+    return (K1, K2, R, t, X, x1 + rng.normal(0, noise, x1.shape),
+            x2 + rng.normal(0, noise, x2.shape))
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("noise", [0.0, 0.5])
+def test_eight_point_agrees_with_cv2_findFundamentalMat_8point(seed, noise):
+    *_, x1, x2 = _two_view_scene(seed, noise=noise)
+    F_cv, _ = cv2.findFundamentalMat(x1, x2, cv2.FM_8POINT)
+    assert _distance_up_to_scale(pc.eight_point(x1, x2), F_cv) < 1e-7
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("noise", [0.0, 0.3])
+def test_pose_from_essential_agrees_with_cv2_recoverPose(seed, noise):
+    # recoverPose takes one camera matrix: both views get the first camera's K.
+    (K, R1, C1), (_, R2, C2), R, t, X, *_ = scene(seed, 30)
+    rng = np.random.default_rng(seed)
+    x1 = pc.project(pc.projection_matrix(K, R1, C1), X) + rng.normal(0, noise, (30, 2))
+    x2 = pc.project(pc.projection_matrix(K, R2, C2), X) + rng.normal(0, noise, (30, 2))
+    E = K.T @ pc.eight_point(x1, x2) @ K
+    _, R_cv, t_cv, _ = cv2.recoverPose(E, x1, x2, K)
+    R_ours, t_ours = pc.pose_from_essential(E, K, K, x1, x2)
+    np.testing.assert_allclose(R_ours, R_cv, atol=1e-9)
+    np.testing.assert_allclose(t_ours, t_cv.ravel(), atol=1e-9)
+    if noise == 0:
+        np.testing.assert_allclose(R_ours, R, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_homography_dlt_agrees_with_cv2_findHomography(seed):
+    rng = np.random.default_rng(seed)
+    H = np.eye(3) + rng.normal(0, 0.1, (3, 3)) * [[1, 1, 100], [1, 1, 100], [1e-3, 1e-3, 0]]
+    x1 = rng.uniform(0, 640, (20, 2))
+    x2 = pc.transfer_pixels(H, x1)
+    H_cv, _ = cv2.findHomography(x1, x2, 0)
+    assert _distance_up_to_scale(pc.homography_dlt(x1, x2), H) < 1e-12
+    # OpenCV's H is off by up to ~3e-6 on exact data (measured on these seeds).
+    assert _distance_up_to_scale(pc.homography_dlt(x1, x2), H_cv) < 1e-5
+    # Under noise OpenCV refines its DLT by Levenberg-Marquardt on the transfer error, so the
+    # two agree only to the noise level: compare the mapped pixels.
+    x2_noisy = x2 + rng.normal(0, 0.5, x2.shape)
+    H_cv, _ = cv2.findHomography(x1, x2_noisy, 0)
+    ours = pc.transfer_pixels(pc.homography_dlt(x1, x2_noisy), x1)
+    assert np.abs(ours - pc.transfer_pixels(H_cv, x1)).max() < 0.5
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("noise", [0.0, 0.3])
+def test_calibrate_planar_agrees_with_cv2_calibrateCamera(seed, noise):
+    rng = np.random.default_rng(seed)
+    K = seeded_camera(rng, skew=False)[0]  # OpenCV estimates no skew
+    _, views = planar_views(rng, K, n_views=5, noise=noise)
+    K_ours, poses = pc.calibrate_planar(GRID, views)
+    model = np.hstack([GRID, np.zeros((len(GRID), 1))]).astype(np.float32)
+    flags = (cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2
+             | cv2.CALIB_FIX_K3)
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-15)
+    # OpenCV starts from a principal point at the image centre: give it an image around K's.
+    size = (int(2 * K[0, 2]) + 1, int(2 * K[1, 2]) + 1)
+    rms_cv, K_cv, dist, rvecs, tvecs = cv2.calibrateCamera(
+        [model] * len(views), [v.astype(np.float32) for v in views], size, None, None,
+        flags=flags, criteria=criteria)
+    assert not np.any(dist)
+    if noise == 0:
+        # OpenCV works in float32 pixels: agreement to ~1e-4 relative.
+        np.testing.assert_allclose(np.diag(K_ours)[:2], np.diag(K_cv)[:2], rtol=1e-4)
+        np.testing.assert_allclose(K_ours[:2, 2], K_cv[:2, 2], atol=1e-4 * K[0, 0])
+        assert abs(K_ours[0, 1]) < 1e-3
+        for (R, t), rvec, tvec in zip(poses, rvecs, tvecs, strict=True):
+            np.testing.assert_allclose(R, cv2.Rodrigues(rvec)[0], atol=1e-4)
+            np.testing.assert_allclose(t, tvec.ravel(), rtol=1e-4, atol=1e-4)
+    else:
+        # Under noise the two minimise different models (ours fits the skew, OpenCV fixes it at
+        # 0), so their K differ by a few per cent; ours, one parameter freer, must reach an RMS
+        # error at most OpenCV's and barely below it.
+        X = model.astype(float)
+        errors = np.concatenate([pc.from_homogeneous((X @ R.T + t) @ K_ours.T) - v
+                                 for (R, t), v in zip(poses, views, strict=True)])
+        rms_ours = np.sqrt(np.mean(np.sum(errors**2, axis=1)))
+        assert rms_cv * 0.97 <= rms_ours <= rms_cv * (1 + 1e-6)
+        np.testing.assert_allclose(np.diag(K_ours)[:2], np.diag(K_cv)[:2], rtol=0.05)
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("noise", [0.0, 0.5])
+def test_pnp_agrees_with_cv2_solvePnP(seed, noise):
+    rng = np.random.default_rng(seed)
+    K, R, C = seeded_camera(rng, skew=False)
+    X = seeded_points_in_front(rng, R, C, 20)
+    pixels = pc.project(pc.projection_matrix(K, R, C), X) + rng.normal(0, noise, (20, 2))
+    R_ours, t_ours = pc.pnp(K, X, pixels)
+    ok, rvec, tvec = cv2.solvePnP(X, pixels, K, np.zeros(4), flags=cv2.SOLVEPNP_ITERATIVE)
+    assert ok
+    # Both minimise the same reprojection error: the same minimum up to the solvers' stops.
+    np.testing.assert_allclose(R_ours, cv2.Rodrigues(rvec)[0], atol=1e-6)
+    np.testing.assert_allclose(t_ours, tvec.ravel(), atol=1e-6 * np.linalg.norm(C - X.mean(0)))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_distort_and_undistort_agree_with_cv2(seed):
+    rng = np.random.default_rng(seed)
+    K = seeded_camera(rng, skew=False)[0]  # projectPoints ignores skew
+    k = rng.uniform(-0.2, 0.2, 2)
+    canonical = rng.uniform(-0.6, 0.6, (30, 2))
+    pixels = pc.pixels_from_canonical(K, canonical)
+    dist = np.array([k[0], k[1], 0.0, 0.0])
+    X = np.column_stack([canonical, np.ones(30)])
+    projected, _ = cv2.projectPoints(X, np.zeros(3), np.zeros(3), K, dist)
+    distorted = pc.distort(K, k, pixels)
+    assert_pixels_close(distorted, projected.reshape(-1, 2))
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-14)
+    back = cv2.undistortPointsIter(distorted.reshape(-1, 1, 2), K, dist, None, K, criteria)
+    np.testing.assert_allclose(pc.undistort(K, k, distorted), back.reshape(-1, 2), atol=1e-6)
