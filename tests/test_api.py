@@ -14,6 +14,8 @@ import pytest
 ARCHITECTURE = Path(__file__).resolve().parents[1] / "ARCHITECTURE.md"
 MODULES = [
     "homogeneous", "transforms", "rotations", "extrinsics", "intrinsics", "camera", "canonical",
+    "epipolar", "homography", "absolute_conic", "zhang", "perspective_n_point", "distortion",
+    "opengl",
 ]
 
 
