@@ -179,6 +179,14 @@ def test_mistake_differs_from_reference_on_generic_input(name, function):
         assert differs, f"{name} agrees with {function} on generic input"
 
 
+def test_signed_angle_keeps_arctan2s_negative_angles_by_hand():
+    wrong = MISTAKES["signed_angle"].variants["direction_angle"]
+    np.testing.assert_allclose(wrong(np.array([[1.0, -1.0, 0.0], [0.0, 2.0, 0.0]])),
+                               [-45.0, 90.0])  # the part wants [135, 90]
+    np.testing.assert_allclose(MISTAKES["signed_direction"].variants["direction_angle"](
+        np.array([[1.0, -1.0, 0.0]])), [315.0])  # the other way to get the range wrong
+
+
 def test_R_transpose_instead_of_R_rotates_the_wrong_way_by_hand():
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 degrees about z
     C = np.array([1.0, 0.0, 0.0])

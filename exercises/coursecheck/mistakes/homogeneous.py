@@ -91,3 +91,16 @@ signed_direction = Mistake(
 def direction_angle_signed(points):
     points = np.asarray(points, dtype=float)
     return np.degrees(np.arctan2(points[:, 1], points[:, 0])) % 360.0
+
+
+signed_angle = Mistake(
+    "signed_angle",
+    "returns arctan2's signed angle, in (-180, 180] degrees, where the part asks for one in "
+    "[0, 180): [a, b, 0] and [-a, -b, 0] are the same direction, so add 180 to a negative angle",
+)
+
+
+@signed_angle.replaces("direction_angle")
+def direction_angle_signed_range(points):
+    points = np.asarray(points, dtype=float)
+    return np.degrees(np.arctan2(points[:, 1], points[:, 0]))

@@ -51,8 +51,9 @@ WIDTH = 100
 #: The summary cell's lines are wrapped to this many characters.
 SUMMARY_WIDTH = 80
 
-#: An argument with more entries than this is shown by its shape and its first values.
-SHOWN_ENTRIES = 16
+#: An argument with more entries than this, whose text is longer than ``SHOWN_CHARS``, is
+#: shown by its shape and its first values.
+SHOWN_ENTRIES, SHOWN_CHARS = 16, 72
 
 #: The verdicts of a part's self-check.
 PASS, FAIL, BLANK = "pass", "fail", "not answered yet"
@@ -330,10 +331,12 @@ def aligned(got, expected, compare: dict, boolean: bool = False) -> list:
 
 def describe_value(value) -> str:
     """An argument as a person reads it: every entry when there are at most
-    :data:`SHOWN_ENTRIES`, otherwise its shape and its first row (or first values)."""
+    :data:`SHOWN_ENTRIES` or they fit in :data:`SHOWN_CHARS` characters, otherwise its shape
+    and its first row (or first values)."""
     arr = np.asarray(value, dtype=float)
-    if arr.size <= SHOWN_ENTRIES:
-        return _show_value(arr, False)
+    text = _show_value(arr, False)
+    if arr.size <= SHOWN_ENTRIES or len(text) <= SHOWN_CHARS:
+        return text
     if arr.ndim == 2 and arr.shape[1] <= 4:
         return f"<array {arr.shape}, first row {_show_value(arr[0], False)}>"
     return f"<array {arr.shape}, starting {_show_value(arr.ravel()[:3], False)[:-1]}, ...]>"
