@@ -297,3 +297,32 @@ def test_ps4_affine_answer_says_why_it_is_affine():
     model = _written_answer("ps4_projection_matrix", "ps4_written_affine_camera")
     assert "$\\det\\mathbf{M} = 0$, so it is an affine camera" not in model
     assert "camera at infinity" in model and "last row is $(0, 0, 0, 1)$" in model
+
+
+# --- Epipolar geometry (issue 20): registered with the added chapters' identities -------------
+
+EPIPOLAR_NAMES = ["b_epipolar_constraint", "b_essential_constraint", "b_essential_gram",
+                  "b_essential_eigenvalues", "b_pseudo_inverse_of_K_I_0",
+                  "b_fundamental_from_projections"]
+
+
+@pytest.mark.parametrize("name", EPIPOLAR_NAMES)
+def test_epipolar_identities_are_registered_proofs_that_hold(name):
+    ident = d.beyond_identities()[name]
+    assert ident.kind == "proof" and ident.holds()
+
+
+def test_epipolar_constraint_fails_with_the_wrong_transpose():
+    # K2^-1 in place of K2^-T: the constraint no longer holds, so the proof has teeth.
+    from projective_camera.derivations import epipolar as ep
+    from projective_camera.derivations.core import general_matrix
+
+    right = d.beyond_identities()["b_epipolar_constraint"]
+    K1, K2 = ep._calibration(""), ep._calibration("'")
+    R = general_matrix("r", 3, 3)
+    t = ep._t()
+    Xc = sp.Matrix(sp.symbols("X_1 X_2 X_3", real=True))
+    wrong_F = K2.inv() * ep._cross_matrix(t) * R * K1.inv()
+    wrong = (K2 * (R * Xc + t)).T * wrong_F * (K1 * Xc)
+    assert right.holds()
+    assert sp.cancel(wrong[0]) != 0
