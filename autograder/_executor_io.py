@@ -177,7 +177,7 @@ class Phase2:
             self.proc.stdin.close()
         except OSError:
             events.append("phase 2: the grader's interpreter was gone before it started")
-            return results
+            return results, False  # the caller unpacks (results, done) on every path
         deadline = time.monotonic() + job["notebook_timeout"] + 10
         done = False
         for line in self._lines(deadline, self.settings["results_limit"]):

@@ -297,3 +297,21 @@ def test_a_jail_cannot_import_the_instructors_packages_nor_see_the_runs_folder()
     assert str(jail.RUNS) not in learned["mountinfo"]
     assert f" /{os.getpid()}-" not in learned["mountinfo"]
     assert "/view/boot /opt/boot ro," in learned["mountinfo"]
+
+
+# -- issue 22 item 1: phase 2's interpreter gone before its job ------------------------------
+
+def test_phase2_reports_an_interpreter_gone_before_its_job_as_not_done():
+    # The boot died after it said it was ready: the job's write fails. The executor's _main
+    # unpacks (results, done) and, not done, runs phase 1 in a fresh jail; before the fix
+    # this path returned the results alone and the unpacking raised.
+    from autograder._executor_io import Phase2
+
+    gone = subprocess.Popen([sys.executable, "-c", ""], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE)
+    gone.wait(timeout=60)
+    events = []
+    job = {"cell_timeout": 5, "notebook_timeout": 5, "answers": {"f": {"answer": "f"}}}
+    results, done = Phase2({"results_limit": 1 << 16}, gone).run(job, [[0, "x = 1"]], events)
+    assert (results, done) == ({}, False)
+    assert events == ["phase 2: the grader's interpreter was gone before it started"]
