@@ -187,6 +187,13 @@ def test_signed_angle_keeps_arctan2s_negative_angles_by_hand():
         np.array([[1.0, -1.0, 0.0]])), [315.0])  # the other way to get the range wrong
 
 
+def test_squared_distances_by_hand():
+    P = np.hstack([np.eye(3), np.zeros((3, 1))])  # x = X / Z
+    X = np.array([[6.0, 8.0, 2.0]])  # projects to (3, 4)
+    wrong = MISTAKES["squared_distances"].variants["reprojection_errors"]
+    np.testing.assert_allclose(wrong(P, X, np.array([[0.0, 0.0]])), [25.0])  # not 5
+
+
 def test_R_transpose_instead_of_R_rotates_the_wrong_way_by_hand():
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 degrees about z
     C = np.array([1.0, 0.0, 0.0])

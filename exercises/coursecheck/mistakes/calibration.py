@@ -23,6 +23,11 @@ no_hartley_normalisation = Mistake(
     "solves the DLT on the raw coordinates, without Hartley's normalisation of the pixels and "
     "world points (centroid at 0, mean distance sqrt(2) and sqrt(3))",
 )
+squared_distances = Mistake(
+    "squared_distances",
+    "returns the squared distances |e(P h(X_i)) - xi_i|^2: the reprojection error of a "
+    "correspondence is the distance itself, in pixels (square it only to sum for the RMS)",
+)
 not_denormalised = Mistake(
     "not_denormalised",
     "returns the camera of the normalised coordinates: undo the normalisation, "
@@ -132,6 +137,13 @@ def reprojection_errors_no_divide(P, X, pixels):
     P, X, pixels = (np.asarray(a, dtype=float) for a in (P, X, pixels))
     x = np.hstack([X, np.ones((len(X), 1))]) @ P.T
     return np.linalg.norm(x[:, :2] - pixels, axis=1)
+
+
+@squared_distances.replaces("reprojection_errors")
+def reprojection_errors_squared(P, X, pixels):
+    P, X, pixels = (np.asarray(a, dtype=float) for a in (P, X, pixels))
+    x = np.hstack([X, np.ones((len(X), 1))]) @ P.T
+    return np.sum((x[:, :2] / x[:, 2:] - pixels) ** 2, axis=1)
 
 
 @wrong_sign_of_C.replaces("calibrated_C")
