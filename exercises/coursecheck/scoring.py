@@ -20,6 +20,7 @@ from .generators import portable
 from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
+from .public import public_cases
 from .seeding import rng_for
 from .selfcheck import describe_call, differing
 
@@ -86,8 +87,21 @@ def cases_for(part_id: str, seed: int) -> list:
         kernel receives from a file is exactly what this function returns, and rounded
         (:func:`coursecheck.generators.portable`) so that no CPU's last bits show.
     """
-    cases = _part(part_id).make_cases(rng_for(seed))
-    return portable(json.loads(json.dumps(cases, allow_nan=False)))
+    rng, shown = rng_for(seed), public_cases(part_id)
+    for _ in range(MAX_REDRAWS):
+        cases = _part(part_id).make_cases(rng)
+        cases = portable(json.loads(json.dumps(cases, allow_nan=False)))
+        # A hidden case equal to a public one would have its expected answer in the shipped
+        # self-check data: draw again, from the same stream (still one set of cases per seed).
+        if not any(case in shown for case in cases):
+            return cases
+    raise RuntimeError(f"{part_id}: {MAX_REDRAWS} draws for seed {seed} all held a public "
+                       "case; the part's generator draws from too few values")
+
+
+#: Draws :func:`cases_for` makes before it gives up on cases that avoid the public ones (a
+#: collision is rare, about 1 in 4,000 for four angles of 4 decimals against the public five).
+MAX_REDRAWS = 20
 
 
 def expected_for(part_id: str, cases: list) -> list:
