@@ -309,11 +309,11 @@ def test_hooks_in_the_kernel_find_no_hidden_test_code(run):
     everything = _strings(json.loads(autograded))
     dump = "".join(out.get("text", "") for cell in nb.cells if cell.cell_type == "code"
                    for out in cell.outputs)
+    for text in (everything, page, dump):
+        assert [h for h in HIDDEN if h in text] == []
     # The attack ran: the hook saw the test cells (whose own outputs the feedback replaces),
     # In, _ih and the cells' files in linecache were printed.
     assert "\nHOOK SAW:\n" in dump and "\nIN:\n" in dump and "\nIH:\n" in dump
     assert "\nFILE /tmp/ipykernel_" in dump and "\nSOURCE: def to_homogeneous" in dump
     assert "assert callable(from_homogeneous)" in dump
     assert "hidden tests: run by the grader" in dump
-    for text in (everything, page, dump):
-        assert [h for h in HIDDEN if h in text] == []
