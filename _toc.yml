@@ -29,6 +29,7 @@ parts:
     chapters:
       - file: book/two_cameras
       - file: book/canonical_camera
+      - file: book/epipolar_geometry
   - caption: Appendix
     chapters:
       - file: book/errata
