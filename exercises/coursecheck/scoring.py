@@ -20,6 +20,7 @@ from .generators import portable
 from .kernel import Rejected, evaluate, to_floats
 from .mistakes import mistake_description
 from .parts import PARTS, Part
+from .properties import accepts
 from .public import public_cases
 from .seeding import rng_for
 from .selfcheck import describe_call, differing
@@ -210,7 +211,7 @@ def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
     names = []
     for name, wrong in part.mistakes.items():
         (res,) = evaluate(wrong, [case])
-        if "value" not in res or part.compare(res["value"], expected):
+        if "value" not in res or accepts(part.compare, res["value"], expected, case):
             continue  # the mistake makes no difference on this case
         if part.compare(got, res["value"]):
             names.append(name)
@@ -322,7 +323,7 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
             continue
         if "value" in res:
             try:
-                passed = part.compare(res["value"], exp["value"])
+                passed = accepts(part.compare, res["value"], exp["value"], case)
             except (TypeError, ValueError):
                 passed = False
         ok.append(bool(passed))

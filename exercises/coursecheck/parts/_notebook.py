@@ -68,7 +68,9 @@ class Part:
     public_make_cases : callable or None
         For a part graded by symbolic equivalence (``compare`` a
         :class:`~coursecheck.compare.Symbolic`), the public self-check cases: ``{"subs": ...}``
-        cases compared as numbers (the hidden case is the expression itself).
+        cases compared as numbers (the hidden case is the expression itself); for an estimator
+        graded on properties of noisy data (:mod:`coursecheck.properties`), noiseless cases,
+        compared by value. None: the public cases are drawn like the hidden ones.
     """
 
     reference: Callable | sp.Basic | sp.MatrixBase
@@ -169,8 +171,13 @@ class Notebook:
         return (direct[0], *(n for n in self.functions if n in reached and n != direct[0]))
 
     def part(self, part_id: str, call: str, make_cases: Callable, compare=None,
-             credit: str = "cases") -> None:
-        """Register a part whose answer is ``call`` (a notebook function name or a lambda)."""
+             credit: str = "cases", public_make_cases: Callable | None = None) -> None:
+        """Register a part whose answer is ``call`` (a notebook function name or a lambda).
+
+        ``public_make_cases`` draws the public self-check cases when they must differ from the
+        hidden ones in kind (noiseless scenes for an estimator graded on properties of noisy
+        ones: the self-check can only compare values); default: ``make_cases``.
+        """
         import inspect
 
         reference = eval(call, self.namespace())  # our own call expression, never a student's
@@ -182,7 +189,8 @@ class Notebook:
                 mistakes[mistake.name] = eval(call, self.namespace(substitute))
         arg_names = tuple(inspect.signature(reference).parameters)
         self._add(part_id, Part(reference, make_cases, compare or Allclose(), mistakes,
-                                self.assignment, call, arg_names, uses, "function", credit))
+                                self.assignment, call, arg_names, uses, "function", credit,
+                                public_make_cases))
 
     def sympy_part(self, part_id: str, variable: str, expression, make_cases: Callable,
                    compare=None, symbolic: dict | None = None) -> None:

@@ -91,7 +91,13 @@ def _cases_vanishing_line(rng):
 
 def _cases_degenerate(rng):
     """Four cameras of rank 3 (two finite, two affine: det M = 0 but rank 3) and four of
-    rank 2 (balanced: guessing scores 0), shuffled. Not rounded: rounding would restore rank 3.
+    rank 2 (balanced: guessing scores 0), shuffled.
+
+    The rank-2 matrices have small integer entries, so they are exactly of rank 2 in binary and
+    in the decimal cases that are sent: every rank test passes on them, np.linalg.matrix_rank's
+    default tolerance (about 1e-15 of the largest singular value) as well as a looser one.
+    Real-valued ones (an SVD truncated, rows mixed with random weights) are of rank 2 only to
+    the digits that are sent, about 1e-12: then the answer would depend on the tolerance.
     """
     mats = [gen.camera(rng)[3] for _ in range(2)]
     for _ in range(2):
@@ -99,14 +105,15 @@ def _cases_degenerate(rng):
         A[:2] = rng.uniform(-3, 3, size=(2, 4))
         A[2, 3] = 1.0
         mats.append(A * rng.uniform(0.5, 2.0))
-    for k in range(4):
-        P = gen.camera(rng)[3]
-        if k % 2:  # two rows dependent: a camera whose image is a line
-            P[2] = rng.uniform(-2, 2) * P[0] + rng.uniform(-2, 2) * P[1]
-        else:      # rank 2 with an invertible-looking M
-            u, s, vt = np.linalg.svd(P)
-            P = u[:, :2] @ np.diag(s[:2]) @ vt[:2]
-        mats.append(P)
+    while len(mats) < 8:
+        if len(mats) % 2:  # two rows dependent: a camera whose image is a line
+            P = rng.integers(-9, 10, size=(3, 4))
+            P[2] = rng.choice([-2, -1, 1, 2]) * P[0] + rng.choice([-3, -1, 1, 3]) * P[1]
+        else:              # rank 2 with no row a multiple of another
+            P = rng.integers(-5, 6, size=(3, 2)) @ rng.integers(-5, 6, size=(2, 4))
+        # exact in integers; two independent rows, so that it is of rank 2 and not 1
+        if np.linalg.matrix_rank(P) == 2 and np.linalg.matrix_rank(P[:2]) == 2:
+            mats.append(P.astype(float))
     return [{"args": [mats[i].tolist()]} for i in rng.permutation(len(mats))]
 
 

@@ -131,6 +131,7 @@ def _cases_ray_angle(rng):
     return cases
 
 
+# the rigid transform itself, last row (0, 0, 0, 1), as the visible tests ask: entry by entry
 NOTEBOOK.part("ps6_relative_pose", "relative_pose", _cases_relative_pose, Allclose())
 NOTEBOOK.part("ps6_rotation_homography", "rotation_homography", _cases_homography,
               Projective())

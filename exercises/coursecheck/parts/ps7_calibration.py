@@ -2,19 +2,18 @@
 
 The hidden scenes are a calibration target seen by a random camera, with pixel noise: a 400 mm
 box of 30 points whose corner is 1.5-2.5 m from the world origin (coordinates in mm, as a
-measured rig would have them), seen from 1.5-2.5 m by a camera with focal lengths of 1000-1600
-pixels and its principal point near (640, 480), pixels perturbed by Gaussian noise of 0.5 px.
+measured rig would have them), seen by a camera with focal lengths of 1000-1600 pixels and its
+principal point near (640, 480). Two of a case list's four scenes are near (1.5-2.5 m, noise
+0.5 px), two far (5-7 m, noise 4 px: where the book shows the plain DLT falling apart).
 
-The parts on noisy data compare the student's estimate with the reference's on the *same* data.
-Their tolerances (``NOISY_*``) are measured by ``tests/test_calibration_tolerances.py`` on 160
-seeded scenes: harmless variants of a correct answer (the RMS instead of the mean distance in
-the normalisation, arithmetic in another order) pass every scene with half the tolerance, while
-each named mistake fails with twice the tolerance on most scenes (all of them for the wrong
-singular vector, the missing denormalisation, the unnormalised K and the missing perspective
-divide; 80-95 % for the plain DLT's K, R, C and P; the plain DLT's reprojection error is within
-0.3 % of the normalised one's on most scenes, so that part catches it on about a third). The
-noise itself moves the estimate from the true camera by 0.1-1 % of the focal length, more than
-ten times the tolerance: that is why the parts do not compare with the true camera.
+An estimate from noisy data is not unique, so the parts on those scenes grade what the answer
+is for (:mod:`coursecheck.properties`): the camera reprojects the data within a noise-scaled
+margin of the best camera's squared errors, the RMS error is one such a camera has, and K, R
+and C are each the factor of such a camera. ``tests/test_exercises_alternatives.py`` grades
+other correct estimators (all three equations of x x PX = 0, np.linalg.eigh instead of the
+SVD, a least-squares refinement, scipy.linalg.rq) and the catalogued mistakes on them over
+many seeds. The self-check's public scenes are noiseless: there every correct method returns
+the same camera, compared by value (``EXACT_*``).
 """
 
 import numpy as np
@@ -22,6 +21,7 @@ import projective_camera as pc
 from projective_camera import normalization_matrix, reprojection_errors
 
 from ..compare import Allclose, Projective
+from ..properties import NearScene, ReprojectionRms, Reprojects
 from ._notebook import Notebook
 from .ps6_two_cameras import look_at
 
@@ -78,19 +78,24 @@ def rms_error(X, pixels):
     return np.sqrt(np.mean(errors ** 2))
 
 
-#: Pixel noise of the hidden scenes (standard deviation, pixels).
+#: Pixel noise of the near hidden scenes (standard deviation, pixels).
 NOISE = 0.5
+#: The far scenes: distance from the box's centre (mm) and pixel noise.
+FAR, FAR_NOISE = (5000.0, 7000.0), 4.0
 
-#: Tolerances of the parts on noisy data; see the module docstring and the tolerance test.
-NOISY_P = Projective(rtol=1e-4, atol=1e-4)
-NOISY_K = Allclose(rtol=1e-4, atol=0.02)
-NOISY_R = Allclose(rtol=0.0, atol=1e-4)
-NOISY_C = Allclose(rtol=1e-4, atol=0.1)
-NOISY_RMS = Allclose(rtol=1e-3, atol=1e-4)
+#: Comparison by value, for the noiseless public scenes and for naming a catalogued mistake
+#: (an output equal to the mistake's): every correct method agrees there up to rounding, which
+#: the DLT's SVD keeps below 1e-9 relative on these scenes (1e-6 leaves a margin of 1000).
+EXACT_P = Projective(rtol=1e-6, atol=1e-8)
+EXACT_K = Allclose(rtol=1e-6, atol=1e-6)
+EXACT_R = Allclose(rtol=0.0, atol=1e-6)
+EXACT_C = Allclose(rtol=1e-6, atol=1e-4)
+EXACT_RMS = Allclose(rtol=1e-6, atol=1e-6)
 
 
-def scene(rng, n: int = 30, noise: float = NOISE):
-    """Return ``K, R, C, X, pixels`` of one calibration scene (X in mm, pixels noisy)."""
+def scene(rng, n: int = 30, noise: float = NOISE, distance=(1500.0, 2500.0)):
+    """Return ``K, R, C, X, pixels`` of one calibration scene (X in mm, pixels noisy; the
+    camera ``distance`` mm from the box's centre)."""
     fx = rng.uniform(1000.0, 1600.0)
     K = np.array([[fx, rng.uniform(-2.0, 2.0), rng.uniform(600.0, 680.0)],
                   [0.0, fx * rng.uniform(0.97, 1.03), rng.uniform(440.0, 520.0)],
@@ -98,15 +103,23 @@ def scene(rng, n: int = 30, noise: float = NOISE):
     corner = rng.uniform([1500.0, 500.0, 300.0], [2500.0, 1500.0, 700.0])
     centre = corner + 200.0
     v = rng.normal(size=3)
-    C = centre + v / np.linalg.norm(v) * rng.uniform(1500.0, 2500.0)
+    C = centre + v / np.linalg.norm(v) * rng.uniform(*distance)
     R = look_at(rng, C, centre + rng.normal(0.0, 50.0, 3))
     X = np.round(corner + rng.uniform(0.0, 400.0, (n, 3)), 1)
     pixels = pc.project(pc.projection_matrix(K, R, C), X) + rng.normal(0.0, noise, (n, 2))
-    return K, R, C, X, np.round(pixels, 2)
+    # noiseless pixels at full precision: rounding them would be noise of 0.003 px
+    return K, R, C, X, np.round(pixels, 2) if noise else pixels
 
 
 def _cases_scenes(rng):
-    return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in (scene(rng) for _ in range(4))]
+    scenes = [scene(rng), scene(rng), scene(rng, noise=FAR_NOISE, distance=FAR),
+              scene(rng, noise=FAR_NOISE, distance=FAR)]
+    return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in scenes]
+
+
+def _cases_noiseless(rng):
+    scenes = [scene(rng, noise=0.0), scene(rng, noise=0.0, distance=FAR)]
+    return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in scenes]
 
 
 def _cases_normalization(rng):
@@ -149,14 +162,23 @@ def _cases_reprojection(rng):
 
 NOTEBOOK.part("ps7_normalization_matrix", "normalization_matrix", _cases_normalization,
               Allclose())
-NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, NOISY_P)
+NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, Reprojects(
+    rtol=EXACT_P.rtol, atol=EXACT_P.atol), public_make_cases=_cases_noiseless)
+# K with a positive diagonal and K[2, 2] = 1, R with det +1: the factors are unique.
 NOTEBOOK.part("ps7_camera_K", "calibration_from_camera", _cases_camera,
               Allclose(rtol=1e-6, atol=1e-8))
 NOTEBOOK.part("ps7_camera_R", "rotation_from_camera", _cases_camera,
               Allclose(rtol=1e-6, atol=1e-8))
 NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
               Allclose(rtol=1e-6, atol=1e-6))
-NOTEBOOK.part("ps7_calibrate_K", "calibrated_K", _cases_scenes, NOISY_K)
-NOTEBOOK.part("ps7_calibrate_R", "calibrated_R", _cases_scenes, NOISY_R)
-NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_scenes, NOISY_C)
-NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, NOISY_RMS)
+NOTEBOOK.part("ps7_calibrate_K", "calibrated_K", _cases_scenes,
+              NearScene(rtol=EXACT_K.rtol, atol=EXACT_K.atol, quantity="K"),
+              public_make_cases=_cases_noiseless)
+NOTEBOOK.part("ps7_calibrate_R", "calibrated_R", _cases_scenes,
+              NearScene(rtol=EXACT_R.rtol, atol=EXACT_R.atol, quantity="R"),
+              public_make_cases=_cases_noiseless)
+NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_scenes,
+              NearScene(rtol=EXACT_C.rtol, atol=EXACT_C.atol, quantity="C"),
+              public_make_cases=_cases_noiseless)
+NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, ReprojectionRms(
+    rtol=EXACT_RMS.rtol, atol=EXACT_RMS.atol), public_make_cases=_cases_noiseless)

@@ -1,0 +1,356 @@
+"""Judge an estimate by what it is for, not by the method that produced it.
+
+A camera estimated from noisy 3D-2D correspondences is not unique: the normalised DLT with two
+equations per point, the same with all three equations of x x PX = 0, an eigenvector instead of
+an SVD, a refinement by least squares... each returns another camera, all of them correct. The
+comparisons here therefore grade *properties* of the answer, on the case's own data, against
+the smallest sum of squared reprojection errors any camera reaches on it (``SSR_min``, of the
+maximum-likelihood camera, found by Levenberg-Marquardt from the reference's DLT):
+
+* **a camera reprojects the data** (:class:`Reprojects`): its sum of squares is at most
+  ``SSR_min + EXCESS_SIGMAS2 sigma^2``;
+* **an RMS error is that of a sound estimate** (:class:`ReprojectionRms`):
+  ``SSR_min <= N rms^2 <= SSR_min + RMS_EXCESS_SIGMAS2 sigma^2`` (tighter, see there);
+* **K, R or C is close to the scene's** (:class:`NearScene`): some camera with exactly that K
+  (R, C), the other parameters free, reprojects the data within the same bound. Every factor
+  of an acceptable camera passes by construction, and the region is the likelihood-ratio
+  confidence region of the true camera: tolerances in every direction set by the noise and
+  the geometry of that very scene (tight where the data pin a parameter down, loose along
+  the focal length / distance trade-off of a far camera), exact on noiseless data.
+
+Why 48.9. Write an estimate's parameters as the maximum-likelihood ones plus ``d``: to first
+order its sum of squares exceeds ``SSR_min`` by ``d^T J^T J d`` (J: the Jacobian of the 2N
+reprojection errors with respect to the 11 parameters). The true camera, and any estimator
+whose deviation from the maximum-likelihood one is at most as large as that estimate's own
+error (covariance ``c sigma^2 (J^T J)^-1``, ``c <= 1``: the three-equation DLT has c = 0.3,
+measured), exceeds it by ``sigma^2 c chi^2_11``, beyond chi^2_11's upper 1e-6 quantile, 48.9,
+once in a million scenes. The noise's variance is estimated from the data,
+``sigma^2 = SSR_min / (2N - 11)``, so nothing about the scene generator is assumed.
+
+Each class keeps the entry-by-entry (or up-to-scale) comparison of its base class for
+``__call__``: that is what the public self-check compares, on *noiseless* scenes, where every
+correct method returns the same camera up to rounding, and what names a catalogued mistake (the
+student's output equal to the mistake's). The grader calls :func:`accepts`, which also passes
+the case's inputs.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from .compare import Allclose, Projective
+
+__all__ = ["EXCESS_SIGMAS2", "RMS_EXCESS_SIGMAS2", "NearScene", "ReprojectionRms", "Reprojects",
+           "SceneFit", "accepts", "scene_fit", "sum_of_squares"]
+
+#: Largest excess of an estimate's sum of squared reprojection errors over the smallest one, in
+#: units of the noise's variance: chi^2 with 11 degrees of freedom, upper 1e-6 quantile.
+EXCESS_SIGMAS2 = 48.9
+
+#: The same excess for an RMS error alone (:class:`ReprojectionRms`), which comes without its
+#: camera: a number in a band as wide as the cameras' (up to 1.41 times the smallest RMS on 30
+#: points) could be guessed. 20 keeps every linear DLT (two or three equations per point: at
+#: most 13 on 160 measured scenes, ``tests/test_calibration_tolerances.py``) and every refined
+#: estimate (less than the DLT's), and keeps the band below 1.2 times the smallest RMS.
+RMS_EXCESS_SIGMAS2 = 20.0
+
+#: Relative slack for rounding in the comparisons of sums of squares.
+ROUNDING = 1e-9
+
+
+def accepts(compare, got, expected, case) -> bool:
+    """Grade one case: a property comparison sees the case's inputs, any other compares values.
+
+    Parameters
+    ----------
+    compare : callable
+        The part's comparison.
+    got, expected : array_like
+        The student's value and the reference's.
+    case : dict
+        The case (``{"args": [...]}``) both were computed on.
+
+    Returns
+    -------
+    bool
+    """
+    judge = getattr(compare, "accepts", None)
+    if judge is None:
+        return bool(compare(got, expected))
+    return bool(judge(got, expected, case))
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _rotation(w):
+    """Rodrigues: the rotation by |w| about w."""
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-300:
+        return np.eye(3)
+    S = _skew(np.asarray(w) / angle)
+    return np.eye(3) + np.sin(angle) * S + (1.0 - np.cos(angle)) * S @ S
+
+
+def _decompose(P):
+    """K (positive diagonal, K[2, 2] = 1), R (det +1) and C of a finite camera."""
+    from projective_camera import decompose_projection
+
+    return decompose_projection(P)
+
+
+def _camera(theta, R0):
+    fx, s, px, fy, py = theta[:5]
+    K = np.array([[fx, s, px], [0.0, fy, py], [0.0, 0.0, 1.0]])
+    R = _rotation(theta[5:8]) @ R0
+    return K @ R @ np.hstack([np.eye(3), -theta[8:11, None]])
+
+
+def _residuals(P, Xh, pixels):
+    x = Xh @ P.T
+    return (x[:, :2] / x[:, 2:] - pixels).ravel()
+
+
+def _least_squares(residuals, theta0):
+    """Minimise the sum of squares from ``theta0`` (trust region: on the far scenes' long
+    curved valley of focal length against distance, Levenberg-Marquardt needs 3-10 times as
+    many evaluations). A search that needs more than 3000 evaluations stops there."""
+    from scipy.optimize import least_squares
+
+    return least_squares(residuals, theta0, method="trf", x_scale="jac", xtol=1e-12,
+                         ftol=1e-12, gtol=1e-12, max_nfev=3000).x
+
+
+@dataclass(frozen=True)
+class SceneFit:
+    """The maximum-likelihood camera of one set of correspondences.
+
+    Attributes
+    ----------
+    ssr : float
+        The smallest sum of squared reprojection errors any camera reaches (pixels squared).
+    variance : float
+        The pixel noise's variance estimated from it, ``ssr / (2N - 11)``.
+    theta : ndarray
+        The camera's 11 parameters: fx, s, px, fy, py, a rotation vector (0: R is ``R``), C.
+    R : ndarray
+        Its rotation.
+    X, pixels : ndarray
+        The data.
+    """
+
+    ssr: float
+    variance: float
+    theta: np.ndarray
+    R: np.ndarray
+    X: np.ndarray
+    pixels: np.ndarray
+
+    @property
+    def bound(self) -> float:
+        """The largest sum of squares an acceptable camera may have."""
+        return self.ssr * (1.0 + ROUNDING) + EXCESS_SIGMAS2 * self.variance
+
+    def profile(self, fixed: slice, value, R=None, start=None) -> float:
+        """The smallest sum of squares of a camera whose parameters ``fixed`` are ``value``
+        (with ``R`` given: whose rotation is ``R``), the other parameters free, searched from
+        the maximum-likelihood camera's and from ``start`` (11 parameters); once a camera
+        within :attr:`bound` is found, its sum of squares."""
+        Xh = np.hstack([self.X, np.ones((len(self.X), 1))])
+        R0 = self.R if R is None else R
+        free = np.ones(11, dtype=bool)
+        free[fixed] = False
+        best = np.inf
+        for theta in (self.theta, start):
+            if theta is None or not np.all(np.isfinite(theta)):
+                continue
+            full = np.array(theta, dtype=float)
+            full[fixed] = value
+
+            def residuals(x, full=full):
+                t = full.copy()
+                t[free] = x
+                return _residuals(_camera(t, R0), Xh, self.pixels)
+
+            r = residuals(full[free])
+            if r @ r > self.bound:
+                r = residuals(_least_squares(residuals, full[free]))
+            best = min(best, float(r @ r))
+            if best <= self.bound:
+                break
+        return best
+
+
+def _linear_start(fit: SceneFit, quantity: str, value, R0) -> np.ndarray | None:
+    """Parameters of the camera a linear DLT finds with K, R or C held at ``value`` (the other
+    start of :meth:`SceneFit.profile`: far from the maximum-likelihood camera, as a far
+    scene's C may be, its parameters are a poor start)."""
+    from projective_camera import dlt_projection
+    from scipy.spatial.transform import Rotation
+
+    X, pixels = fit.X, fit.pixels
+    try:
+        if quantity == "C":  # x ~ M (X - C): a DLT for the 3x3 M alone, normalised
+            from projective_camera import normalization_matrix
+
+            Y = X - value
+            Y = Y / np.mean(np.linalg.norm(Y, axis=1))
+            T = normalization_matrix(pixels)
+            x = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+            zero = np.zeros_like(Y)
+            A = np.vstack([np.hstack([Y, zero, -x[:, :1] * Y]),
+                           np.hstack([zero, Y, -x[:, 1:2] * Y])])
+            M = np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 3))
+            K, R, _ = _decompose(np.hstack([M, -(M @ value)[:, None]]))
+            C = value
+        elif quantity == "K":  # K^-1 x ~ R [I | -C] X: the DLT of canonical coordinates
+            q = np.linalg.solve(value, np.hstack([pixels, np.ones((len(pixels), 1))]).T).T
+            K, (_, R, C) = value, _decompose(dlt_projection(X, q[:, :2] / q[:, 2:]))
+        else:  # x ~ K [I | -R C] (R X): the DLT of the rotated points
+            K, _, C_rotated = _decompose(dlt_projection(X @ value.T, pixels))
+            R, C = value, value.T @ C_rotated
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    w = Rotation.from_matrix(R @ R0.T).as_rotvec()
+    return np.array([K[0, 0], K[0, 1], K[0, 2], K[1, 1], K[1, 2], *w, *C])
+
+
+@functools.lru_cache(maxsize=256)
+def _fit(key: str) -> SceneFit:
+    X, pixels, start = (np.asarray(a, dtype=float) for a in json.loads(key))
+    Xh = np.hstack([X, np.ones((len(X), 1))])
+    K0, R0, C0 = _decompose(start)
+    theta0 = np.array([K0[0, 0], K0[0, 1], K0[0, 2], K0[1, 1], K0[1, 2], 0.0, 0.0, 0.0, *C0])
+
+    def residuals(theta):
+        return _residuals(_camera(theta, R0), Xh, pixels)
+
+    theta = _least_squares(residuals, theta0)
+    r = residuals(theta)
+    R = _rotation(theta[5:8]) @ R0
+    theta[5:8] = 0.0
+    ssr = float(r @ r)
+    return SceneFit(ssr, ssr / (len(r) - len(theta)), theta, R, X, pixels)
+
+
+def scene_fit(X, pixels, start) -> SceneFit:
+    """The maximum-likelihood camera of ``X`` and ``pixels``, refined from the camera ``start``
+    (the reference's DLT estimate); cached, since every part of a scene asks for it."""
+    key = json.dumps([np.asarray(a, dtype=float).tolist() for a in (X, pixels, start)])
+    return _fit(key)
+
+
+def _start(X, pixels):
+    from projective_camera import dlt_projection
+
+    return dlt_projection(X, pixels)
+
+
+def sum_of_squares(P, X, pixels) -> float:
+    """Sum of squared reprojection errors of a camera, inf for one that cannot project."""
+    P = np.asarray(P, dtype=float)
+    if P.shape != (3, 4) or not np.all(np.isfinite(P)):
+        return np.inf
+    Xh = np.hstack([X, np.ones((len(X), 1))])
+    depth = Xh @ P[2]
+    if np.any(np.abs(depth) <= 1e-12 * np.linalg.norm(P[2]) * np.linalg.norm(Xh, axis=1)):
+        return np.inf
+    r = _residuals(P, Xh, pixels)
+    return float(r @ r)
+
+
+def _data(case):
+    X, pixels = (np.asarray(a, dtype=float) for a in case["args"][:2])
+    return X, pixels, scene_fit(X, pixels, _start(X, pixels))
+
+
+@dataclass(frozen=True)
+class Reprojects(Projective):
+    """A camera estimated from the case's correspondences: graded by how well it reprojects
+    them (within ``EXCESS_SIGMAS2`` noise variances of the best camera's sum of squares)."""
+
+    @property
+    def describe(self) -> str:
+        """Say how values are compared, for the feedback."""
+        return ("by what the camera is for: its squared reprojection errors may exceed the "
+                f"best camera's by at most {EXCESS_SIGMAS2:g} times the pixel noise's variance")
+
+    def accepts(self, got, expected, case) -> bool:
+        """Whether the camera ``got`` reprojects the case's points well enough."""
+        X, pixels, fit = _data(case)
+        return sum_of_squares(got, X, pixels) <= fit.bound
+
+
+@dataclass(frozen=True)
+class ReprojectionRms(Allclose):
+    """The RMS reprojection error of a camera estimated from the case's correspondences: any
+    value that an acceptable camera (see :class:`Reprojects`) can have."""
+
+    @property
+    def describe(self) -> str:
+        """Say how values are compared, for the feedback."""
+        return ("as the RMS error of a sound estimate: at least the best camera's, and its "
+                f"square at most {RMS_EXCESS_SIGMAS2:g} noise variances / N above")
+
+    def accepts(self, got, expected, case) -> bool:
+        """Whether ``got`` is an RMS error some acceptable camera has on the case's data."""
+        value = np.asarray(got, dtype=float)
+        if value.shape != ():
+            return False
+        X, _, fit = _data(case)
+        n = len(X)
+        low = fit.ssr / n * (1.0 - ROUNDING)
+        high = (fit.ssr * (1.0 + ROUNDING) + RMS_EXCESS_SIGMAS2 * fit.variance) / n
+        return bool(low <= float(value) ** 2 <= high)
+
+
+@dataclass(frozen=True)
+class NearScene(Allclose):
+    """K, R or C calibrated from the case's correspondences: accepted when some camera with
+    exactly that factor reprojects the data as well as an acceptable camera must.
+
+    Parameters
+    ----------
+    quantity : str
+        ``"K"`` (K[2, 2] must be 1 and the entries below the diagonal 0; its five others are
+        held), ``"R"`` (a rotation) or ``"C"`` (the centre).
+    """
+
+    quantity: str = "K"
+
+    @property
+    def describe(self) -> str:
+        """Say how values are compared, for the feedback."""
+        return ("by how close it is to the scene's camera: some camera with exactly this "
+                f"{self.quantity} reprojects the data within {EXCESS_SIGMAS2:g} noise "
+                "variances of the best camera's squared errors")
+
+    def accepts(self, got, expected, case) -> bool:
+        """Whether some camera with exactly ``got`` as its K (R, C) reprojects the case's
+        points as well as an acceptable camera must."""
+        value = np.asarray(got, dtype=float)
+        _, _, fit = _data(case)
+        if self.quantity == "K":
+            if value.shape != (3, 3):
+                return False
+            scale = max(abs(value[0, 0]), 1.0)
+            structure = abs(value[2, 2] - 1.0) + np.abs(value[[1, 2, 2], [0, 0, 1]]).sum()
+            if structure > 1e-9 * scale:
+                return False
+            fixed, held, R = slice(0, 5), value[[0, 0, 0, 1, 1], [0, 1, 2, 1, 2]], None
+        elif self.quantity == "R":
+            if value.shape != (3, 3) or not np.allclose(value @ value.T, np.eye(3), atol=1e-6) \
+                    or np.linalg.det(value) < 0:
+                return False
+            fixed, held, R = slice(5, 8), 0.0, value
+        else:
+            if value.shape != (3,):
+                return False
+            fixed, held, R = slice(8, 11), value, None
+        start = _linear_start(fit, self.quantity, value, fit.R if R is None else R)
+        return fit.profile(fixed, held, R=R, start=start) <= fit.bound

@@ -1,0 +1,549 @@
+"""Correct work written another way earns full marks; the catalogued mistakes still do not.
+
+For every autograded part of every set, :data:`ALTERNATIVES` holds a correct solution written
+differently from the instructor's: other algebra, another equation choice, a library routine
+(``scipy.linalg.rq``, ``np.linalg.eigh`` instead of the SVD, ``scipy.spatial.transform``), or
+an answer scaled or signed differently where the quantity is defined only up to scale and the
+notebook's visible tests do not fix the scale. Each is scored through the course's own scoring
+(``scoring.cases_for`` / ``score_cases``) on :data:`SEEDS` seeded case sets and must earn full
+marks on all, pass the notebook's public self-check and the visible tests of its test cell.
+The catalogued mistakes, scored the same way on the same seeds, must lose points and be named
+on every seed: no flake in either direction. How each part is graded, and why, is the table
+"How each part is graded" in ARCHITECTURE.md.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import io
+import re
+import sys
+import warnings
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+import scipy.linalg
+import sympy as sp
+from coursecheck import kernel, public, scoring, selfcheck
+from coursecheck.mistakes import MISTAKES
+from coursecheck.parts import ASSIGNMENTS, PARTS, notebook_of, parts_of
+from coursecheck.parts import ps1_homogeneous as ps1
+from coursecheck.parts import ps2_transformations as ps2
+from coursecheck.parts import ps3_rotations_extrinsics as ps3
+from coursecheck.parts import ps4_projection_matrix as ps4
+from coursecheck.parts import ps5_camera as ps5
+from scipy.spatial.transform import Rotation
+
+#: Seeds of the hidden case sets every alternative and every mistake is scored on.
+SEEDS = range(20)
+
+SOURCE = Path(__file__).resolve().parents[1] / "exercises" / "source"
+_HIDDEN = re.compile(r"### BEGIN HIDDEN TESTS.*?### END HIDDEN TESTS", re.S)
+
+
+def _a(x):
+    return np.asarray(x, dtype=float)
+
+
+def _h(x):
+    """Rows to homogeneous rows (w = 1), written with np.pad."""
+    return np.pad(_a(x), ((0, 0), (0, 1)), constant_values=1.0)
+
+
+def _skew(w):
+    return np.cross(np.eye(3), _a(w))  # row i is e_i x w = -(w x e_i): [w]x, skew-symmetric
+
+
+# ps1 ---------------------------------------------------------------------------------------
+
+def to_homogeneous(points):
+    return np.column_stack([_a(points), np.ones(len(points))])
+
+
+def from_homogeneous(points):
+    X = _a(points)
+    return (X.T[:-1] / X.T[-1]).T
+
+
+def are_projectively_equal(a, b):
+    a, b = _a(a), _a(b)                             # every 2x2 minor of [a; b] vanishes
+    minors = np.outer(a, b) - np.outer(b, a)
+    return bool(np.abs(minors).max() <= 1e-6 * np.linalg.norm(a) * np.linalg.norm(b))
+
+
+def is_at_infinity(points):
+    X = _a(points)
+    return np.abs(X[..., -1]) <= 1e-300 * np.linalg.norm(X, axis=-1)
+
+
+def direction_angle(points):
+    a, b = _a(points)[:, 0], _a(points)[:, 1]
+    flip = (b < 0) | ((b == 0) & (a < 0))          # the representative in the upper half plane
+    a, b = np.where(flip, -a, a), np.where(flip, -b, b)
+    return np.degrees(np.arccos(a / np.hypot(a, b)))
+
+
+def euclidean_distance(x, y):
+    x, y = _a(x), _a(y)
+    return np.hypot.reduce(x[:, :-1] / x[:, -1:] - y[:, :-1] / y[:, -1:], axis=1)
+
+
+def _e_of_scaled():
+    x, y, w = ps1.x, ps1.y, ps1.w
+    row = [sum(ps1.M[i, j] * v for j, v in enumerate((x, y, 1))) for i in range(3)]
+    return sp.Matrix([row[0] * w / (row[2] * w), row[1] * w / (row[2] * w)])
+
+
+# ps2 ---------------------------------------------------------------------------------------
+
+def translation_matrix(t):
+    t = _a(t)
+    return np.block([[np.eye(len(t)), t[:, None]], [np.zeros((1, len(t))), 1.0]])
+
+
+def rotation_matrix_2d(theta):
+    z = np.exp(1j * float(theta))
+    return np.array([[z.real, -z.imag, 0.0], [z.imag, z.real, 0.0], [0.0, 0.0, 1.0]])
+
+
+def homogeneous_from_linear(A):
+    H = np.pad(_a(A), ((0, 1), (0, 1)))
+    H[-1, -1] = 1.0
+    return H
+
+
+def apply_transform(M, points):
+    M, X = _a(M), _a(points)
+    image = X @ M[:, :-1].T + M[:, -1]
+    return image[:, :-1] / image[:, -1:]
+
+
+def rotate_about_point(theta, c):
+    c = _a(c)
+    R = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    return np.block([[R, (c - R @ c)[:, None]], [np.zeros((1, 2)), 1.0]])
+
+
+def transform_lines(H, lines):
+    return -2.0 * np.linalg.solve(_a(H).T, _a(lines).T).T    # l' = H^-T l, up to scale
+
+
+def _limit_image():
+    M, d1, d2 = ps2.M, ps2.d1, ps2.d2
+    u = d2 / d1                                    # divide through by d1 (> 0 here)
+    den = M[2, 0] + M[2, 1] * u
+    return sp.Matrix([(M[0, 0] + M[0, 1] * u) / den, (M[1, 0] + M[1, 1] * u) / den])
+
+
+# ps3 ---------------------------------------------------------------------------------------
+
+def rotation_z(theta):
+    return scipy.linalg.expm(float(theta) * _skew([0.0, 0.0, 1.0]))
+
+
+def rotation_from_axes(u, v, n):
+    return np.column_stack([u, v, n]).T.astype(float)
+
+
+def rotation_about_axis(axis, theta):
+    axis = _a(axis)
+    return Rotation.from_rotvec(float(theta) * axis / np.linalg.norm(axis)).as_matrix()
+
+
+def is_rotation(R):
+    R = _a(R)
+    return bool(np.allclose(np.linalg.svd(R, compute_uv=False), 1.0, atol=1e-6)
+                and np.linalg.det(R) > 0)
+
+
+def _rigid(R, t):
+    return np.block([[_a(R), _a(t)[:, None]], [np.zeros((1, 3)), 1.0]])
+
+
+def world_to_camera(R, C):
+    R = _a(R)
+    return _rigid(R, -(R @ _a(C)))
+
+
+def camera_to_world(R, C):
+    return np.linalg.inv(_rigid(_a(R), -(_a(R) @ _a(C))))
+
+
+def to_camera_coordinates(R, C, X):
+    return (_a(X) - _a(C)) @ _a(R).T
+
+
+def opengl_view_matrix(R, C):
+    R = _a(R) * np.array([[1.0], [-1.0], [-1.0]])   # flip the rows of y and z
+    return _rigid(R, -(R @ _a(C)))
+
+
+def _g_inverse():
+    theta, t = ps3.theta, ps3.t
+    c, s = 1 - 2 * sp.sin(theta / 2) ** 2, 2 * sp.sin(theta / 2) * sp.cos(theta / 2)
+    return sp.Matrix([[c, s, 0, t[0]], [-s, c, 0, t[1]], [0, 0, 1, t[2]], [0, 0, 0, 1]])
+
+
+# ps4 ---------------------------------------------------------------------------------------
+
+def perspective_projection_matrix(f):
+    return np.eye(3, 4) @ np.diag([1.0, 1.0, 1.0 / float(f), 1.0])   # = P / f
+
+
+def project_homogeneous(P, X):
+    return np.einsum("ij,nj->ni", _a(P), _a(X))
+
+
+def project(P, X):
+    P, Xh = _a(P), _h(X)
+    return np.column_stack([Xh @ P[0], Xh @ P[1]]) / (Xh @ P[2])[:, None]
+
+
+def camera_center(P):
+    v = np.linalg.svd(_a(P))[2][-1]                # the null vector, then divided by w
+    return v[:3] / v[3]
+
+
+def null_vector(P):
+    P = _a(P)                                      # the cofactor formula: no SVD at all
+    d = [np.linalg.det(np.delete(P, i, axis=1)) for i in range(4)]
+    return -3.0 * np.array([d[0], -d[1], d[2], -d[3]])
+
+
+def vanishing_point(P, d):
+    return -(_a(P)[:, :3] @ _a(d))
+
+
+def vanishing_line(P, n):
+    M, n = _a(P)[:, :3], _a(n)
+    d1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 * np.linalg.norm(n) else [0.0, 1.0, 0.0])
+    d2 = np.cross(n, d1)                          # two directions of the plane
+    return np.cross(M @ d1, M @ d2)                # the line through their vanishing points
+
+
+def is_degenerate(P):
+    return bool(np.linalg.matrix_rank(_a(P)) < 3)
+
+
+def _image_point():
+    f, X = ps4.f, ps4.X
+    v = sp.diag(f, f, 1) * sp.Matrix(X[:3])
+    return sp.Matrix([v[0] * X[3] / (v[2] * X[3]), v[1] / v[2]])
+
+
+# ps5 ---------------------------------------------------------------------------------------
+
+def calibration_matrix(f, m_x, m_y, p_x, p_y, s):
+    return np.array([[m_x, s / f, p_x], [0.0, m_y, p_y], [0.0, 0.0, 1.0]]) @ np.diag([f, f, 1.0])
+
+
+def projection_matrix(K, R, C):
+    K, R, C = _a(K), _a(R), _a(C)
+    return K @ np.column_stack([R, -R @ C])
+
+
+def pixels(K, R, C, X):
+    x = to_camera_coordinates(R, C, X) @ _a(K).T
+    return x[:, :2] / x[:, 2:]
+
+
+def canonical_coordinates(K, pixels):
+    x = scipy.linalg.solve_triangular(_a(K), _h(pixels).T).T
+    return x[:, :2] / x[:, 2:]
+
+
+def _rq_factors(P):
+    """K (positive diagonal, K[2, 2] = 1), R (det +1) and C with scipy.linalg.rq."""
+    P = _a(P)
+    M = P[:, :3] * np.sign(np.linalg.det(P[:, :3]))  # -P is the same camera
+    K, R = scipy.linalg.rq(M)
+    D = np.diag(np.sign(np.diag(K)))
+    K, R = K @ D, D @ R
+    return K / K[2, 2], R, -np.linalg.solve(P[:, :3], P[:, 3])
+
+
+def decomposed_K(P):
+    return _rq_factors(P)[0]
+
+
+def decomposed_R(P):
+    return _rq_factors(P)[1]
+
+
+def decomposed_C(P):
+    return _rq_factors(P)[2]
+
+
+def behind_camera(P, X):
+    _, R, C = _rq_factors(P)
+    return (_a(X) - C) @ R[2] < 0                  # depth along the principal axis
+
+
+def _eta():
+    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2")
+    v = sp.Matrix([[s1 * f, 0, c1], [0, s2 * f, c2], [0, 0, 1]]) * ps5.R_general * (ps5.X3 - ps3.t)
+    return sp.Matrix([v[0] / v[2], v[1] / v[2]])
+
+
+# ps6 ---------------------------------------------------------------------------------------
+
+def relative_pose(R1, C1, R2, C2):
+    R1, C1, R2, C2 = _a(R1), _a(C1), _a(R2), _a(C2)
+    return _rigid(R2 @ R1.T, R2 @ (C1 - C2))       # x2 = R2 (R1^T x1 + C1 - C2)
+
+
+def rotation_homography(K1, K2, R):
+    return 7.0 * np.linalg.solve(_a(K1).T, (_a(K2) @ _a(R)).T).T
+
+
+def pixels_in_rotated_view(K1, K2, R, pixels):
+    rays = np.linalg.solve(_a(K1), _h(pixels).T)    # back-project, turn, project
+    x = _a(K2) @ _a(R) @ rays
+    return (x[:2] / x[2]).T
+
+
+def ray_directions(K, R, pixels):
+    d = np.linalg.solve(_a(K) @ _a(R), _h(pixels).T).T    # R^T K^-1 x, in front of the camera
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def ray_midpoint(C1, d1, C2, d2):
+    C1, C2 = _a(C1), _a(C2)
+    out = []
+    for a, b in zip(_a(d1), _a(d2), strict=True):
+        (s, t), *_ = np.linalg.lstsq(np.column_stack([a, -b]), C2 - C1, rcond=None)
+        out.append((C1 + s * a + C2 + t * b) / 2)
+    return np.array(out)
+
+
+def triangulate(P1, P2, x1, x2):
+    out = []
+    for u, v in zip(_a(x1), _a(x2), strict=True):
+        A = np.array([u[0] * P1[2] - P1[0], u[1] * P1[2] - P1[1],
+                      v[0] * P2[2] - P2[0], v[1] * P2[2] - P2[1]], dtype=float)
+        X, *_ = np.linalg.lstsq(A[:, :3], -A[:, 3], rcond=None)    # inhomogeneous: X4 = 1
+        out.append(X)
+    return np.array(out)
+
+
+def ray_angle(K, x1, x2):
+    a = np.linalg.solve(_a(K), _h(x1).T).T
+    b = np.linalg.solve(_a(K), _h(x2).T).T
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+
+
+# ps7 ---------------------------------------------------------------------------------------
+
+def normalization_matrix(points):
+    X = _a(points)
+    c = X.mean(axis=0)
+    s = np.sqrt(X.shape[1]) / np.mean(np.sqrt(np.sum((X - c) ** 2, axis=1)))
+    return s * np.diag([*([1.0] * X.shape[1]), 1.0 / s]) @ np.block(
+        [[np.eye(X.shape[1]), -c[:, None]], [np.zeros((1, X.shape[1])), 1.0]])
+
+
+def dlt_projection(X, pixels):
+    """All three equations of x x PX = 0 per point, and np.linalg.eigh instead of the SVD."""
+    X, x = _a(X), _a(pixels)
+    U, T = normalization_matrix(X), normalization_matrix(x)
+    Xn, xn = _h(X) @ U.T, _h(x) @ T.T
+    rows = []
+    for Xi, (u, v, w) in zip(Xn, xn, strict=True):
+        zero = np.zeros(4)
+        rows += [np.r_[zero, -w * Xi, v * Xi], np.r_[w * Xi, zero, -u * Xi],
+                 np.r_[-v * Xi, u * Xi, zero]]
+    A = np.array(rows)
+    p = np.linalg.eigh(A.T @ A)[1][:, 0]           # the smallest eigenvalue's eigenvector
+    return np.linalg.solve(T, p.reshape(3, 4)) @ U
+
+
+def refined_projection(X, pixels):
+    """The three-equation DLT refined by Levenberg-Marquardt on the reprojection error."""
+    from scipy.optimize import least_squares
+
+    X, x = _a(X), _a(pixels)
+    P0 = dlt_projection(X, x)
+    P0 = P0 / np.linalg.norm(P0)
+    return least_squares(lambda p: (project(p.reshape(3, 4), X) - x).ravel(), P0.ravel(),
+                         method="lm").x.reshape(3, 4)
+
+
+def calibration_from_camera(P):
+    return _rq_factors(P)[0]
+
+
+def rotation_from_camera(P):
+    return _rq_factors(P)[1]
+
+
+def reprojection_errors(P, X, pixels):
+    return np.hypot(*(project(P, X) - _a(pixels)).T)
+
+
+def calibrated_K(X, pixels):
+    return _rq_factors(refined_projection(X, pixels))[0]
+
+
+def calibrated_R(X, pixels):
+    return _rq_factors(dlt_projection(X, pixels))[1]
+
+
+def calibrated_C(X, pixels):
+    v = np.linalg.svd(dlt_projection(X, pixels))[2][-1]   # the centre as the null vector
+    return v[:3] / v[3]
+
+
+def rms_error(X, pixels):
+    return float(np.sqrt(np.mean(reprojection_errors(dlt_projection(X, pixels), X, pixels)
+                                 ** 2)))
+
+
+#: Part id -> another correct answer (a function, or a sympy expression).
+ALTERNATIVES = {
+    "ps1_to_homogeneous": to_homogeneous,
+    "ps1_from_homogeneous": from_homogeneous,
+    "ps1_projectively_equal": are_projectively_equal,
+    "ps1_is_at_infinity": is_at_infinity,
+    "ps1_direction_angle": direction_angle,
+    "ps1_euclidean_distance": euclidean_distance,
+    "ps1_scaled_transform": _e_of_scaled(),
+    "ps2_translation_matrix": translation_matrix,
+    "ps2_rotation_matrix_2d": rotation_matrix_2d,
+    "ps2_homogeneous_from_linear": homogeneous_from_linear,
+    "ps2_apply_transform": apply_transform,
+    "ps2_rotate_about_point": rotate_about_point,
+    "ps2_transform_lines": transform_lines,
+    "ps2_vanishing_limit": _limit_image(),
+    "ps3_rotation_z": rotation_z,
+    "ps3_rotation_from_axes": rotation_from_axes,
+    "ps3_rotation_about_axis": rotation_about_axis,
+    "ps3_is_rotation": is_rotation,
+    "ps3_world_to_camera": world_to_camera,
+    "ps3_camera_to_world": camera_to_world,
+    "ps3_to_camera_coordinates": to_camera_coordinates,
+    "ps3_opengl_view": opengl_view_matrix,
+    "ps3_inverse_symbolic": _g_inverse(),
+    "ps4_perspective_matrix": perspective_projection_matrix,
+    "ps4_project_homogeneous": project_homogeneous,
+    "ps4_project": project,
+    "ps4_camera_center": camera_center,
+    "ps4_null_vector": null_vector,
+    "ps4_vanishing_point": vanishing_point,
+    "ps4_vanishing_line": vanishing_line,
+    "ps4_is_degenerate": is_degenerate,
+    "ps4_canonical_symbolic": _image_point(),
+    "ps5_calibration_matrix": calibration_matrix,
+    "ps5_projection_matrix": projection_matrix,
+    "ps5_pixels": pixels,
+    "ps5_canonical_coordinates": canonical_coordinates,
+    "ps5_decompose_K": decomposed_K,
+    "ps5_decompose_R": decomposed_R,
+    "ps5_decompose_C": decomposed_C,
+    "ps5_behind_camera": behind_camera,
+    "ps5_pixel_formula": _eta(),
+    "ps6_relative_pose": relative_pose,
+    "ps6_rotation_homography": rotation_homography,
+    "ps6_pixels_in_rotated_view": pixels_in_rotated_view,
+    "ps6_ray_directions": ray_directions,
+    "ps6_ray_midpoint": ray_midpoint,
+    "ps6_triangulate": triangulate,
+    "ps6_ray_angle": ray_angle,
+    "ps7_normalization_matrix": normalization_matrix,
+    "ps7_dlt_projection": dlt_projection,
+    "ps7_camera_K": calibration_from_camera,
+    "ps7_camera_R": rotation_from_camera,
+    "ps7_reprojection_errors": reprojection_errors,
+    "ps7_calibrate_K": calibrated_K,
+    "ps7_calibrate_R": calibrated_R,
+    "ps7_calibrate_C": calibrated_C,
+    "ps7_rms_error": rms_error,
+}
+
+
+def _score(pid: str, seed: int, answer):
+    cases = scoring.cases_for(pid, seed)
+    return scoring.score_cases(pid, cases, kernel.evaluate(answer, cases))
+
+
+@functools.cache
+def _public(assignment: str) -> dict:
+    return public.selfcheck_data(assignment, book_base="http://127.0.0.1:8000/")
+
+
+@functools.cache
+def _before_test_cells(assignment: str) -> dict:
+    """grade id -> (the notebook's namespace just before its test cell, the cell's visible
+    tests), running the source notebook's code cells in order in this process (the hidden
+    tests and the self-checks left out: they are scored above)."""
+    nb = nbformat.read(SOURCE / assignment / f"{assignment}.ipynb", as_version=4)
+    namespace: dict = {"__name__": "__main__"}
+    out = {}
+    sys.path.insert(0, str(SOURCE / assignment))
+    sys.modules.pop("selfcheck", None)  # each set ships its own copy, next to its data
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings(), \
+                contextlib.chdir(SOURCE / assignment):
+            warnings.simplefilter("ignore")
+            for cell in nb.cells:
+                meta = cell.metadata.get("nbgrader", {})
+                if cell.cell_type != "code" or "self_check(" in cell.source:
+                    continue
+                code = _HIDDEN.sub("", cell.source)
+                if meta.get("grade") and not meta.get("solution"):
+                    out[meta["grade_id"]] = (dict(namespace), code)
+                exec(compile(code, f"<{assignment}>", "exec"), namespace)  # our notebook
+    finally:
+        sys.path.remove(str(SOURCE / assignment))
+        sys.modules.pop("selfcheck", None)
+    return out
+
+
+def test_every_part_has_an_alternative():
+    assert sorted(ALTERNATIVES) == sorted(PARTS)
+
+
+@pytest.mark.parametrize("pid", sorted(ALTERNATIVES))
+def test_another_correct_solution_earns_full_marks_and_passes_the_self_check(pid):
+    answer = ALTERNATIVES[pid]
+    for seed in SEEDS:
+        result = _score(pid, seed, answer)
+        assert result.fraction == 1.0, (pid, seed, result.messages)
+        assert not result.mistakes, (pid, seed, result.mistakes)
+    selfcheck.self_check(pid, answer, data=_public(PARTS[pid].assignment))
+    # and the visible tests of the part's test cell, which must end "ok" for any points
+    namespace, visible = _before_test_cells(PARTS[pid].assignment)[pid]
+    namespace = {**namespace, PARTS[pid].call: answer}
+    with contextlib.redirect_stdout(io.StringIO()):
+        exec(compile(visible, f"<visible tests of {pid}>", "exec"), namespace)  # our notebook
+
+
+def _mistake_answers(assignment: str):
+    """(mistake, part id, the mistake's answer to that part) for every part it breaks."""
+    notebook = notebook_of(assignment)
+    for pid in parts_of(assignment):
+        part = PARTS[pid]
+        for name in part.mistakes:
+            if part.kind == "sympy":
+                yield name, pid, part.mistakes[name]
+            else:
+                substitute = {f: v for f, v in MISTAKES[name].variants.items()
+                              if f in part.uses}
+                yield name, pid, eval(part.call, notebook.namespace(substitute))  # our call
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_every_mistake_loses_points_and_is_named_on_every_seed(assignment):
+    answers: dict = {}
+    for name, pid, answer in _mistake_answers(assignment):
+        answers.setdefault(name, []).append((pid, answer))
+    assert answers, assignment
+    for name, parts in answers.items():
+        for seed in SEEDS:
+            results = {pid: _score(pid, seed, answer) for pid, answer in parts}
+            lost = [pid for pid, r in results.items() if r.fraction < 1.0]
+            named = [pid for pid in lost if name in results[pid].mistakes]
+            assert lost, (assignment, name, seed)
+            assert named, (assignment, name, seed, lost)
