@@ -8,8 +8,9 @@ which, still root:
    unshares a network namespace (empty, ``lo`` down: it holds only the abstract AF_UNIX
    sockets of the kernel's ZMQ channels; nothing of the host is reachable) and a mount
    namespace in which a
-   fresh tmpfs covers ``/var/lib/autograder`` and shows the jail image and the run's boot
-   folder at a private *view* (so the unprivileged bwrap can bind them; their real parents
+   fresh tmpfs covers ``/var/lib/autograder`` and shows the jail image (as read-only
+   overlays, whose mountinfo lines name no digest) and copies of the run's boot folder and
+   ``/etc`` at a private *view* (so the unprivileged bwrap can bind them; their real parents
    stay root-only);
 2. drops to the jail's own uid (``setgroups([])``, ``setresgid``, ``setresuid``,
    no-new-privileges, not dumpable) *before* any kernel exists. From then on nothing of the
@@ -89,7 +90,6 @@ O_PATH = getattr(os, "O_PATH", 0o10000000)
 VIEW = str(jail.STATE / "view")  # inside the executor's mount namespace only
 PRIVATE = str(jail.STATE / "jail")  # the executor's own folder (its uid, 0700)
 SECCOMP_FD = 9
-CONNECTION = "/run/kernel/connection.json"
 IO_DIR = "/run/io"  # read-only in the kernel: the (empty) cases file of emit-mode shims
 
 _libc = ctypes.CDLL(None, use_errno=True)
@@ -154,6 +154,15 @@ def setup_as_root(settings):
     os.makedirs(target, 0o755)
     _mount(f"/proc/self/fd/{image_fd}", target, None, MS_BIND | MS_REC)
     _mount(None, target, None, MS_REMOUNT | MS_BIND | MS_RDONLY | MS_NOSUID | MS_NODEV)
+    # A bind's mountinfo line names its source's path in its filesystem (the image's digest,
+    # whatever the bind's own name): the jail binds read-only overlays instead, whose line
+    # names only their lower folders as given here, fixed names of this view. (An overlay
+    # without an upper folder needs two lower ones: the second is empty.)
+    os.mkdir(f"{VIEW}/empty", 0o555)
+    for name in ("python", "venv"):
+        os.mkdir(f"{VIEW}/{name}", 0o755)
+        _mount("overlay", f"{VIEW}/{name}", "overlay", MS_RDONLY | MS_NOSUID | MS_NODEV,
+               f"lowerdir={target}/{name}:{VIEW}/empty")
     # The boot folder and /etc are small: copied into this tmpfs, so that no bind source the
     # jail's mountinfo shows names the run's folder (its pid); the jail binds them read-only.
     shutil.copytree(f"/proc/self/fd/{boot_fd}", f"{VIEW}/boot", symlinks=True)
@@ -229,7 +238,7 @@ class Runner:
                              "COURSECHECK_CASES": f"{IO_DIR}/cases.json",
                              "COURSECHECK_RESULTS": "/tmp/.results.jsonl"})
         boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
-                           "evaluator": settings["evaluator"], "connection": CONNECTION})
+                           "evaluator": settings["evaluator"]})
         # One kernel spec per work folder: work1 for the jail phase 2 ran in, work2 for a
         # fresh jail after phase 2 ended its own (work1 is then as phase 2 left it).
         for work in ("work1", "work2"):
@@ -237,7 +246,6 @@ class Runner:
             # signal, and nothing else holds its stdin and stdout (phase 2's channels).
             argv = jail_command(settings, f"{PRIVATE}/{work}", True, env, [
                 "--as-pid-1",
-                "--ro-bind", "{connection_file}", CONNECTION,
                 "--ro-bind", f"{PRIVATE}/io", IO_DIR,
             ]) + [f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/kernel_boot.py", boot]
             os.makedirs(f"{PRIVATE}/kernels/{work}", exist_ok=True)
@@ -281,9 +289,10 @@ class Runner:
         await self.client.async_start_new_kernel(cwd=PRIVATE, stdin=subprocess.PIPE,
                                                  stdout=subprocess.PIPE)
         process = km.provisioner.process
-        if not phase2:  # end of file: the boot goes on to the kernel at once
-            process.stdin.close()
-            process.stdout.close()
+        with open(km.connection_file, "rb") as handle:
+            process.connection = handle.read()  # sent after phase 2 (see Phase2.close)
+        if not phase2:  # no job: the boot goes on to the kernel at once
+            Phase2.hand_over(process)
         return process
 
     async def connect(self):

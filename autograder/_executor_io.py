@@ -120,7 +120,8 @@ class Phase2:
 
     def __init__(self, settings, process):
         self.settings = settings
-        self.proc = process
+        self.proc = process  # with its kernel's connection file (Runner.launch)
+        self.sent_job = False
         self.fd = self.proc.stdout.fileno()
         os.set_blocking(self.fd, False)
 
@@ -170,11 +171,12 @@ class Phase2:
                               "notebook_timeout": job["notebook_timeout"],
                               "env": jail.jail_env({"MPLBACKEND": "Agg"})}).encode()
         try:
-            # Two parts: the cells (their length first: the boot reads exactly them before
-            # it forks the student's child), then the cases, read only after the fork.
-            self.proc.stdin.write(b"%d\n" % len(request) + request)
-            self.proc.stdin.write(json.dumps(job["answers"]).encode())
-            self.proc.stdin.close()
+            # Two frames: the cells (the boot reads exactly them before it forks the
+            # student's child), then the cases, read only after the fork.
+            self.sent_job = True
+            _write_frame(self.proc.stdin, request)
+            _write_frame(self.proc.stdin, json.dumps(job["answers"]).encode())
+            self.proc.stdin.flush()
         except OSError:
             events.append("phase 2: the grader's interpreter was gone before it started")
             return results, False  # the caller unpacks (results, done) on every path
@@ -209,11 +211,34 @@ class Phase2:
                 break
         if not done:
             events.append("phase 2: the grader's interpreter ended before it finished")
-        self.close()
+            self.hand_over(self.proc, job_sent=True, connection=False)  # killed next
+        else:
+            self.close()
         return results, done
 
     def close(self):
-        """Close the channels: without a job the boot goes on to the kernel."""
-        for pipe in (self.proc.stdin, self.proc.stdout):
+        """Hand the boot over to the kernel: no job (if none was sent), then the connection."""
+        self.hand_over(self.proc, job_sent=self.sent_job)
+
+    @staticmethod
+    def hand_over(process, job_sent=False, connection=True):
+        """Send the boot its kernel's connection file, then close the channels.
+
+        An empty job frame goes first if no job was sent (the boot then skips phase 2).
+
+        Sent only when phase 2 is over: the boot reads it after it killed phase 2's last
+        process, so phase 2 never holds the kernel's key.
+        """
+        with contextlib.suppress(OSError):
+            if not job_sent:
+                _write_frame(process.stdin, b"")
+            if connection:
+                _write_frame(process.stdin, process.connection)
+        for pipe in (process.stdin, process.stdout):
             with contextlib.suppress(OSError):
                 pipe.close()
+
+
+def _write_frame(pipe, data):
+    """Write one frame of the boot's channel: the length on a line, then the bytes."""
+    pipe.write(b"%d\n" % len(data) + data)

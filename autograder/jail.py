@@ -317,8 +317,9 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
     Parameters
     ----------
     view : str
-        The executor's view folder holding ``image/`` (a bind), ``boot/`` and ``etc/``
-        (copies in the executor's tmpfs; see the executor).
+        The executor's view folder holding ``python/`` and ``venv/`` (read-only overlays of
+        the image), ``boot/`` and ``etc/`` (copies in the executor's tmpfs; see the
+        executor).
     work : str
         The executor's folder bound read-write as the jail's work folder.
     share_net : bool
@@ -332,7 +333,6 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
         More bwrap arguments (binds of connection files).
 
     """
-    image = f"{view}/image"
     args = [BWRAP, "--unshare-all", "--unshare-user", "--disable-userns",
             "--uid", str(UID), "--gid", str(UID), "--hostname", "jail",
             "--die-with-parent", "--new-session", "--cap-drop", "ALL", "--clearenv"]
@@ -344,7 +344,7 @@ def bwrap_args(view: str, work: str, share_net: bool, env: dict, seccomp_fd: int
     for top in ("bin", "lib", "lib32", "lib64", "libx32", "sbin"):
         if os.path.islink("/" + top):
             args += ["--symlink", os.readlink("/" + top), "/" + top]
-    args += ["--ro-bind", f"{image}/python", PY, "--ro-bind", f"{image}/venv", VENV,
+    args += ["--ro-bind", f"{view}/python", PY, "--ro-bind", f"{view}/venv", VENV,
              "--ro-bind", f"{view}/boot", BOOT]
     for name in sorted(os.listdir(f"{view}/etc")):
         args += ["--ro-bind", f"{view}/etc/{name}", f"/etc/{name}"]

@@ -22,9 +22,12 @@ kernel starts, serves phase 2 from these imports (one interpreter boot per submi
 3. Then: every process phase 2 left is killed and reaped (``kill(-1)``, then ``waitpid`` until
    no child is left, which as pid 1 means no process is left), System V IPC objects are
    removed, the scratch folders are emptied and the work folder is put back exactly as it was
-   before phase 2 (files kept in this process's memory), the channels are closed.
-4. It forks the IPython kernel and stays the jail's reaper (not dumpable, no descriptor of
-   value) until the kernel exits, then exits with it, which ends the jail.
+   before phase 2 (files kept in this process's memory). Only now does it read the last frame
+   of its stdin, the kernel's connection file with its HMAC key, which phase 2 therefore
+   never had in a file, a descriptor or its memory; the channels are closed.
+4. It writes the connection file to home, forks the IPython kernel and stays the jail's
+   reaper (not dumpable, no descriptor of value) until the kernel exits, then exits with
+   it, which ends the jail.
 
 Phase 1 sees what a fresh jail would show; nothing phase 1 does can reach phase 2's results,
 which the executor already holds. It imports nothing of the grader but the harness and
@@ -180,11 +183,11 @@ def _end_phase_two():
             continue
 
 
-def _read_cells(fd):
-    """Read the job's first part: a length line, then exactly that many bytes (or None).
+def _read_frame(fd):
+    """Read one frame of the executor's channel: a length line, then that many bytes.
 
-    Read unbuffered, so the second part (every part's cases) is still in the pipe, not in
-    this process's memory, when the child is forked.
+    Read unbuffered, so that what follows (the cases, the connection) is still in the pipe,
+    not in this process's memory, when the child is forked. None at end of file.
     """
     header = b""
     while not header.endswith(b"\n"):
@@ -201,57 +204,78 @@ def _read_cells(fd):
             return None
         chunks.append(chunk)
         size -= len(chunk)
-    return json.loads(b"".join(chunks))
+    return b"".join(chunks)
+
+
+def _read_cells(fd):
+    """Read the job's first part, the cells; None for no job (an empty frame, end of file)."""
+    frame = _read_frame(fd)
+    return json.loads(frame) if frame else None
 
 
 def _reader_of_cases(fd):
-    """Return a function reading the job's second part (the parts' cases) to end of file."""
+    """Return a function reading the job's second part (the parts' cases), once.
+
+    Its ``unread`` attribute says whether the frame is still in the pipe (the harness did not
+    get as far as the fork): it must be skipped, never taken for the connection frame.
+    """
     def read():
-        chunks = []
-        while True:
-            chunk = os.read(fd, 1 << 20)
-            if not chunk:
-                break
-            chunks.append(chunk)
-        return json.loads(b"".join(chunks) or b"{}")
+        read.unread = False
+        return json.loads(_read_frame(fd) or b"{}")
+    read.unread = True
     return read
 
 
 def phase_two(settings, job_fd, out_fd):
     """Serve phase 2 on the private channels, if the executor sends a job; then clean up."""
     out = os.fdopen(out_fd, "wb")
-    try:
-        import harness
+    import harness
 
-        protocol, evaluate = harness.load(settings)
+    protocol, evaluate = harness.load(settings)
+    with contextlib.suppress(OSError):  # nobody listens (a restarted kernel): no phase 2
         out.write(b'{"ready": true}\n')
         out.flush()
+    try:  # read in every case: without a job, an empty frame comes before the connection
         job = _read_cells(job_fd)
-    except (OSError, ValueError):  # nobody listens (a restarted kernel): no phase 2
+    except (OSError, ValueError):
         job = None
     if job is not None:
         modes = {path: stat.S_IMODE(os.stat(path).st_mode)
                  for path in (*SCRATCH, os.environ["HOME"], WORK)}
         snapshot = _snapshot(WORK)
+        cases = _reader_of_cases(job_fd)
         try:
-            harness.run(job, evaluate, protocol, out, answers=_reader_of_cases(job_fd))
+            harness.run(job, evaluate, protocol, out, answers=cases)
         finally:
             _end_phase_two()
             _remove_ipc()
             for folder in (*SCRATCH, os.environ["HOME"]):
                 _empty(folder, modes[folder], keep=(WORK,))
             _restore(WORK, snapshot, modes[WORK])
+    # The kernel's connection file (its HMAC key) comes only now, when no process of phase 2
+    # is left: phase 2 never had it in a file, its memory or a descriptor.
+    try:
+        if job is not None and cases.unread:
+            _read_frame(job_fd)
+        connection = _read_frame(job_fd)
+    except OSError:
+        connection = None
     for close in (out.close, lambda: os.close(job_fd)):
         with contextlib.suppress(OSError):
             close()
+    return connection
 
 
-def become_kernel(settings):
-    """Fork the IPython kernel; stay the jail's reaper until it exits, then exit with it."""
-    # ipykernel rewrites its connection file; the bound one is read-only. Copied only now:
-    # the home folder was phase 2's to write.
+def become_kernel(connection):
+    """Fork the IPython kernel; stay the jail's reaper until it exits, then exit with it.
+
+    ``connection`` is the kernel's connection file (bytes), written only now: the home
+    folder was phase 2's to write (O_EXCL: nothing phase 2 planted there survived).
+    """
     own = os.path.join(os.environ["HOME"], ".connection.json")
-    shutil.copyfile(settings["connection"], own)
+    fd = os.open(own, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+    with os.fdopen(fd, "wb") as handle:
+        handle.write(connection)
     kernel = os.fork()
     if kernel == 0:
         ctypes.CDLL(None).prctl(PR_SET_DUMPABLE, 1, 0, 0, 0)  # an ordinary kernel process
@@ -279,7 +303,7 @@ def become_kernel(settings):
 
 
 def main():
-    """Limits, pre-imports, phase 2, then the IPython kernel (own copy of the connection)."""
+    """Limits, pre-imports, phase 2, then the IPython kernel (its connection sent last)."""
     settings = json.loads(sys.argv[1])
     # A pid-1 process gets only the signals it handles; Python handles SIGINT.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -297,8 +321,10 @@ def main():
     # Everything imported so far is shared by the forks (phase 2's child, the kernel): kept
     # out of their garbage collections, it is neither scanned nor copied on write by them.
     gc.freeze()
-    phase_two(settings, job_fd, out_fd)
-    become_kernel(settings)
+    connection = phase_two(settings, job_fd, out_fd)
+    if not connection:  # the executor is gone: no kernel to serve
+        os._exit(1)
+    become_kernel(connection)
 
 
 if __name__ == "__main__":

@@ -120,8 +120,9 @@ def test_mounts_are_the_expected_read_only_binds(seen):
     _, view = seen
     etc = {f"/etc/{name}" for name in view["etc"]}
     devices = {f"/dev/{d}" for d in ("null", "zero", "full", "random", "urandom", "tty")}
-    expected_ro = ({"/", "/dev", jail.PY, jail.VENV, jail.BOOT, "/run/kernel/connection.json",
-                    "/run/io"} | etc | {p for p in jail.USR_BINDS if os.path.isdir(p)})
+    # No connection file is bound: the boot gets it on its stdin after phase 2.
+    expected_ro = ({"/", "/dev", jail.PY, jail.VENV, jail.BOOT, "/run/io"} | etc
+                   | {p for p in jail.USR_BINDS if os.path.isdir(p)})
     expected_rw = {"/proc", "/dev/pts", "/dev/shm", "/tmp", jail.HOME, jail.WORK} | devices
     assert set(view["mounts"]) == expected_ro | expected_rw
     for point in expected_ro:

@@ -6,6 +6,7 @@ namespace of its own, where cgroups are out of reach) or real code in a real jai
 
 import errno
 import os
+import re
 import socket
 import sqlite3
 import subprocess
@@ -315,3 +316,89 @@ def test_phase2_reports_an_interpreter_gone_before_its_job_as_not_done():
     results, done = Phase2({"results_limit": 1 << 16}, gone).run(job, [[0, "x = 1"]], events)
     assert (results, done) == ({}, False)
     assert events == ["phase 2: the grader's interpreter was gone before it started"]
+
+
+# -- item 8: anonymous paths, no key phase 2 does not need -----------------------------------
+
+EXPOSURE = r'''
+import os, re
+UUID = re.compile(rb"[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}")
+def _uuids(data, found):
+    for match in UUID.finditer(data):
+        found.add(int(match.group().replace(b"-", b"")[:12], 16))
+def _memory(found):
+    """Every readable mapping of this process: anonymous ones (heap, stacks) read in place
+    (phase 2 is not dumpable: /proc/self/mem is closed to it), mapped files from their path
+    but the image's and /usr's (read-only for every jail: the key cannot be in them)."""
+    import ctypes
+    with open("/proc/self/maps") as maps:
+        rows = [line.split(maxsplit=5) for line in maps]
+    for row in rows:
+        start, end = (int(x, 16) for x in row[0].split("-"))
+        name = row[5].strip() if len(row) > 5 else ""
+        if row[1][0] != "r" or end - start > 1 << 28:
+            continue
+        if name.startswith("/") and not name.startswith(("/opt/python/", "/opt/venv/", "/usr/")):
+            try:  # a file mapped from outside the read-only image and system (none expected)
+                with open(name, "rb") as handle:
+                    _uuids(handle.read(), found)
+            except OSError:
+                pass
+        elif name in ("", "[heap]", "[stack]") or name.startswith("[anon"):
+            _uuids(ctypes.string_at(start, end - start), found)
+def exposure(_):
+    """Phase 2's view: its mountinfo's bytes, then whether the kernel's connection file can
+    be opened, then each UUID (the key's form) found in its environment and memory."""
+    mountinfo = open("/proc/self/mountinfo", "rb").read()
+    opened = 0.0
+    for path in ("/run/kernel/connection.json", os.path.expanduser("~/.connection.json")):
+        try:
+            with open(path, "rb") as handle:
+                _uuids(handle.read(), set())
+            opened += 1.0
+        except OSError:
+            pass
+    found = set()
+    _uuids("\0".join(f"{k}={v}" for k, v in os.environ.items()).encode(), found)
+    _memory(found)
+    return [float(len(mountinfo)), *map(float, mountinfo), opened, *map(float, sorted(found))]
+try:  # phase 1's kernel has its connection file (phase 2, running these cells too, has not)
+    with open(os.path.expanduser("~/.connection.json")) as handle:
+        key = __import__("json").load(handle)["key"]
+except OSError:
+    key = None
+phase1 = {"mountinfo": open("/proc/self/mountinfo").read(), "key": key}
+'''
+
+
+def test_a_jail_learns_no_digest_pid_or_key_it_does_not_need():
+    from autograder import jail
+
+    settings = settings_for(preimport=[], cell_timeout=120)  # phase 2 reads its memory
+    response, outputs = run_cells(EXPOSURE, probe("phase1"), settings=settings,
+                                  answers={"exposure": {"answer": "exposure", "kind": "function",
+                                                        "cases": [{"args": [0.0]}]}})
+    phase1 = probed(outputs)
+    (phase2,) = response["results"]["exposure"]
+    assert "value" in phase2, phase2
+    values = [int(v) for v in phase2["value"]]
+    size = values[0]
+    phase2_mountinfo = bytes(values[1:1 + size]).decode()
+    opened, candidates = values[1 + size], set(values[2 + size:])
+    digests = [p.name for p in jail.IMAGES.iterdir()]
+    assert digests, "no jail image was built"
+    for mountinfo in (phase1["mountinfo"], phase2_mountinfo):
+        assert "/opt/python" in mountinfo and "/opt/venv" in mountinfo
+        assert str(jail.IMAGES) not in mountinfo and str(jail.RUNS) not in mountinfo
+        assert not any(digest in mountinfo for digest in digests), mountinfo
+        assert not re.search(rf"(?<!\d){os.getpid()}(?!\d)", mountinfo), mountinfo
+        # What remains (see ARCHITECTURE.md): the host uid, only as the owner of bwrap's
+        # own tmpfs mounts, which bwrap makes as that uid and has no option to change.
+        for line in mountinfo.splitlines():
+            if ",uid=" in line:  # (not ext4's resuid=, the reserved blocks' owner)
+                assert line.split()[4] in {"/", "/dev", "/dev/shm", "/tmp", jail.HOME}, line
+    # Phase 2 could open neither the old bound path nor the kernel's own copy (written by
+    # the boot after phase 2's last process was gone), and held the key nowhere.
+    assert opened == 0
+    assert int(phase1["key"].replace("-", "")[:12], 16) not in candidates
+    assert phase2_mountinfo.count("\n") == phase1["mountinfo"].count("\n")
