@@ -10,7 +10,7 @@ ASSIGNMENTS := $(basename $(notdir $(wildcard exercises/authoring/*.md)))
 # nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: site test setup chromium bwrap postgres release book book-clean lint pytest bench clean
+.PHONY: site test setup chromium bwrap postgres browser-deps release book book-clean lint pytest bench clean
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -61,7 +61,12 @@ site: book
 lint: setup
 	$(BIN)/ruff check .
 
-pytest: setup chromium bwrap postgres
+# axe-core for the accessibility test, pinned in tests/browser/package.json (npm ci: offline after)
+browser-deps: tests/browser/node_modules/.package-lock.json
+tests/browser/node_modules/.package-lock.json: tests/browser/package.json tests/browser/package-lock.json
+	npm ci --prefix tests/browser --no-audit --no-fund --loglevel=error
+
+pytest: setup chromium bwrap postgres browser-deps
 	$(BIN)/python -m pytest
 
 test: lint book-clean pytest

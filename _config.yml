@@ -117,6 +117,12 @@ sphinx:
       icon_links: []
       search_bar_text: "Search this book..."
 
+    # Accessibility fixes (issue 21, item 11): theme components overridden in book/_templates,
+    # CSS and JS in book/_static; tests/test_book_accessibility.py checks every page with axe-core.
+    templates_path: [book/_templates]
+    html_static_path: [book/_static]
+    html_css_files: [course-a11y.css]
+    html_js_files: [course-a11y.js]
     html_context:
       default_mode: light  # pydata-sphinx-theme logs a console error when it is empty
     html_show_sourcelink: false

@@ -60,7 +60,8 @@ def test_frustum_renders_offline_and_turns_when_dragged(browser, server):  # noq
         n_traces = page.evaluate("id => document.getElementById(id).data.length", FIGURE)
         assert n_traces >= 4
         label = page.evaluate(
-            "id => document.getElementById(id).closest('[role=img]').getAttribute('aria-label')",
+            "id => document.getElementById(id).closest('.frustum-interactive')"
+            ".getAttribute('aria-label')",
             FIGURE,
         )
         assert label and "camera" in label
