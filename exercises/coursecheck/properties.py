@@ -332,25 +332,36 @@ class NearScene(Allclose):
 
     def accepts(self, got, expected, case) -> bool:
         """Whether some camera with exactly ``got`` as its K (R, C) reprojects the case's
-        points as well as an acceptable camera must."""
+        points as well as an acceptable camera must (cached: naming a mistake asks again for
+        the mistake's output on every failing case of every answer)."""
         value = np.asarray(got, dtype=float)
-        _, _, fit = _data(case)
-        if self.quantity == "K":
-            if value.shape != (3, 3):
-                return False
-            scale = max(abs(value[0, 0]), 1.0)
-            structure = abs(value[2, 2] - 1.0) + np.abs(value[[1, 2, 2], [0, 0, 1]]).sum()
-            if structure > 1e-9 * scale:
-                return False
-            fixed, held, R = slice(0, 5), value[[0, 0, 0, 1, 1], [0, 1, 2, 1, 2]], None
-        elif self.quantity == "R":
-            if value.shape != (3, 3) or not np.allclose(value @ value.T, np.eye(3), atol=1e-6) \
-                    or np.linalg.det(value) < 0:
-                return False
-            fixed, held, R = slice(5, 8), 0.0, value
-        else:
-            if value.shape != (3,):
-                return False
-            fixed, held, R = slice(8, 11), value, None
-        start = _linear_start(fit, self.quantity, value, fit.R if R is None else R)
-        return fit.profile(fixed, held, R=R, start=start) <= fit.bound
+        if value.size > 9 or not np.all(np.isfinite(value)):
+            return False
+        return _near_scene(self.quantity, json.dumps(value.tolist()),
+                           json.dumps(case["args"][:2]))
+
+
+@functools.lru_cache(maxsize=1024)
+def _near_scene(quantity: str, value_key: str, case_key: str) -> bool:
+    """:meth:`NearScene.accepts` on JSON keys."""
+    value = np.asarray(json.loads(value_key), dtype=float)
+    _, _, fit = _data({"args": json.loads(case_key)})
+    if quantity == "K":
+        if value.shape != (3, 3):
+            return False
+        scale = max(abs(value[0, 0]), 1.0)
+        structure = abs(value[2, 2] - 1.0) + np.abs(value[[1, 2, 2], [0, 0, 1]]).sum()
+        if structure > 1e-9 * scale:
+            return False
+        fixed, held, R = slice(0, 5), value[[0, 0, 0, 1, 1], [0, 1, 2, 1, 2]], None
+    elif quantity == "R":
+        if value.shape != (3, 3) or not np.allclose(value @ value.T, np.eye(3), atol=1e-6) \
+                or np.linalg.det(value) < 0:
+            return False
+        fixed, held, R = slice(5, 8), 0.0, value
+    else:
+        if value.shape != (3,):
+            return False
+        fixed, held, R = slice(8, 11), value, None
+    start = _linear_start(fit, quantity, value, fit.R if R is None else R)
+    return fit.profile(fixed, held, R=R, start=start) <= fit.bound
