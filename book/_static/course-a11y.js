@@ -7,4 +7,9 @@ document.addEventListener("DOMContentLoaded", () => {
   for (const summary of document.querySelectorAll('summary[aria-label="Toggle hidden content"]')) {
     summary.removeAttribute("aria-label");
   }
+  // Sphinx's domain indices (the proof index, prf-prf.html) lay out their entries with a
+  // table that has no header cells: it is layout, not data, so say so to assistive technology.
+  for (const table of document.querySelectorAll("table.modindextable")) {
+    table.setAttribute("role", "presentation");
+  }
 });
