@@ -6,6 +6,13 @@ measured rig would have them), seen by a camera with focal lengths of 1000-1600 
 principal point near (640, 480). Two of a case list's four scenes are near (1.5-2.5 m, noise
 0.5 px), two far (5-7 m, noise 4 px: where the book shows the plain DLT falling apart).
 
+K, R and C are graded on other scenes, where the data determine them: a 1 m box seen from 2-3
+m (it fills most of the image), noise 0.5 px. On the 400 mm box a small field of view lets the
+focal length trade against the distance and the principal point against the rotation, so
+every plausible K reprojects within the bound (the K of another scene passed 3 of 4 cases,
+and values pasted from an earlier attempt earned points); on the 1 m box the K of another
+scene passed none of 24 trials.
+
 An estimate from noisy data is not unique, so the parts on those scenes grade what the answer
 is for (:mod:`coursecheck.properties`): the camera reprojects the data within a noise-scaled
 margin of the best camera's squared errors, the RMS error is one such a camera has, and K, R
@@ -82,6 +89,8 @@ def rms_error(X, pixels):
 NOISE = 0.5
 #: The far scenes: distance from the box's centre (mm) and pixel noise.
 FAR, FAR_NOISE = (5000.0, 7000.0), 4.0
+#: The scenes K, R and C are graded on: distance (mm) and the box's size (mm).
+DETERMINED, DETERMINED_SIZE = (2000.0, 3000.0), 1000.0
 
 #: Comparison by value, for the noiseless public scenes and for naming a catalogued mistake
 #: (an output equal to the mistake's): every correct method agrees there up to rounding, which
@@ -93,19 +102,20 @@ EXACT_C = Allclose(rtol=1e-6, atol=1e-4)
 EXACT_RMS = Allclose(rtol=1e-6, atol=1e-6)
 
 
-def scene(rng, n: int = 30, noise: float = NOISE, distance=(1500.0, 2500.0)):
+def scene(rng, n: int = 30, noise: float = NOISE, distance=(1500.0, 2500.0),
+          size: float = 400.0):
     """Return ``K, R, C, X, pixels`` of one calibration scene (X in mm, pixels noisy; the
-    camera ``distance`` mm from the box's centre)."""
+    camera ``distance`` mm from the centre of a box of ``size`` mm)."""
     fx = rng.uniform(1000.0, 1600.0)
     K = np.array([[fx, rng.uniform(-2.0, 2.0), rng.uniform(600.0, 680.0)],
                   [0.0, fx * rng.uniform(0.97, 1.03), rng.uniform(440.0, 520.0)],
                   [0.0, 0.0, 1.0]])
     corner = rng.uniform([1500.0, 500.0, 300.0], [2500.0, 1500.0, 700.0])
-    centre = corner + 200.0
+    centre = corner + size / 2
     v = rng.normal(size=3)
     C = centre + v / np.linalg.norm(v) * rng.uniform(*distance)
     R = look_at(rng, C, centre + rng.normal(0.0, 50.0, 3))
-    X = np.round(corner + rng.uniform(0.0, 400.0, (n, 3)), 1)
+    X = np.round(corner + rng.uniform(0.0, size, (n, 3)), 1)
     pixels = pc.project(pc.projection_matrix(K, R, C), X) + rng.normal(0.0, noise, (n, 2))
     # noiseless pixels at full precision: rounding them would be noise of 0.003 px
     return K, R, C, X, np.round(pixels, 2) if noise else pixels
@@ -117,8 +127,15 @@ def _cases_scenes(rng):
     return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in scenes]
 
 
+def _cases_determined(rng):
+    """Four scenes whose data determine K, R and C (see the module's docstring)."""
+    scenes = [scene(rng, distance=DETERMINED, size=DETERMINED_SIZE) for _ in range(4)]
+    return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in scenes]
+
+
 def _cases_noiseless(rng):
-    scenes = [scene(rng, noise=0.0), scene(rng, noise=0.0, distance=FAR)]
+    scenes = [scene(rng, noise=0.0), scene(rng, noise=0.0, distance=FAR),
+              scene(rng, noise=0.0, distance=DETERMINED, size=DETERMINED_SIZE)]
     return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in scenes]
 
 
@@ -171,13 +188,13 @@ NOTEBOOK.part("ps7_camera_R", "rotation_from_camera", _cases_camera,
               Allclose(rtol=1e-6, atol=1e-8))
 NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
               Allclose(rtol=1e-6, atol=1e-6))
-NOTEBOOK.part("ps7_calibrate_K", "calibrated_K", _cases_scenes,
+NOTEBOOK.part("ps7_calibrate_K", "calibrated_K", _cases_determined,
               NearScene(rtol=EXACT_K.rtol, atol=EXACT_K.atol, quantity="K"),
               public_make_cases=_cases_noiseless)
-NOTEBOOK.part("ps7_calibrate_R", "calibrated_R", _cases_scenes,
+NOTEBOOK.part("ps7_calibrate_R", "calibrated_R", _cases_determined,
               NearScene(rtol=EXACT_R.rtol, atol=EXACT_R.atol, quantity="R"),
               public_make_cases=_cases_noiseless)
-NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_scenes,
+NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_determined,
               NearScene(rtol=EXACT_C.rtol, atol=EXACT_C.atol, quantity="C"),
               public_make_cases=_cases_noiseless)
 NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, ReprojectionRms(
