@@ -32,9 +32,7 @@ from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import ASSIGNMENTS, PARTS, notebook_of, parts_of
 from coursecheck.parts import ps1_homogeneous as ps1
 from coursecheck.parts import ps2_transformations as ps2
-from coursecheck.parts import ps3_rotations_extrinsics as ps3
 from coursecheck.parts import ps4_projection_matrix as ps4
-from coursecheck.parts import ps5_camera as ps5
 from scipy.spatial.transform import Rotation
 
 #: Seeds of the hidden case sets every alternative and every mistake is scored on.
@@ -182,7 +180,10 @@ def opengl_view_matrix(R, C):
 
 
 def _g_inverse():
-    theta, t = ps3.theta, ps3.t
+    # the notebook's own symbols (real): a student's answer multiplies the notebook's G in the
+    # visible test, and a symbol with other assumptions is another symbol (theta - theta != 0)
+    theta = sp.Symbol("theta", real=True)
+    t = sp.Matrix(sp.symbols("t1:4", real=True))
     c, s = 1 - 2 * sp.sin(theta / 2) ** 2, 2 * sp.sin(theta / 2) * sp.cos(theta / 2)
     return sp.Matrix([[c, s, 0, t[0]], [-s, c, 0, t[1]], [0, 0, 1, t[2]], [0, 0, 0, 1]])
 
@@ -283,8 +284,12 @@ def behind_camera(P, X):
 
 
 def _eta():
-    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2")
-    v = sp.Matrix([[s1 * f, 0, c1], [0, s2 * f, c2], [0, 0, 1]]) * ps5.R_general * (ps5.X3 - ps3.t)
+    # the notebook's own symbols, with its assumptions (see _g_inverse)
+    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2", positive=True)
+    t = sp.Matrix(sp.symbols("t1:4", real=True))
+    X = sp.Matrix(sp.symbols("X1:4", real=True))
+    R = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)", real=True))
+    v = sp.Matrix([[s1 * f, 0, c1], [0, s2 * f, c2], [0, 0, 1]]) * R * (X - t)
     return sp.Matrix([v[0] / v[2], v[1] / v[2]])
 
 
