@@ -255,10 +255,7 @@ class ScoringBudget:
     Attributes
     ----------
     seconds : float
-        CPU time the part's worker may use for its verdict. CPU time, not wall time, so that
-        a loaded machine does not turn a right answer into an overrun and a regrade of the
-        same answer gives the same score; a worker that waits instead of computing is
-        stopped at :attr:`wall_seconds`.
+        Wall time from the start of the part's worker to its verdict.
     memory : int
         Bytes of address space the worker may add to the image it was forked with.
 
@@ -276,22 +273,12 @@ class ScoringBudget:
             raise CheckerError(f"the scoring budget's memory must be a positive number of "
                                f"bytes, got {self.memory!r}")
 
-    @property
-    def wall_seconds(self) -> float:
-        """Wall time after which a worker is stopped whatever its CPU use (one that sleeps).
-
-        Twice the CPU budget plus 5 s: on the 2-core machines the course grades on, a
-        worker sharing its core with a jail gets about half of it.
-        """
-        return 2 * self.seconds + 5
-
     def overrun(self, what: str) -> str:
         """Say why a part scores 0 when its scoring went over the budget's ``what``."""
         if what == "memory":
             return (f"scoring this answer needed more than {self.memory / 1024**2:g} MiB: too "
                     "complex to decide")
-        return (f"scoring this answer took more than {self.seconds:g} s of computing: too "
-                "complex to decide")
+        return f"scoring this answer took more than {self.seconds:g} s: too complex to decide"
 
 
 class ScoringOverrun(Exception):
@@ -334,15 +321,11 @@ def _score_worker(connection, checker, budget: ScoringBudget, call: tuple) -> No
     # at the terminal reaches the grader only, which ends its workers itself.
     os.setpgid(0, 0)
     # If the grader is gone (SIGKILL), nobody kills this process: it ends itself a little
-    # after the wall budget (SIGALRM's default action ends the process, whatever Python does).
-    signal.alarm(math.ceil(budget.wall_seconds) + 5)
+    # after the budget (SIGALRM's default action ends the process, whatever Python is doing).
+    signal.alarm(math.ceil(budget.seconds) + 5)
     _WORKER_BUDGET = budget
     limit = _address_space() + budget.memory
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    # The budget is CPU time from here on: SIGXCPU's default action ends the process, and
-    # the grader reads that signal as "time" (the hard limit is the same: no second chance).
-    cpu = math.ceil(sum(os.times()[:2]) + budget.seconds)
-    resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 1))
     connection.send(("ready", None))  # the checker's module is imported: the budget starts
     try:
         outcome = ("score", checker.score(*call))
@@ -434,15 +417,13 @@ class BudgetedChecker:
         try:
             outcome = _receive(reader, WORKER_START_TIMEOUT, ("start", None))
             if outcome[0] == "ready":
-                outcome = _receive(reader, self.budget.wall_seconds, ("time", None))
+                outcome = _receive(reader, self.budget.seconds, ("time", None))
         finally:
             reader.close()
             exit_code = _end(worker)
             with self._workers:
                 self._live.discard(worker)
         kind, value = outcome
-        if kind == "died" and exit_code == -signal.SIGXCPU:
-            kind = "time"  # the worker reached its CPU budget (RLIMIT_CPU)
         if self._stopped:
             raise CheckerError("scoring stopped: the run is ending")
         if kind == "score":

@@ -38,10 +38,9 @@ class Autograder(Configurable):
     cpu_limit = Int(120, help="Seconds of CPU time one kernel may use.").tag(config=True)
     process_limit = Int(64, help="Processes one kernel may have at once.").tag(config=True)
     score_timeout = Float(
-        20.0, help="Seconds of CPU time scoring one part of one submission may take in all "
+        20.0, help="Seconds of wall time scoring one part of one submission may take in all "
                    "(every verdict, the named mistakes' included), in a worker process of its "
-                   "own (stopped after twice that plus 5 s of wall time if it waits); beyond "
-                   "it the part scores 0 with the reason.").tag(config=True)
+                   "own; beyond it the part scores 0 with the reason.").tag(config=True)
     score_memory = Int(
         2 * 1024**3, help="Bytes of memory scoring one part of one submission may add to its "
                           "worker process; beyond it the part scores 0 with the reason.").tag(

@@ -54,9 +54,6 @@ class ProbeChecker:
             chunks = []
             while True:
                 chunks.append(bytearray(64 * 1024**2))
-        if part == "spins":
-            while True:
-                pass
         if part == "raises":
             raise ValueError("a bug in the course")
         return Score(1.0, 1, 1, [f"{part} scored in {os.getpid()}"], [])
@@ -82,12 +79,11 @@ def probe(tmp_path):
 
 
 def test_a_part_that_sleeps_is_killed_at_its_budget_with_what_it_started(probe, tmp_path):
-    with pytest.raises(ScoringOverrun, match="scoring this answer took more than 2 s of "
-                                              "computing: too complex to decide"):
+    with pytest.raises(ScoringOverrun, match="scoring this answer took more than 2 s: too "
+                                              "complex to decide"):
         probe.score("a", "sleeps", [], [])
-    # a sleeper uses no CPU: it is stopped at the wall backstop (2 x 2 + 5 s), not waited for
-    # (600 s); the worker's start is not counted
-    assert time.time() - (tmp_path / "sleeps.pid").stat().st_mtime < 9.0 + 10
+    # killed at its budget, not waited for (600 s); the worker's start is not counted
+    assert time.time() - (tmp_path / "sleeps.pid").stat().st_mtime < 2.0 + 10
     worker = int((tmp_path / "sleeps.pid").read_text())
     child = int((tmp_path / "sleeps.child").read_text())
     assert worker != os.getpid()
@@ -96,22 +92,6 @@ def test_a_part_that_sleeps_is_killed_at_its_budget_with_what_it_started(probe, 
     while _running(child) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not _running(child), "the worker's own child outlived it"
-
-
-def test_a_part_that_computes_is_stopped_by_its_cpu_budget(probe, tmp_path):
-    """The budget is CPU time: a spinning verdict ends by SIGXCPU at 2 s of CPU."""
-    with pytest.raises(ScoringOverrun, match="took more than 2 s of computing"):
-        probe.score("a", "spins", [], [])
-    worker = int((tmp_path / "spins.pid").read_text())
-    assert _gone(worker)
-
-
-def test_the_budget_is_cpu_time_with_a_wall_backstop():
-    """A loaded machine slows a verdict's wall time, not its CPU time: the backstop allows for
-    a worker sharing its core."""
-    budget = ScoringBudget(20.0, 1024)
-    assert budget.wall_seconds == 45.0
-    assert "20 s of computing" in budget.overrun("time")
 
 
 def test_a_part_that_allocates_beyond_its_budget_is_stopped_with_the_reason(probe, tmp_path):
@@ -199,7 +179,7 @@ def test_the_course_scores_alike_in_its_worker_and_the_tower_costs_one_budget():
     assert here.fraction == 0.0 and there[0].fraction == 0.0
     # one budget for the verdict and the mistakes' (of old 20 s each, one after the other)
     tower = evaluate(_e_of_scaled(_tower()), cases)
-    with pytest.raises(ScoringOverrun, match="more than 3 s of computing: too complex"):
+    with pytest.raises(ScoringOverrun, match="took more than 3 s: too complex to decide"):
         scorer.score(T.ASSIGNMENT, SYMBOLIC_PART, cases, tower)
 
 
@@ -291,8 +271,7 @@ def test_three_exp_towers_cost_one_budget_each_not_everyones_scoring(towers):
     rows, course = towers["rows"], towers["course"]
     assert rows["a-correct"]["score"] == 7 and rows["a-correct"]["status"] == "ok"
     assert rows["b-mistake"]["score"] == 4
-    reason = (f"scoring this answer took more than {BUDGET:g} s of computing: too complex to "
-              "decide")
+    reason = f"scoring this answer took more than {BUDGET:g} s: too complex to decide"
     for student in OFFENDERS:
         assert rows[student]["result"] == "graded" and rows[student]["score"] == 5
         assert f"{SYMBOLIC_PART}: 0 ({reason})" in rows[student]["status"]
