@@ -236,6 +236,12 @@ def test_every_mistake_loses_points_is_named_and_expected_values_stay_hidden(pid
         if all(part.compare(r[key], e[key]) for r, e in zip(results, expected, strict=True)):
             continue  # this mistake of a shared function makes no difference to this part
         result = scoring.score(pid, seed, results)
+        if result.fraction == 1.0 and type(part.compare).__module__.endswith(".properties"):
+            # graded by a property of the estimate (ps7's K, R, C on scenes that determine
+            # them): there the plain DLT's estimate is as good as the normalised one; that
+            # every such mistake loses points on some part of its set, on 20 seeds, is
+            # test_exercises_alternatives.py's test_every_mistake_loses_points_...
+            continue
         assert result.fraction < 1, (pid, name)
         assert name in result.mistakes, (pid, name, result.mistakes)
         text = scoring.format_feedback(result, 2)

@@ -88,9 +88,10 @@ def cases_for(part_id: str, seed: int) -> list:
         kernel receives from a file is exactly what this function returns, and rounded
         (:func:`coursecheck.generators.portable`) so that no CPU's last bits show.
     """
+    part = _part(part_id)  # first: an unknown part id gets its own clear error
     rng, shown = rng_for(seed), public_cases(part_id)
     for _ in range(MAX_REDRAWS):
-        cases = _part(part_id).make_cases(rng)
+        cases = part.make_cases(rng)
         cases = portable(json.loads(json.dumps(cases, allow_nan=False)))
         # A hidden case equal to a public one would have its expected answer in the shipped
         # self-check data: draw again, from the same stream (still one set of cases per seed).
