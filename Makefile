@@ -10,7 +10,7 @@ ASSIGNMENTS := $(basename $(notdir $(wildcard exercises/authoring/*.md)))
 # nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: site test setup chromium bwrap postgres browser-deps release book book-clean lint pytest bench clean
+.PHONY: site port-free test setup chromium bwrap postgres browser-deps release book book-clean lint pytest bench clean
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -51,10 +51,13 @@ book: release
 book-clean: release
 	$(BIN)/python book/build.py --clean
 
-# A second server on the same port would end in a traceback: say so, and how to pick another.
-site: book
-	@$(BIN)/python -c "import socket, sys; sys.exit(socket.socket().connect_ex(('127.0.0.1', $(PORT))) == 0)" \
+# A second server on the same port would end in a traceback: say so, and how to pick another,
+# before the build (which takes a minute), not after it.
+port-free:
+	@$(PYTHON) -c "import socket, sys; sys.exit(socket.socket().connect_ex(('127.0.0.1', $(PORT))) == 0)" \
 	  || { echo "make site: port $(PORT) is already in use (is the site already being served?); try: make site PORT=$$(( $(PORT) + 1 ))" >&2; exit 1; }
+
+site: port-free book
 	@echo "Serving the course at http://127.0.0.1:$(PORT)/ (Ctrl-C to stop; PORT=N for another port)"
 	$(BIN)/python -m http.server $(PORT) --bind 127.0.0.1 --directory _build/html
 
