@@ -45,6 +45,11 @@ ATTEMPTS = Table(
     Column("attempt", Integer, primary_key=True), Column("digest", Text, nullable=False),
     Column("score", Float, nullable=False), Column("max_score", Float, nullable=False),
     *(Column(name, Text, nullable=False) for name in ("seeds", "mistakes", "graded_at")))
+ANSWERS = Table(
+    "autograder_answers", OWN,
+    *(Column(name, Text, primary_key=True) for name in ("assignment", "student", "notebook",
+                                                         "cell")),
+    *(Column(name, Text, nullable=False) for name in ("source_sha256", "superseded")))
 ALEMBIC = Table("alembic_version", OWN, Column("version_num", Text, primary_key=True))
 
 #: Seconds to wait for a database server before saying it does not answer.
@@ -280,7 +285,7 @@ def schema_differences(found: dict, expected: dict) -> list:
 def _tables(engine) -> list:
     """Return the gradebook's tables in the order rows can be inserted (parents first)."""
     present = set(inspect(engine).get_table_names())
-    ordered = [ALEMBIC, *api.Base.metadata.sorted_tables, JOURNAL, ATTEMPTS]
+    ordered = [ALEMBIC, *api.Base.metadata.sorted_tables, JOURNAL, ATTEMPTS, ANSWERS]
     return [t for t in ordered if t.name in present]
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import datetime as dt
+import hashlib
 import json
 import math
 import os
@@ -91,6 +92,7 @@ class SubmissionResult:
     seeds: dict = field(default_factory=dict)
     attempt: int = 0
     mistakes: dict = field(default_factory=dict)  # part -> named mistakes
+    sources: dict = field(default_factory=dict)  # notebook -> {answer cell: sha256 of source}
     status: list = field(default_factory=list)
     failed: str | None = None  # grading itself failed: nothing is recorded, a rerun retries
 
@@ -281,7 +283,7 @@ class Grader:
         for part, extra in broken.items():
             problems.setdefault(part, []).extend(extra)
 
-        grades, comments = {}, {}
+        grades, comments, sources = {}, {}, {}
         release_by_id = {grade_id_of(c): c for c in structure.release.cells if grade_id_of(c)}
         for part, points in structure.tests.items():
             index = test_cells[part]
@@ -323,9 +325,13 @@ class Grader:
             if is_solution(cell) or meta.get("task"):
                 same = meta.get("checksum") == nbutils.compute_checksum(cell)
                 comments[gid] = "No response." if same and not meta.get("task") else None
+            if is_solution(cell):
+                # A person's grade and comment stay with this text (gradebook.record).
+                sources[gid] = hashlib.sha256(cell.source.encode("utf-8")).hexdigest()
         result.max_score += structure.max_score
         result.grades[name] = grades
         result.comments[name] = comments
+        result.sources[name] = sources
         result.notebooks[name] = nb
 
     def _say_what_failed(self, nb, executed, statuses, result, name):
@@ -694,7 +700,10 @@ class Grader:
                           {"digest": result.digest, "run_id": run_id, "score": score,
                            "max_score": max_score, "seeds": seeds,
                            "status": f"{status}; {self.in_force}" if self.in_force else status,
-                           "attempt": result.attempt, "mistakes": result.mistakes})
+                           "attempt": result.attempt, "mistakes": result.mistakes},
+                          sources={nb: {protocol.clean_text(gid): digest
+                                        for gid, digest in hashes.items()}
+                                   for nb, hashes in result.sources.items()})
         except BaseException:
             remove_tree(staging)
             raise

@@ -57,6 +57,23 @@ CREATE TABLE IF NOT EXISTS autograder_attempts (
 )
 """
 
+#: One row per answer cell of a graded submission: the SHA-256 of the cell's source when it
+#: was last graded, so that a regrade keeps a person's score and comment on an answer whose
+#: text did not change (nbgrader's SaveAutoGrades flags every manual grade for review again).
+#: ``superseded`` is JSON: the manual work set aside, oldest first, when the text changed
+#: (``[{"source_sha256", "manual_score", "extra_credit", "manual_comment"}, ...]``), so a
+#: person's work is never silently lost.
+ANSWERS_DDL = """
+CREATE TABLE IF NOT EXISTS autograder_answers (
+    assignment TEXT NOT NULL,
+    student TEXT NOT NULL,
+    notebook TEXT NOT NULL,
+    cell TEXT NOT NULL,
+    source_sha256 TEXT NOT NULL,
+    superseded TEXT NOT NULL,
+    PRIMARY KEY (assignment, student, notebook, cell)
+)
+"""
 
 
 #: The PostgreSQL advisory lock that serialises creating the autograder's tables (any fixed
@@ -70,7 +87,7 @@ def own_ddl(dialect: str) -> list:
     PostgreSQL's ``REAL`` is a 4-byte float; scores get 8 bytes there, as SQLite's ``REAL``
     has (SQLite's text stays as it was, which its schema check compares verbatim).
     """
-    ddl = [JOURNAL_DDL, ATTEMPTS_DDL]
+    ddl = [JOURNAL_DDL, ATTEMPTS_DDL, ANSWERS_DDL]
     if dialect == "sqlite":
         return ddl
     return [d.replace(" REAL ", " DOUBLE PRECISION ") for d in ddl]
@@ -116,6 +133,7 @@ def expected_schema() -> dict:
                 con.execute(text(_ALEMBIC_DDL))
                 con.execute(text(JOURNAL_DDL))
                 con.execute(text(ATTEMPTS_DDL))
+                con.execute(text(ANSWERS_DDL))
         finally:
             engine.dispose()
         con = sqlite3.connect(path)
@@ -411,7 +429,8 @@ class GradebookWriter:
         db.flush()
         return submission
 
-    def record(self, assignment, student, timestamp, grades, comments, journal):
+    def record(self, assignment, student, timestamp, grades, comments, journal,
+               sources=None):
         """Store one graded submission and its journal row in one transaction.
 
         On PostgreSQL other writers work at the same time (formgrader, a run on another
@@ -433,17 +452,40 @@ class GradebookWriter:
         journal : dict
             ``digest``, ``run_id``, ``score``, ``max_score``, ``status``, ``seeds``;
             ``attempt`` and ``mistakes`` go, with the score, into ``autograder_attempts``.
+        sources : dict, optional
+            Notebook name -> {answer cell's grade_id: SHA-256 of its source}. A person's
+            score and comment on an answer whose hash is the one recorded last time stay, and
+            the answer is not flagged for manual grading again; on an answer whose text
+            changed they are set aside (kept in ``autograder_answers.superseded``) and the
+            answer waits for a person again. Without a recorded hash (the first grading, or a
+            gradebook graded before hashes were kept), nbgrader's rule holds: a manual score
+            is kept and flagged for review.
 
         """
         for attempt in range(3):
             try:
                 return self._record_once(assignment, student, timestamp, grades, comments,
-                                         journal)
+                                         journal, sources or {})
             except (sa_exc.IntegrityError, sa_exc.OperationalError):
                 if attempt == 2:
                     raise
 
-    def _record_once(self, assignment, student, timestamp, grades, comments, journal):
+    def _answer_hashes(self, assignment, student) -> dict:
+        """(notebook, cell) -> (source hash, [superseded manual work]) recorded last time."""
+        rows = self.gb.db.execute(text(
+            "SELECT notebook, cell, source_sha256, superseded FROM autograder_answers "
+            "WHERE assignment = :a AND student = :s"), {"a": assignment, "s": student})
+        found = {}
+        for notebook, cell, digest, superseded in rows:
+            try:
+                earlier = json.loads(superseded)
+            except ValueError:
+                earlier = []
+            found[notebook, cell] = (digest, earlier if isinstance(earlier, list) else [])
+        return found
+
+    def _record_once(self, assignment, student, timestamp, grades, comments, journal,
+                     sources):
         db = self.gb.db
         try:
             student_row = db.query(api.Student).filter(api.Student.id == student).one_or_none()
@@ -458,19 +500,51 @@ class GradebookWriter:
             if submission is None:
                 submission = self._new_submission(db, assignment_row, student_row)
             submission.timestamp = timestamp
+            known = self._answer_hashes(assignment, student)
             for nb in submission.notebooks:
-                scores = grades.get(nb.name, {})
+                scores, hashes = grades.get(nb.name, {}), sources.get(nb.name, {})
+                recorded = {cell: known[nb.name, cell][0] for cell in hashes
+                            if (nb.name, cell) in known}
+                unchanged = {cell for cell, digest in recorded.items()
+                             if hashes[cell] == digest}
+                changed = set(recorded) - unchanged
+                set_aside = {cell: {"source_sha256": recorded[cell]} for cell in changed}
                 for grade in nb.grades:
                     if grade.name not in scores:
                         continue
+                    if grade.name in changed:
+                        set_aside[grade.name].update(manual_score=grade.manual_score,
+                                                     extra_credit=grade.extra_credit)
+                        grade.manual_score = grade.extra_credit = None
                     grade.auto_score = scores[grade.name]
-                    # As SaveAutoGrades: a manual grade or no auto grade needs a human.
-                    grade.needs_manual_grade = (grade.manual_score is not None
-                                                or grade.auto_score is None)
+                    if grade.name in unchanged and grade.manual_score is not None:
+                        # A person graded this very text: their grade stands.
+                        grade.needs_manual_grade = False
+                    else:
+                        # As SaveAutoGrades: a manual grade (to review) or no auto grade
+                        # needs a person.
+                        grade.needs_manual_grade = (grade.manual_score is not None
+                                                    or grade.auto_score is None)
                 texts = comments.get(nb.name, {})
                 for comment in nb.comments:
+                    if comment.name in changed:
+                        set_aside[comment.name]["manual_comment"] = comment.manual_comment
+                        comment.manual_comment = None
                     if comment.name in texts:
                         comment.auto_comment = texts[comment.name]
+                for cell, digest in hashes.items():
+                    earlier = known.get((nb.name, cell), (None, []))[1]
+                    work = set_aside.get(cell, {})
+                    if any(work.get(k) is not None for k in ("manual_score", "extra_credit",
+                                                             "manual_comment")):
+                        earlier = [*earlier, work]
+                    db.execute(text(
+                        "INSERT INTO autograder_answers (assignment, student, notebook, cell,"
+                        " source_sha256, superseded) VALUES (:a, :s, :nb, :cell, :digest,"
+                        " :superseded)" + _upsert(("assignment", "student", "notebook", "cell"),
+                                                  ("source_sha256", "superseded"))
+                    ), {"a": assignment, "s": student, "nb": nb.name, "cell": cell,
+                        "digest": digest, "superseded": json.dumps(earlier)})
             now = dt.datetime.now(dt.UTC).isoformat()
             db.execute(text(
                 "INSERT INTO autograder_journal (assignment, student, digest, run_id,"
