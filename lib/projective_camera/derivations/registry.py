@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache
 
-from . import beyond, epipolar, hierarchy
+from . import beyond, calibration_practice, epipolar, hierarchy
 from . import note1_camera as n1c
 from . import note1_coordinates as n1
 from . import note2 as n2
@@ -110,7 +110,8 @@ def find_identity(name: str) -> Identity:
 
 @cache
 def _beyond() -> dict[str, Identity]:
-    chapters = beyond.BEYOND + epipolar.EPIPOLAR + hierarchy.HIERARCHY
+    chapters = beyond.BEYOND + epipolar.EPIPOLAR + calibration_practice.CALIBRATION_PRACTICE
+    chapters += hierarchy.HIERARCHY
     registry = {ident.name: ident for fn in chapters for ident in fn()}
     clash = registry.keys() & _registry().keys()
     if clash:
