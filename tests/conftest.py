@@ -28,3 +28,44 @@ def tool_env() -> dict:
     env = {k: v for k, v in os.environ.items() if not k.startswith("COURSECHECK_")}
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     return env
+
+
+#: The test tiers (``pytest -m lib`` ...), by what a test needs, so a change can be checked by the
+#: tier it touches: ``make test-fast`` runs lib and course. A file's tier follows from its name;
+#: the library's doctests (collected from ``lib/``) are lib.
+TIERS = {
+    "lib": "the reference library: numpy/sympy only, no tools",
+    "course": "the exercises and their checker, nbgrader included, without the built site",
+    "book": "the built site (_build/html from make book), Chromium for the browser tests",
+    "grader": "the autograder in real bubblewrap jails",
+    "servers": "the autograder with throwaway PostgreSQL and Dask servers",
+}
+
+_TIER_BY_PREFIX = (
+    ("test_autograder_postgres", "servers"),
+    ("test_autograder_cluster", "servers"),
+    ("test_autograder_", "grader"),
+    ("test_book_", "book"),
+    ("test_course_links", "book"),
+    ("test_lone_notebook", "book"),
+    ("test_exercises_", "course"),
+    ("test_mistakes", "course"),
+)
+
+
+def tier_of(path: Path) -> str:
+    """The tier of the test file at ``path`` (see :data:`TIERS`)."""
+    for prefix, tier in _TIER_BY_PREFIX:
+        if path.name.startswith(prefix):
+            return tier
+    return "lib"
+
+
+def pytest_configure(config):
+    for tier, needs in TIERS.items():
+        config.addinivalue_line("markers", f"{tier}: {needs}")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        item.add_marker(getattr(pytest.mark, tier_of(Path(str(item.fspath)))))

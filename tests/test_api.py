@@ -55,7 +55,10 @@ def public_functions():
                 yield f"{module}.{name}", obj
 
 
-@pytest.mark.parametrize("qualname, func", list(public_functions()), ids=lambda v: str(v))
+# Ids from the qualified name alone: a function's repr holds its address, which differs between
+# pytest-xdist's workers (and then the workers disagree on what they collected).
+@pytest.mark.parametrize("qualname, func",
+                         [pytest.param(q, f, id=q) for q, f in public_functions()])
 def test_numpydoc_sections_and_note_reference(qualname, func):
     doc = inspect.getdoc(func)
     for section in ("See Also\n--------", "Examples\n--------"):
