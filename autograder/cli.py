@@ -179,6 +179,7 @@ def main(argv=None) -> int:
 
             rows = status_rows(course, args.assignment)
             print(format_status(rows))
+            _say_lateness_and_earlier(course, args.assignment)
             hint = formgrader_hint(course, sum(1 for r in rows if r["waiting"]))
             if hint:
                 print(hint)
@@ -202,6 +203,25 @@ def main(argv=None) -> int:
         print(f"autograder: error: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def _say_lateness_and_earlier(course, assignment):
+    """Print each collected student's lateness, and the earlier submissions collect kept."""
+    from .collect import superseded
+    from .lateness import describe_lateness
+
+    lateness = describe_lateness(course, assignment)
+    if lateness:
+        width = max(len(s) for s in lateness)
+        print("\nlateness (from the LMS's record or the time of collection):")
+        print("\n".join(f"{s:<{width}}  {text}" for s, text in lateness.items()))
+    earlier = superseded(course, assignment)
+    if earlier:
+        print("\nearlier submissions, superseded by a later one of the same download:")
+        for student, items in earlier.items():
+            for item in items:
+                when = f", LMS time {item['lms_time']}" if item["lms_time"] else ""
+                print(f"{student}  {item['from']}{when}: kept in {item['kept']}")
 
 
 def _say_waiting(course, assignment, final, what):
@@ -303,6 +323,12 @@ def _grade(course, args, progress) -> int:
         sys.stderr.flush()
         # Worker threads may still be returning from killed jails; none of them writes.
         os._exit(130)
+    from .lateness import describe_lateness
+
+    lateness = describe_lateness(course, args.assignment)
+    for row in rows:  # the grade table's details say how late each late submission is
+        if lateness.get(row["student"], "").startswith("late"):
+            row["status"] = f"{row['status']}; {lateness[row['student']]}"
     print(format_table(rows, args.verbose))
     graded = sum(r["result"] == "graded" for r in rows)
     failed = sum(r["result"] == "failed" for r in rows)

@@ -4,14 +4,24 @@ Input is a folder or a zip in one of the layouts of :mod:`autograder.layouts` (n
 ``STUDENT_ID/ASSIGNMENT/*.ipynb`` under at most one wrapping folder, Canvas, Moodle, GitHub
 Classroom, flat ``STUDENT_ID.ipynb``). Every file is reported with what was done with it and
 why; a student's submission is imported whole or not at all; nothing already collected is
-lost (a replaced submission is moved to ``.autograder/replaced/``). :attr:`Report.ok` is the
-exit status's rule: every file imported or ignored for a reason that is not an error, and at
-least one submission imported.
+lost (a replaced submission whose notebooks changed is moved to ``.autograder/replaced/``).
+:attr:`Report.ok` is the exit status's rule: every file imported or ignored for a reason that
+is not an error, and at least one submission imported.
+
+Resubmissions in one download (Canvas's ``-1`` copies, a participant's Moodle files in two
+merged downloads): the latest of a student's files for one notebook is taken, by the LMS's
+record of time (the file's time in a Canvas or Moodle zip, :mod:`autograder.lateness` says
+why it is trusted) and then by Canvas's numbering; the earlier ones are kept in
+``.autograder/superseded/ASSIGNMENT/STUDENT/`` (:func:`superseded`, listed by
+``autograder status``), and the summary names the file taken. Where nothing the LMS recorded
+orders them (two clones of one GitHub user, two nbgrader folders), none is guessed: none is
+imported, and the reason says to collect them one at a time.
 """
 
 from __future__ import annotations
 
 import datetime as dt
+import hashlib
 import json
 import os
 import shutil
@@ -21,14 +31,15 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
-from .course import Course, CourseError, grade_id_of, valid_student_id
+from .course import Course, CourseError, atomic_write, grade_id_of, valid_student_id
+from .lateness import rules_from_config
 from .layouts import place
 from .notebooks import MAX_NOTEBOOK_BYTES, BadNotebook, read_student_notebook
 from .protocol import clean_text
 from .roster import load_roster
 from .stamps import read_attempt, stamp_path
 
-__all__ = ["collect", "Report", "stamp_path", "collection_time"]
+__all__ = ["collect", "Report", "stamp_path", "collection_time", "superseded"]
 
 MAX_ENTRIES = 20_000
 MAX_TOTAL_BYTES = 1024**3
@@ -117,7 +128,7 @@ def _iter_zip(path: Path, report: Report):
                     raise CourseError("the archive expands beyond the total size limit")
                 return data
 
-            yield parts, read
+            yield parts, read, _member_time(info)
 
 
 def _iter_folder(path: Path, report: Report):
@@ -135,7 +146,16 @@ def _iter_folder(path: Path, report: Report):
                 with open(full, "rb") as handle:
                     return handle.read(MAX_NOTEBOOK_BYTES + 1)
 
-            yield list(rel), read
+            # A file's time in a folder is whoever copied it last: never a submission time.
+            yield list(rel), read, None
+
+
+def _member_time(info):
+    """Return a zip member's recorded time (naive, the zip writer's clock), None if invalid."""
+    try:
+        return dt.datetime(*info.date_time)
+    except (TypeError, ValueError):
+        return None
 
 
 def collection_time(student: str, assignment: str):
@@ -190,11 +210,29 @@ def collect(course: Course, assignment: str, source, progress: bool = True,
             check_schema(course.db_url)
         except SchemaError as exc:
             raise CourseError(str(exc)) from None
+        # Bad deadline settings are refused before anything is imported (the LMS's zip times
+        # are read in c.Course.lms_time_zone).
+        rules = rules_from_config(course.config(), course.assignments())
         return _collect(course, assignment, source, progress, stamps or collection_time,
-                        expected)
+                        expected, rules)
 
 
-def _collect(course, assignment, source, progress, stamps, expected):
+@dataclass
+class _Candidate:
+    """One file of a download for one notebook of one student."""
+
+    where: str
+    data: bytes
+    nb: object
+    placed: object
+    lms_time: dt.datetime | None  # the LMS's record (aware), None where not trusted
+
+    def key(self):
+        """Return the LMS's order: its time, then its numbering (Canvas's -N, submission id)."""
+        return (self.lms_time or dt.datetime.min.replace(tzinfo=dt.UTC), self.placed.order)
+
+
+def _collect(course, assignment, source, progress, stamps, expected, rules):
     report = Report()
     entries = (_iter_zip(source, report) if source.is_file()
                else _iter_folder(source, report))
@@ -204,7 +242,7 @@ def _collect(course, assignment, source, progress, stamps, expected):
     students = {}
     try:
         roster = load_roster(course)
-        for parts, read in _progress(entries, progress):
+        for parts, read, when in _progress(entries, progress):
             where = "/".join(parts)
             placed = place(parts, assignment, expected, roster)
             if placed.student is None:
@@ -215,8 +253,7 @@ def _collect(course, assignment, source, progress, stamps, expected):
             if reason:
                 report.add(where, "rejected", f"bad student id {student!r}: {reason}")
                 continue
-            entry = students.setdefault(student, {"notebooks": {}, "notes": set(),
-                                                  "twice": {}})
+            entry = students.setdefault(student, {"notebooks": {}, "notes": set()})
             if placed.note not in ("", "nbgrader", "flat"):
                 entry["notes"].add(placed.note)
             if len(rest) == 1 and rest[0] == "timestamp.txt":
@@ -238,11 +275,11 @@ def _collect(course, assignment, source, progress, stamps, expected):
                 report.add(where, "rejected", str(exc))
                 continue
             name = rest[0][: -len(".ipynb")]
-            if name in entry["notebooks"]:
-                # Two files for one notebook of one student: which one counts is not ours to
-                # guess; neither is imported.
-                entry["twice"].setdefault(name, [entry["notebooks"][name][0]]).append(where)
-            entry["notebooks"][name] = (where, data, nb)
+            lms_time = None
+            if when is not None and placed.lms_times_trusted:
+                lms_time = when.replace(tzinfo=rules.lms_zone).astimezone(dt.UTC)
+            entry["notebooks"].setdefault(name, []).append(
+                _Candidate(where, data, nb, placed, lms_time))
         for student in sorted(students):
             _finish(course, assignment, student, students[student], expected, report,
                     staging_root, stamps)
@@ -261,16 +298,49 @@ def _collect(course, assignment, source, progress, stamps, expected):
     return report
 
 
+def _latest(student, candidates_by_name, report):
+    """Return ({name: latest candidate}, [earlier candidates], notes), or None if unordered.
+
+    Several files for one notebook are ordered by what the LMS recorded only; where that does
+    not order them, which one counts is not ours to guess: every file is rejected.
+    """
+    found, earlier, notes, unordered = {}, [], [], False
+    for name, candidates in candidates_by_name.items():
+        ranked = sorted(candidates, key=_Candidate.key, reverse=True)
+        if len(ranked) > 1 and ranked[0].key() == ranked[1].key():
+            unordered = True
+            for candidate in candidates:
+                report.add(candidate.where, "rejected", f"{len(candidates)} files for "
+                           f"{student}'s {name}.ipynb in one download and nothing the LMS "
+                           "recorded says which is later; none of them imported (collect "
+                           "them one at a time: the later collect is the resubmission)")
+            continue
+        found[name] = ranked[0]
+        if len(ranked) > 1:
+            basis = "the LMS's time" if ranked[0].lms_time != ranked[1].lms_time else (
+                "Canvas's numbering")
+            notes.append(f"latest of {len(ranked)} files for {name}.ipynb taken, by {basis}: "
+                         f"{ranked[0].where}")
+            for candidate in ranked[1:]:
+                earlier.append(candidate)
+                report.add(candidate.where, "superseded", f"an earlier submission of "
+                           f"{student}'s {name}.ipynb than {ranked[0].where} (by {basis}); "
+                           "kept in .autograder/superseded/")
+    if unordered:
+        report.add(student, "rejected", "several files for one notebook in no order the LMS "
+                   "recorded; nothing imported")
+        return None
+    return found, earlier, notes
+
+
 def _finish(course, assignment, student, entry, expected, report, staging_root, stamps):
-    """Match names, then move one student's accepted notebooks into submitted/."""
-    if entry.get("twice"):
-        for name, wheres in entry["twice"].items():
-            for where in wheres:
-                report.add(where, "rejected", f"{len(wheres)} files for {student}'s "
-                           f"{name}.ipynb in one download; none of them imported")
-        report.add(student, "rejected", "two files for one notebook; nothing imported")
+    """Take the latest files, match names, then move the notebooks into submitted/."""
+    latest = _latest(student, entry["notebooks"], report)
+    if latest is None:
         return
-    found = entry["notebooks"]
+    found, earlier, choices = latest
+    candidates = {c.where: c for c in found.values()}
+    found = {name: (c.where, c.data, c.nb) for name, c in found.items()}
     accepted = {}
     unknown = []
     for name, item in found.items():
@@ -303,29 +373,47 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
         # collected again (the same download twice) keep their attempt and their cases.
         attempt = read_attempt(course, assignment, student)
         attempt += 0 if unchanged else 1
+    # What the LMS recorded of the files imported (not of a rejected extra notebook).
+    chosen = [candidates[where] for where, _, _ in accepted.values()]
+    lms_times = [c.lms_time for c in chosen if c.lms_time is not None]
+    lms_time = max(lms_times).replace(tzinfo=None) if lms_times else None
+    verdicts = [c.placed.lms_late for c in chosen if c.placed.lms_late is not None]
+    lms_late = any(verdicts) if verdicts else None
     given = stamps(student, assignment)
     # The time of collection of the same notebooks again is not a new submission time.
     old = _old_time(path) if unchanged and stamps is collection_time else None
-    when = old or given or collection_time(student, assignment)
+    when = lms_time or old or given or collection_time(student, assignment)
+    source = (f"{chosen[0].placed.note.split(',')[0]} download's time" if lms_time
+              else "time of collection" if not given or stamps is collection_time
+              else getattr(stamps, "__name__", "the LMS"))
     stamp = when.strftime("%Y-%m-%d %H:%M:%S.%f UTC")
     # nbgrader's own tools read timestamp.txt; the autograder reads only the stamp file below,
     # which lives in the course's state, where no upload can put anything.
     (staging / "timestamp.txt").write_text(stamp + "\n", encoding="utf-8")
+    now = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%f")
     if target.exists():
-        keep = (course.state / "replaced" / dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%f")
-                / student)
+        # Only a submission whose notebooks changed is worth keeping; the same notebooks
+        # again (with a new timestamp.txt) are set aside and dropped.
+        keep = (course.state / ("replaced" if not unchanged else "tmp") / now / student)
         keep.parent.mkdir(parents=True, exist_ok=True)
         os.replace(target, keep)
+        if unchanged:
+            shutil.rmtree(keep.parent, ignore_errors=True)
     target.parent.mkdir(parents=True, exist_ok=True)
     os.replace(staging, target)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(json.dumps({"timestamp": stamp, "source": getattr(stamps, "__name__", ""),
+                               "time_source": source, "lms_late": lms_late,
                                "attempt": attempt}), encoding="utf-8")
     os.replace(tmp, path)
+    if earlier:
+        _keep_superseded(course, assignment, student, earlier, now)
     note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
     if entry.get("notes"):
         note += f" ({', '.join(sorted(entry['notes']))})"
+    for choice in choices:
+        note += f"; {choice}"
     if unchanged:
         note += f"; the same notebooks as collected before (attempt {attempt} kept)"
     elif attempt:
@@ -343,14 +431,65 @@ def _old_time(path: Path):
         return None
 
 
+def _digests(folder: Path) -> dict:
+    """Return {notebook file name: SHA-256 of its bytes} of a submission folder."""
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.glob("*.ipynb")}
+
+
 def _same_notebooks(staging: Path, target: Path) -> bool:
-    """Whether the staged notebooks are byte for byte those already in submitted/."""
-    new = {p.name: p.read_bytes() for p in staging.glob("*.ipynb")}
+    """Whether the staged notebooks have the same content (hashes) as those in submitted/."""
     try:
-        old = {p.name: p.read_bytes() for p in target.glob("*.ipynb")}
+        return _digests(staging) == _digests(target)
     except OSError:
         return False
-    return new == old
+
+
+def superseded_root(course, assignment: str, student: str) -> Path:
+    """Where the earlier files of a student's resubmissions are kept (the course's state)."""
+    return course.state / "superseded" / assignment / student
+
+
+def _keep_superseded(course, assignment, student, earlier, now):
+    """Keep the earlier files of one download under ``superseded/``, with an index.
+
+    The files are stored under numbered names (a download's names are hostile); the index
+    holds each one's name in the download, cleaned, and the LMS's time if it recorded one.
+    """
+    folder = superseded_root(course, assignment, student) / now
+    folder.mkdir(parents=True, exist_ok=True)
+    index = []
+    for number, candidate in enumerate(earlier, start=1):
+        (folder / f"{number}.ipynb").write_bytes(candidate.data)
+        index.append({"file": f"{number}.ipynb", "from": clean_text(candidate.where, 300),
+                      "lms_time": (candidate.lms_time.isoformat() if candidate.lms_time
+                                   else None)})
+    atomic_write(folder / "index.json", json.dumps(index, indent=1).encode("utf-8"))
+
+
+def superseded(course, assignment: str) -> dict:
+    """Return every earlier file kept, per student, oldest collect first.
+
+    Returns
+    -------
+    dict
+        ``{student: [{"from": name in the download, "lms_time": ISO or None, "kept": path}]}``
+        (an unreadable index is skipped).
+
+    """
+    found = {}
+    root = course.state / "superseded" / assignment
+    for student_dir in sorted(root.iterdir()) if root.is_dir() else ():
+        for folder in sorted(student_dir.iterdir()):
+            try:
+                index = json.loads((folder / "index.json").read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+            for item in index if isinstance(index, list) else ():
+                if isinstance(item, dict) and isinstance(item.get("file"), str):
+                    found.setdefault(student_dir.name, []).append(
+                        {"from": str(item.get("from", "")), "lms_time": item.get("lms_time"),
+                         "kept": str(folder / item["file"])})
+    return found
 
 
 def _log(course, assignment, report):

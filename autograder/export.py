@@ -10,6 +10,12 @@ so that the LMS keeps no partial total); ``final=True`` (``--final``) counts the
   roster's ``canvas id`` column, or by ``SIS User ID``, here the nbgrader student id).
 * ``moodle``: Moodle's "Import grades from CSV file": an identifier column to map to a user
   field (``Email address``; ``ID number`` holds the nbgrader student id), then the grade.
+
+Lateness (:mod:`autograder.lateness`): ``score`` is the raw score less the late penalty of the
+course's policy, and ``duedate`` the student's deadline (extension included). The nbgrader
+CSV adds the columns :data:`LATENESS_COLUMNS`. In the LMS formats the grade column holds the
+penalised score; when the assignment has a due date, the raw score and the penalty follow in
+columns of their own (:func:`lms_late_columns`; leave them unmapped, or "ignore", on import).
 """
 
 from __future__ import annotations
@@ -22,10 +28,11 @@ from nbgrader import api
 
 from .course import Course, CourseError
 from .gradebook import course_id_of
+from .lateness import course_rules, late_penalty, submission_lateness
 from .protocol import clean_text
 
-__all__ = ["NBGRADER_COLUMNS", "CANVAS_COLUMNS", "MOODLE_COLUMNS", "FORMATS", "grade_rows",
-           "export_csv"]
+__all__ = ["NBGRADER_COLUMNS", "LATENESS_COLUMNS", "CANVAS_COLUMNS", "MOODLE_COLUMNS",
+           "FORMATS", "grade_rows", "export_csv", "lms_late_columns"]
 
 #: nbgrader's own CSV columns (nbgrader.plugins.export.CsvExportPlugin), in its order.
 NBGRADER_COLUMNS = ["assignment", "duedate", "timestamp", "student_id", "last_name",
@@ -38,6 +45,13 @@ CANVAS_COLUMNS = ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
 #: then a grade column per grade item.
 MOODLE_COLUMNS = ["Email address", "ID number"]
 FORMATS = ("nbgrader", "canvas", "moodle")
+#: After nbgrader's columns: "on time" / "late: 2 day(s) (...)", days (part-days count), seconds.
+LATENESS_COLUMNS = ["lateness", "days_late", "seconds_late"]
+
+
+def lms_late_columns(assignment: str) -> list:
+    """Return the LMS exports' columns after the grade: the raw score and the late penalty."""
+    return [f"{assignment} raw score (before late penalty)", f"{assignment} late penalty"]
 
 
 def _parts(course, assignment_row):
@@ -65,9 +79,13 @@ def grade_rows(course: Course, assignment: str, final: bool = False):
 
     A written part nobody graded yet is ``None`` (and listed in the row's ``waiting``), unless
     ``final``, when it counts as 0. ``lms_user_id`` is nbgrader's (the roster's Canvas id).
+    ``late`` is the row's :class:`autograder.lateness.Lateness`; ``score`` is ``raw_score``
+    less the course's late penalty (the penalty of the ``none`` policy is nbgrader's own
+    recorded one, 0 unless nbgrader's tools set it).
     """
     from .manual import _waits
 
+    rules = course_rules(course)
     with api.Gradebook(course.db_url, course_id=course_id_of(course)) as gb:
         try:
             assignment_row = gb.find_assignment(assignment)
@@ -86,18 +104,29 @@ def grade_rows(course: Course, assignment: str, final: bool = False):
                        email=clean_text(student.email or ""),
                        max_score=assignment_row.max_score, waiting=[],
                        lms_user_id=clean_text(student.lms_user_id or ""))
+            late = submission_lateness(course, rules, assignment, student.id,
+                                       assignment_row.duedate)
+            if late.deadline is not None:
+                row["duedate"] = late.deadline.isoformat()
+            row.update(late=late, lateness=late.text(), days_late=late.days,
+                       seconds_late=round(late.seconds))
             try:
                 submission = gb.find_submission(assignment, student.id)
             except api.MissingEntry:
                 row.update(raw_score=0.0, late_submission_penalty=0.0, score=0.0,
-                           submitted=False)
+                           submitted=False, lateness="not submitted")
                 row.update({name: 0.0 for _, name, _ in parts})
                 rows.append(row)
                 continue
-            penalty = submission.late_submission_penalty or 0.0
+            if rules.policy == "none":
+                penalty = submission.late_submission_penalty or 0.0
+            else:
+                penalty = late_penalty(rules, late, submission.score, assignment_row.max_score,
+                                       {nb.name: nb.score for nb in submission.notebooks},
+                                       student.id)
             row.update(timestamp=submission.timestamp or "", raw_score=submission.score,
-                       late_submission_penalty=penalty, score=submission.score - penalty,
-                       submitted=True)
+                       late_submission_penalty=round(penalty, 6),
+                       score=submission.score - penalty, submitted=True)
             for notebook in submission.notebooks:
                 for grade in notebook.grades:
                     if _waits(grade) and not final:
@@ -109,12 +138,21 @@ def grade_rows(course: Course, assignment: str, final: bool = False):
         return rows, parts
 
 
-def _lms_grade(row, final):
+def _lms_grade(row, final, column="score"):
+    """Return the LMS's cell for ``column`` of ``row``: empty until it is final."""
     if not row.get("submitted"):
         return 0.0 if final else ""
     if row["waiting"] and not final:
         return ""
-    return round(float(row["score"]), 6)
+    return round(float(row[column]), 6)
+
+
+def _lms_late_cells(row, final, dated):
+    """Return the raw score and the penalty cells (none when no deadline applies)."""
+    if not dated:
+        return []
+    return [_lms_grade(row, final, "raw_score"), _lms_grade(row, final,
+                                                             "late_submission_penalty")]
 
 
 def export_csv(course: Course, assignment: str, output: Path | None = None,
@@ -130,24 +168,28 @@ def export_csv(course: Course, assignment: str, output: Path | None = None,
     suffix = "" if fmt == "nbgrader" else f"-{fmt}"
     target = Path(output) if output else course.root / f"grades-{assignment}{suffix}.csv"
     buffer = io.StringIO()
+    dated = any(row["late"].deadline is not None for row in rows)
+    late_header = lms_late_columns(assignment) if dated else []
     if fmt == "nbgrader":
-        columns = NBGRADER_COLUMNS + [name for _, name, _ in parts]
+        columns = NBGRADER_COLUMNS + LATENESS_COLUMNS + [name for _, name, _ in parts]
         writer = csv.DictWriter(buffer, fieldnames=columns, extrasaction="ignore")
         writer.writeheader()
         for row in rows:
             writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
     elif fmt == "canvas":
         writer = csv.writer(buffer)
-        writer.writerow(CANVAS_COLUMNS + [assignment])
+        writer.writerow(CANVAS_COLUMNS + [assignment] + late_header)
         for row in rows:
             name = ", ".join(x for x in (row["last_name"], row["first_name"]) if x)
             writer.writerow([name or row["student_id"], row["lms_user_id"], row["student_id"],
-                             row["email"], "", _lms_grade(row, final)])
+                             row["email"], "", _lms_grade(row, final)]
+                            + _lms_late_cells(row, final, dated))
     else:
         writer = csv.writer(buffer)
-        writer.writerow(MOODLE_COLUMNS + [assignment])
+        writer.writerow(MOODLE_COLUMNS + [assignment] + late_header)
         for row in rows:
-            writer.writerow([row["email"], row["student_id"], _lms_grade(row, final)])
+            writer.writerow([row["email"], row["student_id"], _lms_grade(row, final)]
+                            + _lms_late_cells(row, final, dated))
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(buffer.getvalue(), encoding="utf-8")
     return target, rows

@@ -3,9 +3,10 @@
 Per part: the pass rate (share of full credit) and mean credit over the students whose part is
 graded (written parts nobody graded yet are left out, and the page says how many), and the
 named mistakes with how many students made each (the checker's ``Score.mistakes``, recorded
-per attempt by ``autograder grade``). Per student: the score and a link to the feedback
-pages. The histogram (integer student counts) is embedded in the page as a PNG data URL; the
-page loads nothing, so it opens from a file, offline.
+per attempt by ``autograder grade``). Per student: the score (late penalty applied), the
+lateness and a link to the feedback pages. The histogram (integer student counts) is
+embedded in the page as a PNG data URL; the page loads nothing, so it opens from a file,
+offline.
 """
 
 from __future__ import annotations
@@ -97,14 +98,18 @@ def class_report(course: Course, assignment: str, folder: Path | None = None,
             f'<a href="{esc(Path(os.path.relpath(p, folder)).as_posix())}">{esc(p.stem)}</a>'
             for p in pages) or "no feedback generated yet"
         waits = f" (waiting: {esc(', '.join(r['waiting']))})" if r["waiting"] else ""
+        penalty = float(r["late_submission_penalty"] or 0)
+        late = esc(r["lateness"]) + (f"; penalty {penalty:g} of raw {float(r['raw_score']):g}"
+                                     if penalty else "")
         students.append(f"<tr><td>{esc(r['student_id'])}</td><td>{float(r['score']):g}"
-                        f"{waits}</td><td>{links}</td></tr>")
+                        f"{waits}</td><td>{late}</td><td>{links}</td></tr>")
     waiting = sum(1 for r in submitted if r["waiting"])
     notice = (f"<p class=\"waiting\">{waiting} submission(s) have written answers not graded "
               "yet: those parts are left out of the pass rates and the scores count only what "
               "is graded (<code>autograder export --final</code> counts them as 0).</p>"
               if waiting else "")
     mean_total = sum(scores) / len(scores) if scores else 0.0
+    late_count = sum(1 for r in submitted if r["late"].late)
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{esc(assignment)}: class report</title>
 <style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
@@ -112,7 +117,7 @@ td,th{{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:to
 .waiting{{color:#8a5a00}}</style></head><body>
 <h1>{esc(assignment)}: class report</h1>
 <p>{len(submitted)} of {len(rows)} students submitted; mean score {mean_total:.2f} of
-{max_score:g}.</p>
+{max_score:g} (late penalties applied); <span id="late-count">{late_count} late</span>.</p>
 {notice}
 <h2>Parts</h2>
 <table id="parts"><tr><th>notebook</th><th>part</th><th>points</th>
@@ -123,7 +128,7 @@ td,th{{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:to
 <img id="histogram" src="{_histogram(scores, max_score, assignment, folder)}"
  alt="histogram of the scores"> (also as <a href="histogram.png">histogram.png</a>)
 <h2>Students</h2>
-<table id="students"><tr><th>student</th><th>score</th><th>feedback</th></tr>
+<table id="students"><tr><th>student</th><th>score</th><th>lateness</th><th>feedback</th></tr>
 {chr(10).join(students)}
 </table>
 </body></html>

@@ -193,15 +193,16 @@ def test_bad_downloads_are_reported_by_name_and_change_nothing(course):
     inner = _zip(tmp / "inner.zip", {f"jnunez/{T.ASSIGNMENT}/{NB}": good})
     archive = _zip(tmp / "nested.zip", {
         "inner.zip": inner.read_bytes(),
-        # Two files for one student's one notebook: neither is imported.
-        f"nunezjose_4711_1_{NB}": good,
-        f"nunezjose_4711_2_{T.NOTEBOOK}-1.ipynb": good,
+        # Two files for one student's one notebook in no order an LMS recorded: neither is
+        # imported (Canvas's -1 copies are ordered: tests/test_autograder_resubmissions.py).
+        f"jnunez/{T.ASSIGNMENT}/{NB}": good,
+        f"wrap/jnunez/{T.ASSIGNMENT}/{NB}": good,
     })
     proc = cli(course.root, "collect", T.ASSIGNMENT, str(archive))
     assert proc.returncode == 1
     assert "inner.zip" in proc.stdout and "nested archives are not opened" in proc.stdout
-    assert f"nunezjose_4711_1_{NB}" in proc.stdout
-    assert f"nunezjose_4711_2_{T.NOTEBOOK}-1.ipynb" in proc.stdout
+    assert f"jnunez/{T.ASSIGNMENT}/{NB}" in proc.stdout
+    assert f"wrap/jnunez/{T.ASSIGNMENT}/{NB}" in proc.stdout
     assert "nothing was imported" in proc.stderr
     assert not (course.root / "submitted").exists() or _submitted(course) == []
     # A file that is not a zip fails the command: the gradebook is byte for byte the same.
