@@ -455,7 +455,13 @@ def _keep_superseded(course, assignment, student, earlier, now):
     The files are stored under numbered names (a download's names are hostile); the index
     holds each one's name in the download, cleaned, and the LMS's time if it recorded one.
     """
-    folder = superseded_root(course, assignment, student) / now
+    root = superseded_root(course, assignment, student)
+    # The same download collected again supersedes the same files: each content is kept once.
+    kept = {hashlib.sha256(p.read_bytes()).hexdigest() for p in root.glob("*/*.ipynb")}
+    earlier = [c for c in earlier if hashlib.sha256(c.data).hexdigest() not in kept]
+    if not earlier:
+        return
+    folder = root / now
     folder.mkdir(parents=True, exist_ok=True)
     index = []
     for number, candidate in enumerate(earlier, start=1):

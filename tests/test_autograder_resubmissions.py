@@ -190,6 +190,7 @@ def test_an_unchanged_recollect_keeps_nothing_in_replaced(course):
     again = collect(course, A, archive, progress=False)
     assert "the same notebooks as collected before (attempt 0 kept)" in rows_of(again)["alice"][1]
     assert not replaced.exists() or not any(replaced.iterdir())
+    assert len(superseded(course, A)["alice"]) == 1  # her first upload is kept once
     # A changed notebook is a resubmission: the previous one is kept.
     lms_zip(tmp / "changed.zip", {f"baybob_502_9010_{NB}": (blank, (2027, 1, 18, 0, 0, 0))})
     collect(course, A, tmp / "changed.zip", progress=False)
