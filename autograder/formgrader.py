@@ -63,17 +63,36 @@ class QuietExchangeList(ExchangeList):
         if not check_directory(self.root, write=True, execute=True):
             raise ExchangeError(f"the exchange folder {self.root} is not writable")
 
+
 #: nbconvert's mathjax() macro, served locally: the script's URL is found from the page's own
-#: (everything before /formgrader/), so any base_url works.
+#: (everything before /formgrader/), so any base_url works. formgrade.js was written for
+#: MathJax 2: it calls ``MathJax.Hub.Startup.signal.Interest`` (without it the page stops with
+#: "Cannot read properties of undefined (reading 'Startup')" before it selects the first cell);
+#: the macro gives MathJax 3 that one call, answered with "End" once typesetting is done.
 MACRO = """{%- macro mathjax(url="") -%}
 <script>
-window.MathJax = {
-  loader: {load: ["ui/safe"]},
-  tex: {inlineMath: [["$", "$"], ["\\\\(", "\\\\)"]],
-        displayMath: [["$$", "$$"], ["\\\\[", "\\\\]"]],
-        processEscapes: true, processEnvironments: true, tags: "ams"},
-  options: {enableMenu: false}
-};
+(function () {
+  var waiting = [], ended = false;
+  var hub = {Startup: {signal: {Interest: function (callback) {
+    if (ended) { callback("End"); } else { waiting.push(callback); }
+  }}}};
+  window.MathJax = {
+    Hub: hub,
+    loader: {load: ["ui/safe"]},
+    tex: {inlineMath: [["$", "$"], ["\\\\(", "\\\\)"]],
+          displayMath: [["$$", "$$"], ["\\\\[", "\\\\]"]],
+          processEscapes: true, processEnvironments: true, tags: "ams"},
+    options: {enableMenu: false},
+    startup: {ready: function () {
+      MathJax.startup.defaultReady();
+      MathJax.Hub = hub;  // MathJax 3 replaced the configuration object with its own
+      MathJax.startup.promise.then(function () {
+        ended = true;
+        waiting.splice(0).forEach(function (callback) { callback("End"); });
+      });
+    }}
+  };
+})();
 (function () {
   var base = window.location.pathname.split("/formgrader/")[0].replace(/\\/$/, "");
   var script = document.createElement("script");

@@ -259,10 +259,14 @@ def test_formgrader_typesets_math_offline(week):
                               if route.request.url.startswith((base, "data:"))
                               else (outside.append(route.request.url), route.abort()))
                 page = context.new_page()
+                errors = []  # formgrade.js's MathJax 2 calls ('Startup') must find MathJax
+                page.on("pageerror", lambda error: errors.append(str(error)))
                 page.goto(f"{base}/formgrader/submissions/{notebook_id}/?token={token}")
                 page.wait_for_function("document.querySelectorAll('mjx-container').length >= 2",
                                        timeout=60_000)
                 assert not outside, outside
+                page.wait_for_function("MathJax.loaded === true", timeout=60_000)
+                assert not errors, errors
             finally:
                 browser.close()
 
