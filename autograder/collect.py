@@ -75,8 +75,8 @@ class Report:
     def table(self) -> str:
         """Return a readable table of the rows."""
         width = max([3] + [len(r["who"]) for r in self.rows])
-        lines = [f"{'who':<{width}}  outcome   reason", "-" * (width + 30)]
-        lines += [f"{r['who']:<{width}}  {r['outcome']:<8}  {r['reason']}" for r in self.rows]
+        lines = [f"{'who':<{width}}  {'outcome':<10}  reason", "-" * (width + 32)]
+        lines += [f"{r['who']:<{width}}  {r['outcome']:<10}  {r['reason']}" for r in self.rows]
         return "\n".join(lines)
 
 
