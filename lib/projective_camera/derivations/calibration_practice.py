@@ -46,7 +46,7 @@ def absolute_conic() -> tuple[Identity, ...]:
     v1, v2 = M * d1, M * d2            # the vanishing points of d1 and d2
     f = sp.Symbol("f", positive=True)
     K_square = sp.Matrix([[f, 0, p_x], [0, f, p_y], [0, 0, 1]])
-    omega_square = ((K_square * K_square.T).inv() * f**2).applyfunc(sp.cancel)
+    omega_square = (K_square * K_square.T).inv() * f**2
     return (
         Identity(
             "b_iac_centre_drops_out",
@@ -58,7 +58,7 @@ def absolute_conic() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_iac_dual_invariant",
-            (M * M.T).applyfunc(sp.cancel),
+            M * M.T,
             K * K.T,
             f"{B_IAC}: (K R)(K R)^T = K K^T for every rotation, so the dual image of the "
             "absolute conic omega* = K K^T, and omega = (K K^T)^-1, depend on K alone",
@@ -67,7 +67,7 @@ def absolute_conic() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_iac_angle",
-            (v1.T * omega * v2).applyfunc(sp.cancel),
+            v1.T * omega * v2,
             d1.T * d2,
             f"{B_IAC}: the vanishing points v_i = K R d_i of two directions satisfy "
             "v1^T omega v2 = d1 . d2, so orthogonal directions give v1^T omega v2 = 0",
@@ -116,7 +116,7 @@ def zhang_constraints() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_zhang_orthogonal_columns",
-            (h1.T * B * h2).applyfunc(sp.cancel),
+            h1.T * B * h2,
             sp.zeros(1, 1),
             f"{B_ZHANG}: with B = K^-T K^-1, h1^T B h2 = r1 . r2 = 0",
             assumptions="H = K [r1 r2 t], R a rotation (any quaternion)",
@@ -124,7 +124,7 @@ def zhang_constraints() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_zhang_equal_norms",
-            (h1.T * B * h1 - h2.T * B * h2).applyfunc(sp.cancel),
+            h1.T * B * h1 - h2.T * B * h2,
             sp.zeros(1, 1),
             f"{B_ZHANG}: h1^T B h1 = |r1|^2 = 1 = |r2|^2 = h2^T B h2",
             assumptions="H = K [r1 r2 t], R a rotation (any quaternion)",
@@ -132,7 +132,7 @@ def zhang_constraints() -> tuple[Identity, ...]:
         ),
         Identity(
             "b_zhang_linear_in_B",
-            (g1.T * B_sym * g2).applyfunc(sp.expand),
+            g1.T * B_sym * g2,
             v12.T * vector(*b),
             f"{B_ZHANG}: h_i^T B h_j is linear in B's six distinct entries: v_ij . b with "
             "b = (B11, B12, B22, B13, B23, B33), so each view gives two rows, v_12 and "
@@ -154,8 +154,8 @@ def radial_distortion() -> tuple[Identity, ...]:
     return (
         Identity(
             "b_distortion_linear",
-            (distorted - ideal)[:2, 0].applyfunc(sp.expand),
-            (offset.row_join(offset) * sp.diag(r2, r2**2) * vector(k1, k2)).applyfunc(sp.expand),
+            (distorted - ideal)[:2, 0],
+            offset.row_join(offset) * sp.diag(r2, r2**2) * vector(k1, k2),
             f"{B_DIST}: the distorted pixel minus the ideal one is (xi - p) (k1 r^2 + k2 r^4), "
             "r^2 = x^2 + y^2 of the canonical coordinates: with K and the poses known, two "
             "linear equations per point in (k1, k2)",
@@ -171,7 +171,7 @@ def opengl_depth() -> tuple[Identity, ...]:
     n, f, z = sp.symbols("n f z", positive=True)
     depth_row = vector(0, 0, -(f + n) / (f - n), -2 * f * n / (f - n)).T
     eye = vector(sp.Symbol("x_e"), sp.Symbol("y_e"), -z, 1)  # depth z in front: z_gl = -z
-    z_ndc = sp.cancel((depth_row * eye)[0] / z)               # clip w = -z_gl = z
+    z_ndc = (depth_row * eye)[0] / z                          # clip w = -z_gl = z
     return (
         Identity(
             "b_opengl_ndc_depth",
