@@ -94,8 +94,7 @@ def invariants() -> tuple[Identity, ...]:
             _cross_ratio(*points),
             f"{B_HIER}: a projective map of a line, x -> (p x + q) / (r x + w), keeps the "
             "cross-ratio (a, b; c, d) = (c - a)(d - b) / ((c - b)(d - a)) of any four points",
-            assumptions="p w - q r != 0 (the map is invertible); a, b, c, d distinct, none "
-            "sent to infinity",
+            assumptions="p w - q r != 0; a, b, c, d distinct, none sent to infinity",
             statement=r"\big(x(a), x(b); x(c), x(d)\big) = (a, b; c, d) = "
                       r"\frac{(c - a)(d - b)}{(c - b)(d - a)}",
         ),
@@ -144,7 +143,7 @@ def lines_and_conics() -> tuple[Identity, ...]:
             det**2 * x.T * C * x,
             f"{B_HIER}: a conic x^T C x = 0 moves to C' = H^-T C H^-1 (~ adj(H)^T C adj(H), "
             "symmetric again): x'^T C' x' is x^T C x times det(H)^2 for x' = H x",
-            assumptions="H any invertible 3x3 matrix, C any symmetric 3x3 matrix",
+            assumptions="H invertible, C symmetric",
             statement=r"(H\mathbf{x})^\top \big(\det(H)^2 H^{-\top} C H^{-1}\big) "
                       r"(H\mathbf{x}) = \det(H)^2\,\mathbf{x}^\top C\,\mathbf{x}",
         ),
@@ -193,8 +192,7 @@ def view_homographies() -> tuple[Identity, ...]:
             "at any depth mu along the ray K1^-1 xi of a pixel at H xi, H = K2 R K1^-1: the "
             "depth is only the homogeneous scale",
             relation="~",
-            assumptions="t = 0 (one centre); mu != 0; K1, K2 invertible upper triangular; "
-            "R any 3x3",
+            assumptions="t = 0 (one centre), mu != 0, R any 3x3",
             statement=r"K_2 R\,(\mu K_1^{-1}\boldsymbol{\xi}) \sim K_2 R K_1^{-1}\boldsymbol{\xi}",
         ),
         Identity(
@@ -204,10 +202,9 @@ def view_homographies() -> tuple[Identity, ...]:
             f"{B_HOM}: for a point of the plane n^T X_c1 + d = 0, -n^T X_c1 / d = 1, so "
             "R X_c1 + t = (R - t n^T / d) X_c1 and its two pixels are related by "
             "H = K2 (R - t n^T / d) K1^-1, whatever the point",
-            assumptions="X_c2 = R X_c1 + t; d != 0 (the plane misses camera 1's centre), "
-            "n_3 != 0 (the point parametrised by X_1, X_2); R any 3x3",
+            assumptions="X on n^T X + d = 0; d != 0, n_3 != 0; R any 3x3",
             statement=r"K_2\big(R - \mathbf{t}\mathbf{n}^\top/d\big)K_1^{-1}\,(K_1\mathbf{X}) = "
-                      r"K_2 (R\mathbf{X} + \mathbf{t}) \quad (\mathbf{n}^\top\mathbf{X} + d = 0)",
+                      r"K_2 (R\mathbf{X} + \mathbf{t})",
         ),
         Identity(
             "b_homography_dlt_rows",
@@ -216,7 +213,7 @@ def view_homographies() -> tuple[Identity, ...]:
             f"{B_HOM}: the first two components of h(xi2) x H h(xi1) = 0 are linear in the "
             "nine entries of H, the DLT's rows [0, -w' h1^T, v' h1^T] and "
             "[w' h1^T, 0, -u' h1^T] (the third is a combination of them)",
-            assumptions="h1 = (u, v, w), h2 = (u', v', w') any homogeneous pixels; H any 3x3",
+            assumptions="h1 = (u, v, w), h2 = (u', v', w'); H any 3x3",
             statement=r"\begin{bmatrix} \mathbf{0}^\top & -w'\mathbf{h}_1^\top & "
                       r"v'\mathbf{h}_1^\top \\ w'\mathbf{h}_1^\top & \mathbf{0}^\top & "
                       r"-u'\mathbf{h}_1^\top \end{bmatrix} \operatorname{vec} H = "
