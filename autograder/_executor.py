@@ -628,6 +628,10 @@ def _warm_up():
     """
     nbformat.validate(nbformat.v4.new_notebook())
     jupyter_client.provisioning.KernelProvisionerFactory.instance()
+    # The seccomp program, built here once with libseccomp and inherited by every executor.
+    # Without libseccomp each executor fails instead, with the reason (see _seccomp).
+    with contextlib.suppress(RuntimeError):
+        jail.seccomp_program()
     import concurrent.futures.thread  # noqa: F401 - run_in_executor's pool
     import encodings.unicode_escape  # noqa: F401
 

@@ -70,8 +70,9 @@ INSTRUCTOR_ONLY = ("nbgrader", "sqlalchemy", "alembic", "psycopg2", "dask", "dis
 
 #: Packages of the environment no jail needs. debugpy is ipykernel's debugger: importing it
 #: costs a kernel about 0.3 s of CPU at every start; without it ipykernel has no debugger.
-#: psycopg2_binary is psycopg2's distribution (and its bundled libraries).
-_NOT_IN_JAIL = {"debugpy", "psycopg2_binary", *INSTRUCTOR_ONLY}
+#: psycopg2_binary is psycopg2's distribution (and its bundled libraries). pyseccomp builds
+#: the jail's filter on the trusted side only.
+_NOT_IN_JAIL = {"debugpy", "psycopg2_binary", "pyseccomp", *INSTRUCTOR_ONLY}
 
 PASSWD = ("root:x:0:0:root:/:/usr/sbin/nologin\n"
           f"student:x:{UID}:{UID}:student:{HOME}:/bin/sh\n"
@@ -390,5 +391,5 @@ def jail_env(extra=None) -> dict:
 
 
 def seccomp_program() -> bytes:
-    """Return the jail's seccomp program (see :mod:`autograder._seccomp`)."""
+    """Return the jail's seccomp program, built by libseccomp (see :mod:`autograder._seccomp`)."""
     return _seccomp.build_filter()
