@@ -125,23 +125,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report-dir", type=Path,
                    help="report folder (default: COURSE/reports/ASSIGNMENT)")
 
-    p = sub.add_parser("handback", help="feedback back to students: per-student zips and the "
-                       "LMS's upload bundle", parents=[final],
-                       description="Zip each student's grade, lateness and feedback pages "
-                                   "into handback/ASSIGNMENT/students/STUDENT.zip and, with "
-                                   "--lms canvas or moodle, the LMS's bundle (Canvas's "
-                                   "Re-Upload Submissions naming, Moodle's feedback-files "
-                                   "folders). Run `autograder feedback` first.")
-    p.add_argument("assignment")
-    p.add_argument("--lms", choices=["zip", "canvas", "moodle"], default="zip",
-                   help="which bundle besides the per-student zips (default: zip, none)")
-    p.add_argument("--from", type=Path, dest="download", metavar="DOWNLOAD",
-                   help="Canvas: the download collected (its file names hold the ids Canvas "
-                        "matches a re-uploaded file on)")
-    p.add_argument("--output", type=Path, help="folder (default: COURSE/handback/ASSIGNMENT)")
-    p.add_argument("--dry-run", action="store_true",
-                   help="say what would go to whom; write nothing")
-
     p = sub.add_parser("db", help="move a gradebook to another database (PostgreSQL)",
                        description="Copy every row of a gradebook (nbgrader's tables, the "
                                    "journal, the attempts) into another database, in one "
@@ -207,14 +190,6 @@ def main(argv=None) -> int:
             print(f"{len(pages)} feedback page(s) in {course.root / 'feedback'}")
             _say_waiting(course, args.assignment, args.final, "feedback says "
                          "'not graded yet' for them")
-        elif args.command == "handback":
-            from .handback import handback
-
-            plan, written = handback(course, args.assignment, args.lms, args.download,
-                                     args.output, args.dry_run, args.final)
-            print(plan)
-            print("dry run: nothing written" if args.dry_run else
-                  "\n".join(f"written: {path}" for path in written))
         elif args.command == "export":
             from .export import export_csv
             from .report import class_report
@@ -231,22 +206,26 @@ def main(argv=None) -> int:
 
 
 def _say_lateness_and_earlier(course, assignment):
-    """Print each collected student's lateness, and the earlier submissions collect kept."""
+    """Print each collected student's lateness, and the earlier submissions collect kept.
+
+    Lines read ``student: ...``, so that the status table's own lines, which start with the
+    student id alone, stay the only ones that do. Without any deadline nothing is printed.
+    """
     from .collect import superseded
     from .lateness import describe_lateness
 
-    lateness = describe_lateness(course, assignment)
+    lateness = {s: text for s, text in describe_lateness(course, assignment).items()
+                if text != "no due date"}
     if lateness:
-        width = max(len(s) for s in lateness)
         print("\nlateness (from the LMS's record or the time of collection):")
-        print("\n".join(f"{s:<{width}}  {text}" for s, text in lateness.items()))
+        print("\n".join(f"{s}: {text}" for s, text in lateness.items()))
     earlier = superseded(course, assignment)
     if earlier:
         print("\nearlier submissions, superseded by a later one of the same download:")
         for student, items in earlier.items():
             for item in items:
                 when = f", LMS time {item['lms_time']}" if item["lms_time"] else ""
-                print(f"{student}  {item['from']}{when}: kept in {item['kept']}")
+                print(f"{student}: {item['from']}{when}: kept in {item['kept']}")
 
 
 def _say_waiting(course, assignment, final, what):

@@ -124,11 +124,12 @@ def test_canvas_resubmission_latest_taken_earlier_kept_and_the_latest_graded(cou
 
     status = cli(course.root, "status", A)
     assert status.returncode == 0, status.stdout + status.stderr
-    assert f"alice  arcalice_501_9001_{NB}, LMS time 2027-01-15T20:00:00+00:00" in status.stdout
-    lateness = status.stdout.split("lateness (from the LMS's record")[1].splitlines()
-    assert ("alice  late: 2 day(s) (1 d 11 h 1 min) (deadline 2027-01-15T23:59:00+01:00)"
-            in lateness)
-    assert "bob    on time" in lateness
+    assert f"alice: arcalice_501_9001_{NB}, LMS time 2027-01-15T20:00:00+00:00" in status.stdout
+    lines = status.stdout.splitlines()
+    assert "alice: late: 2 day(s) (1 d 11 h 1 min) (deadline 2027-01-15T23:59:00+01:00)" in lines
+    assert "bob: on time" in lines
+    # The status table's own line for a student is still the only one starting with the id.
+    assert len([line for line in lines if line.split()[:1] == ["alice"]]) == 1
 
     # Graded for real: the right resubmission earns both autograded parts (2 + 3 points); the
     # blank first upload would earn none.
