@@ -125,6 +125,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report-dir", type=Path,
                    help="report folder (default: COURSE/reports/ASSIGNMENT)")
 
+    p = sub.add_parser("handback", help="feedback back to students: per-student zips and the "
+                       "LMS's upload bundle", parents=[final],
+                       description="Zip each student's grade, lateness and feedback pages "
+                                   "into handback/ASSIGNMENT/students/STUDENT.zip and, with "
+                                   "--lms canvas or moodle, the LMS's bundle (Canvas's "
+                                   "Re-Upload Submissions naming, Moodle's feedback-files "
+                                   "folders). Run `autograder feedback` first.")
+    p.add_argument("assignment")
+    p.add_argument("--lms", choices=["zip", "canvas", "moodle"], default="zip",
+                   help="which bundle besides the per-student zips (default: zip, none)")
+    p.add_argument("--from", type=Path, dest="download", metavar="DOWNLOAD",
+                   help="Canvas: the download collected (its file names hold the ids Canvas "
+                        "matches a re-uploaded file on)")
+    p.add_argument("--output", type=Path, help="folder (default: COURSE/handback/ASSIGNMENT)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="say what would go to whom; write nothing")
+
     p = sub.add_parser("db", help="move a gradebook to another database (PostgreSQL)",
                        description="Copy every row of a gradebook (nbgrader's tables, the "
                                    "journal, the attempts) into another database, in one "
@@ -190,6 +207,14 @@ def main(argv=None) -> int:
             print(f"{len(pages)} feedback page(s) in {course.root / 'feedback'}")
             _say_waiting(course, args.assignment, args.final, "feedback says "
                          "'not graded yet' for them")
+        elif args.command == "handback":
+            from .handback import handback
+
+            plan, written = handback(course, args.assignment, args.lms, args.download,
+                                     args.output, args.dry_run, args.final)
+            print(plan)
+            print("dry run: nothing written" if args.dry_run else
+                  "\n".join(f"written: {path}" for path in written))
         elif args.command == "export":
             from .export import export_csv
             from .report import class_report
