@@ -74,7 +74,8 @@ pytest: setup chromium bwrap postgres browser-deps
 
 test: lint book-clean pytest
 
-bench: setup bwrap postgres
+bench: setup bwrap postgres chromium book
+	$(BIN)/python tests/bench/bench_book_pages.py
 	$(BIN)/python tests/bench/bench_project.py
 	$(BIN)/python tests/bench/bench_grade.py
 	$(BIN)/python tests/bench/bench_learning_loop.py

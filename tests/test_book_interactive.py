@@ -65,6 +65,9 @@ def test_frustum_renders_offline_and_turns_when_dragged(browser, server):  # noq
             FIGURE,
         )
         assert label and "camera" in label
+        # a visible caption under the figure, as under the book's other figures
+        caption = page.locator(f"figure:has(#{FIGURE}) figcaption")
+        assert caption.is_visible() and "frustum" in caption.inner_text()
 
         before = _camera_eye(page)
         canvas = page.locator(f"#{FIGURE} canvas").first
