@@ -406,6 +406,98 @@ def rms_error(X, pixels):
                                  ** 2)))
 
 
+# ps8 ---------------------------------------------------------------------------------------
+
+def fundamental_from_pose(K1, K2, R, t):
+    """Another sign and scale: F is defined up to both."""
+    E = _skew(t) @ _a(R)
+    return -2.5 * np.linalg.solve(_a(K2).T, E) @ np.linalg.inv(_a(K1))
+
+
+def _epipolar_constraint_rig():
+    f, b = sp.symbols("f b", positive=True)
+    y1, y2 = sp.symbols("y1 y2", real=True)
+    return sp.Matrix([[b * (y2 - y1) / f]])          # canonical: b (v2 - v1), v = (y - p_y) / f
+
+
+def fundamental_from_cameras(P1, P2):
+    """The pseudo-inverse written out, P1^T (P1 P1^T)^-1, and the centre by minors."""
+    P1, P2 = _a(P1), _a(P2)
+    C1 = np.array([(-1) ** i * np.linalg.det(np.delete(P1, i, axis=1)) for i in range(4)])
+    return -_skew(P2 @ C1) @ P2 @ P1.T @ np.linalg.inv(P1 @ P1.T)
+
+
+def epipoles(F):
+    """Cross products: e1 is orthogonal to every row of F, e2 to every column."""
+    def orthogonal_to(vectors):
+        crosses = [np.cross(vectors[i], vectors[j]) for i, j in ((0, 1), (0, 2), (1, 2))]
+        return max(crosses, key=np.linalg.norm)
+
+    F = _a(F)
+    return np.array([orthogonal_to(F), orthogonal_to(F.T)])
+
+
+def enforce_rank_2(F):
+    U, s, Vt = np.linalg.svd(_a(F))
+    return 4.0 * (_a(F) - s[2] * np.outer(U[:, 2], Vt[2]))
+
+
+def eight_point(x1, x2):
+    """RMS distance sqrt(2) instead of the mean, np.linalg.eigh, another scale."""
+    def similarity(x):
+        c = x.mean(axis=0)
+        s = np.sqrt(2.0 / np.mean(np.sum((x - c) ** 2, axis=1)))
+        return np.array([[s, 0.0, -s * c[0]], [0.0, s, -s * c[1]], [0.0, 0.0, 1.0]])
+
+    x1, x2 = _a(x1), _a(x2)
+    T1, T2 = similarity(x1), similarity(x2)
+    a, b = _h(x1) @ T1.T, _h(x2) @ T2.T
+    A = np.einsum("ni,nj->nij", b, a).reshape(len(a), 9)
+    F = np.linalg.eigh(A.T @ A)[1][:, 0].reshape(3, 3)
+    return -7.0 * T2.T @ enforce_rank_2(F) @ T1
+
+
+def pose_from_essential(E, K1, K2, x1, x2):
+    """Depths from the two rays' least-squares equation l2 q2 = l1 R q1 + t."""
+    U, _, Vt = np.linalg.svd(_a(E))
+    U, Vt = U @ np.diag([1, 1, np.linalg.det(U)]), np.diag([1, 1, np.linalg.det(Vt)]) @ Vt
+    W = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])   # W^T first
+    q1 = np.linalg.solve(_a(K1), _h(x1).T).T
+    q2 = np.linalg.solve(_a(K2), _h(x2).T).T
+
+    def in_front(R, t):
+        lam = [np.linalg.lstsq(np.column_stack([R @ a, -b]), -t, rcond=None)[0]
+               for a, b in zip(q1, q2, strict=True)]
+        return sum(l1 > 0 and l2 > 0 for l1, l2 in lam)
+
+    poses = [(R, t) for R in (U @ W @ Vt, U @ W.T @ Vt) for t in (U[:, 2], -U[:, 2])]
+    return np.column_stack(max(poses, key=lambda pose: in_front(*pose)))
+
+
+def absolute_conic(K):
+    K_inverse = np.linalg.inv(_a(K))
+    return 5.0 * K_inverse.T @ K_inverse
+
+
+def calibration_from_vanishing(v1, v2, v3):
+    """The closed form: the principal point is the orthocentre, f^2 = -(v1 - p).(v2 - p)."""
+    v1, v2, v3 = _a(v1), _a(v2), _a(v3)
+    A = np.array([v3 - v2, v3 - v1])                # p.(v3 - v2) = v1.(v3 - v2), ...
+    p = np.linalg.solve(A, [v1 @ (v3 - v2), v2 @ (v3 - v1)])
+    f = np.sqrt(-(v1 - p) @ (v2 - p))
+    return np.array([[f, 0.0, p[0]], [0.0, f, p[1]], [0.0, 0.0, 1.0]])
+
+
+def pnp_pose(K, X, pixels):
+    """OpenCV's iterative PnP on canonical coordinates (its camera model has no skew)."""
+    import cv2
+
+    q = np.linalg.solve(_a(K), _h(pixels).T).T
+    ok, rvec, tvec = cv2.solvePnP(_a(X), q[:, :2] / q[:, 2:], np.eye(3), None,
+                                  flags=cv2.SOLVEPNP_ITERATIVE)
+    assert ok
+    return np.column_stack([cv2.Rodrigues(rvec)[0], tvec.ravel()])
+
 #: Part id -> another correct answer (a function, or a sympy expression).
 ALTERNATIVES = {
     "ps1_to_homogeneous": to_homogeneous,
@@ -465,6 +557,17 @@ ALTERNATIVES = {
     "ps7_calibrate_R": calibrated_R,
     "ps7_calibrate_C": calibrated_C,
     "ps7_rms_error": rms_error,
+    "ps8_fundamental_from_pose": fundamental_from_pose,
+    "ps8_epipolar_symbolic": _epipolar_constraint_rig(),
+    "ps8_fundamental_from_cameras": fundamental_from_cameras,
+    "ps8_epipoles": epipoles,
+    "ps8_enforce_rank_2": enforce_rank_2,
+    "ps8_eight_point": eight_point,
+    "ps8_pose_from_essential": pose_from_essential,
+    "ps8_absolute_conic": absolute_conic,
+    "ps8_calibration_from_vanishing": calibration_from_vanishing,
+    "ps8_pnp": pnp_pose,
+    "ps8_diagnosis": sp.Symbol("coplanar"),  # one cause is right: the same symbol
 }
 
 
