@@ -21,6 +21,7 @@ import pytest
 from autograder import testing as T
 from autograder.course import Course
 from autograder.export import grade_rows
+from autograder.handback import lateness_of
 from autograder.layouts import place
 from autograder.roster import load_roster
 
@@ -128,7 +129,8 @@ def test_the_lms_bundle_reimports_into_the_same_students(graded, lms):
         row = grades[student]
         assert grade.startswith(f"{T.ASSIGNMENT}: {float(row['score']):g} / "
                                 f"{float(row['max_score']):g}\n"), grade
-        assert f"lateness: {row['lateness']}" in grade
+        # As autograder.lateness states it (through export.grade_rows), or "not known".
+        assert f"lateness: {lateness_of(row)}\n" in grade
 
 
 def test_each_student_gets_a_zip_that_works_offline(graded, tmp_path):
