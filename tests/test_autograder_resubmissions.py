@@ -273,3 +273,15 @@ def test_bad_deadline_settings_stop_export_with_a_clear_error(course, setting, s
     exported = cli(course.root, "export", A)
     assert exported.returncode == 2 and says in exported.stderr, exported.stderr
     assert not (course.root / f"grades-{A}.csv").exists()  # nothing half written
+
+
+def test_a_bad_deadline_setting_warns_in_a_grade_run_and_costs_no_grade(course):
+    course, good, blank, tmp = course
+    assert collect(course, A, canvas_download(tmp, good, blank), progress=False).ok
+    course = with_deadlines(course, 'c.Course.late_policy = "harsh"\n')
+    graded = cli(course.root, "grade", A, "--jobs", "1", "--student", "bob")
+    assert graded.returncode == 0, graded.stdout + graded.stderr
+    assert "WARNING: lateness not shown in the table" in graded.stderr
+    assert "got 'harsh'" in graded.stderr
+    with api.Gradebook(course.db_url, course_id=course.course_id) as gb:
+        assert gb.find_submission(A, "bob").score == 5.0
