@@ -66,6 +66,23 @@ def pytest_configure(config):
         config.addinivalue_line("markers", f"{tier}: {needs}")
 
 
+def _shares_a_file_fixture(item) -> bool:
+    """Whether the test uses a module- or session-scoped fixture defined in its own file (a
+    graded course, a server): such a file's tests stay on one xdist worker, which builds the
+    fixture once; every other test goes wherever a worker is free."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:  # a doctest
+        return False
+    here = item.nodeid.split("::", 1)[0]
+    return any(d.scope != "function" and d.baseid == here
+               for defs in info.name2fixturedefs.values() for d in defs)
+
+
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        item.add_marker(getattr(pytest.mark, tier_of(Path(str(item.fspath)))))
+        path = Path(str(item.fspath))
+        item.add_marker(getattr(pytest.mark, tier_of(path)))
+        # read by `pytest --dist loadgroup` (make test); ignored otherwise
+        if _shares_a_file_fixture(item):
+            item.add_marker(pytest.mark.xdist_group(path.stem))
