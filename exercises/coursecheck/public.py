@@ -139,7 +139,7 @@ BOOK = {
     "ps7_calibrate_R": "camera_models.html#sec-rq",
     "ps7_calibrate_C": "camera_models.html#sec-rq",
     "ps7_rms_error": "calibration.html#sec-reprojection-error",
-    # ps8: the epipolar chapter's sections; the calibration parts' closest sections today
+    # ps8: the epipolar and calibration-in-practice chapters' sections
     "ps8_fundamental_from_pose": "epipolar_geometry.html#the-fundamental-matrix",
     "ps8_epipolar_symbolic": "epipolar_geometry.html#the-fundamental-matrix",
     "ps8_fundamental_from_cameras": "epipolar_geometry.html#the-fundamental-matrix",
@@ -149,9 +149,9 @@ BOOK = {
     "ps8_eight_point": "epipolar_geometry.html#estimating-f-the-eight-point-algorithm-and-rank-2",
     "ps8_pose_from_essential":
         "epipolar_geometry.html#from-e-back-to-the-cameras-four-poses-and-cheirality",
-    "ps8_absolute_conic": "intrinsics.html#sec-k",
-    "ps8_calibration_from_vanishing": "lines_vanishing.html#vanishing-lines-and-the-horizon",
-    "ps8_pnp": "calibration.html#sec-reprojection-error",
+    "ps8_absolute_conic": "calibration_practice.html#sec-absolute-conic",
+    "ps8_calibration_from_vanishing": "calibration_practice.html#sec-vanishing-calibration",
+    "ps8_pnp": "calibration_practice.html#sec-pnp",
     "ps8_diagnosis": "calibration.html#sec-dlt-degenerate",
 }
 
