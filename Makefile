@@ -10,7 +10,7 @@ ASSIGNMENTS := $(basename $(notdir $(wildcard exercises/authoring/*.md)))
 # nbgrader shells out to `alembic`, so the environment's bin/ must be on PATH.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: site port-free test setup chromium bwrap postgres browser-deps release book book-clean lint pytest bench clean
+.PHONY: site port-free test test-fast setup chromium bwrap postgres browser-deps release book book-clean lint pytest bench clean
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -25,8 +25,9 @@ chromium:
 	@test -x /usr/bin/chromium || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null)
 
 # The grader's jails are bubblewrap sandboxes (Debian's bubblewrap, /usr/bin/bwrap).
+# Its seccomp filter is built by the system's libseccomp (through pyseccomp).
 bwrap:
-	@test -x /usr/bin/bwrap || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq bubblewrap >/dev/null)
+	@test -x /usr/bin/bwrap && dpkg -s libseccomp2 >/dev/null 2>&1 || (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq bubblewrap libseccomp2 >/dev/null)
 
 # The gradebook tests start a throwaway PostgreSQL server (Debian's postgresql: initdb, pg_ctl).
 postgres:
@@ -69,8 +70,24 @@ browser-deps: tests/browser/node_modules/.package-lock.json
 tests/browser/node_modules/.package-lock.json: tests/browser/package.json tests/browser/package-lock.json
 	npm ci --prefix tests/browser --no-audit --no-fund --loglevel=error
 
+# One BLAS thread per process where the cores are shared out already (xdist's workers, the
+# book's kernels, the jails): OpenBLAS's own threads then only wait for each other; on this
+# 2-core machine under load a small SVD took 100 times as long with them.
+pytest test-fast book book-clean: export OPENBLAS_NUM_THREADS := 1
+pytest test-fast book book-clean: export OMP_NUM_THREADS := 1
+
+# The suite runs on every core (pytest-xdist). --dist loadgroup keeps a file whose tests share a
+# fixture of their own on one worker (tests/conftest.py marks them); the rest spread freely.
+PYTEST_WORKERS ?= auto
+PYTEST_XDIST = -n $(PYTEST_WORKERS) --dist loadgroup
+
 pytest: setup chromium bwrap postgres browser-deps
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PYTEST_XDIST)
+
+# The library and the course (exercises, checker, nbgrader) without the site, jails or servers:
+# what to run after a change to lib/ or exercises/.
+test-fast: setup
+	$(BIN)/python -m pytest $(PYTEST_XDIST) -m "lib or course"
 
 test: lint book-clean pytest
 

@@ -40,7 +40,7 @@ FEEDBACK_ASSIGNMENT = "ps5_camera"
 def _nbgrader(course: Path, *args: str, log: list, env: dict) -> str:
     start = time.monotonic()
     proc = subprocess.run([str(BIN / "nbgrader"), *args], cwd=course, env=dict(env),
-                          capture_output=True, text=True, timeout=900)
+                          capture_output=True, text=True, timeout=1800)
     out = proc.stdout + proc.stderr
     log.append(f"$ nbgrader {' '.join(args)}  # {time.monotonic() - start:.1f} s\n{out}")
     if proc.returncode != 0:
