@@ -123,9 +123,8 @@ BOOK = {
     "ps5_behind_camera": "camera_anatomy.html#where-the-camera-looks",
     # ps6 and ps7 (the PSNEW helper's sets): the closest sections the book has today
     "ps6_relative_pose": "two_cameras.html#the-rigid-transformation-g",
-    "ps6_rotation_homography": "two_cameras.html#the-key-relationships-in-homogeneous-coordinates",
-    "ps6_pixels_in_rotated_view":
-        "two_cameras.html#the-key-relationships-in-homogeneous-coordinates",
+    "ps6_rotation_homography": "homographies.html#sec-rotation-homography",
+    "ps6_pixels_in_rotated_view": "homographies.html#sec-pixels-rotated-view",
     "ps6_ray_directions": "camera_anatomy.html#sec-back-projection",
     "ps6_ray_midpoint": "camera_anatomy.html#sec-back-projection",
     "ps6_triangulate": "camera_anatomy.html#sec-back-projection",
