@@ -14,14 +14,17 @@ from test_book_site import _Visit, browser, server  # noqa: F401
 
 #: term -> the chapter (book/<name>.html) whose page must be among its hits
 KEY_TERMS = {
-    "homography": "calibration",
+    "homography": "homographies",
+    "affine": "transformation_hierarchy",
+    "cross-ratio": "transformation_hierarchy",
     "epipolar": "epipolar_geometry",
     "calibration": "calibration",
     "vanishing": "lines_vanishing",
     "cheirality": "epipolar_geometry",
     "fundamental": "epipolar_geometry",
     "essential": "epipolar_geometry",
-    "Zhang": "calibration",
+    "Zhang": "calibration_practice",
+    "OpenGL": "opengl_conventions",
 }
 
 #: the page the reader starts from: any chapter has the theme's search field
