@@ -300,14 +300,26 @@ def relative_pose(R1, C1, R2, C2):
     return _rigid(R2 @ R1.T, R2 @ (C1 - C2))       # x2 = R2 (R1^T x1 + C1 - C2)
 
 
-def rotation_homography(K1, K2, R):
-    return 7.0 * np.linalg.solve(_a(K1).T, (_a(K2) @ _a(R)).T).T
+def rotation_homography(P1, P2):
+    return -3.0 * _a(P2) @ np.linalg.pinv(_a(P1))   # P2 = H P1, P1 P1^+ = I; any scale
 
 
-def pixels_in_rotated_view(K1, K2, R, pixels):
-    rays = np.linalg.solve(_a(K1), _h(pixels).T)    # back-project, turn, project
-    x = _a(K2) @ _a(R) @ rays
-    return (x[:2] / x[2]).T
+def pixels_in_rotated_view(P1, P2, pixels):
+    (K1, R1, C), (_, R2, _) = _rq_factors(P1), _rq_factors(P2)
+    X = C + np.linalg.solve(K1, _h(pixels).T).T @ R1    # a world point on each ray, in front
+    X = X[(X - C) @ R2[2] > 0]                      # of camera 1; keep those in front of 2
+    x = _h(X) @ _a(P2).T                            # and project them
+    return x[:, :2] / x[:, 2:]
+
+
+def _H_rotation():
+    # the notebook's own symbols, with its assumptions; K1^-1 as adjugate over determinant
+    f1, g1, u1, v1, f2, g2, u2, v2 = sp.symbols("f1 g1 u1 v1 f2 g2 u2 v2", positive=True)
+    k1, k2 = sp.symbols("k1 k2", real=True)
+    K1 = sp.Matrix([[f1, k1, u1], [0, g1, v1], [0, 0, 1]])
+    K2 = sp.Matrix([[f2, k2, u2], [0, g2, v2], [0, 0, 1]])
+    R = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)", real=True))
+    return K2 * R * K1.adjugate() / (f1 * g1)
 
 
 def ray_directions(K, R, pixels):
@@ -498,6 +510,14 @@ def pnp_pose(K, X, pixels):
     assert ok
     return np.column_stack([cv2.Rodrigues(rvec)[0], tvec.ravel()])
 
+def _A_point():
+    # the notebook's symbols; the two rows written out as blocks [0, -w X^T, y X^T; ...]
+    x, y, w = sp.symbols("x y w", real=True)
+    X = sp.Matrix(sp.symbols("X1:5", real=True))
+    return sp.Matrix(sp.BlockMatrix([[sp.zeros(1, 4), -w * X.T, y * X.T],
+                                     [w * X.T, sp.zeros(1, 4), -x * X.T]]))
+
+
 #: Part id -> another correct answer (a function, or a sympy expression).
 ALTERNATIVES = {
     "ps1_to_homogeneous": to_homogeneous,
@@ -548,6 +568,7 @@ ALTERNATIVES = {
     "ps6_ray_midpoint": ray_midpoint,
     "ps6_triangulate": triangulate,
     "ps6_ray_angle": ray_angle,
+    "ps6_homography_symbolic": _H_rotation(),
     "ps7_normalization_matrix": normalization_matrix,
     "ps7_dlt_projection": dlt_projection,
     "ps7_camera_K": calibration_from_camera,
@@ -557,6 +578,7 @@ ALTERNATIVES = {
     "ps7_calibrate_R": calibrated_R,
     "ps7_calibrate_C": calibrated_C,
     "ps7_rms_error": rms_error,
+    "ps7_dlt_rows_symbolic": _A_point(),
     "ps8_fundamental_from_pose": fundamental_from_pose,
     "ps8_epipolar_symbolic": _epipolar_constraint_rig(),
     "ps8_fundamental_from_cameras": fundamental_from_cameras,

@@ -67,6 +67,9 @@ def generic_arguments(function, rng):
         return (rng.normal(size=(10, 4)),)
     if function == "decompose_projection":  # a negative multiple: det M < 0
         return (-0.01 * pc.projection_matrix(K, R, C),)
+    if function == "pixels_in_rotated_view":  # det M1 det M2 < 0, where the w > 0 rule errs
+        P1, P2, pixels = hidden_case_arguments(function, rng)
+        return P1, -np.sign(np.linalg.det(P1[:, :3]) * np.linalg.det(P2[:, :3])) * P2, pixels
     return hidden_case_arguments(function, rng)
 
 

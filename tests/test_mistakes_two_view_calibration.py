@@ -26,13 +26,55 @@ def test_relative_pose_mistakes():
 
 
 def test_homography_mistakes():
+    # camera 2 is camera 1 (K = diag(2, 2, 1), at the origin) turned by R about z: H = K R K^-1
     K = np.diag([2.0, 2.0, 1.0])
     R = pc.rotation_z(0.3)
-    np.testing.assert_allclose(pc.rotation_homography(K, K, R), K @ R @ np.linalg.inv(K))
-    np.testing.assert_allclose(wrong("homography_K_not_inverted", "rotation_homography")(K, K, R),
+    P1 = pc.projection_matrix(K, np.eye(3), np.zeros(3))
+    P2 = pc.projection_matrix(K, R, np.zeros(3))
+    from coursecheck.parts import notebook_of
+
+    right = notebook_of("ps6_two_cameras").namespace()["rotation_homography"](P1, P2)
+    np.testing.assert_allclose(right, K @ R @ np.linalg.inv(K))
+    np.testing.assert_allclose(wrong("homography_K_not_inverted", "rotation_homography")(P1, P2),
                                K @ R @ K)
-    np.testing.assert_allclose(wrong("homography_R_transposed", "rotation_homography")(K, K, R),
-                               K @ R.T @ np.linalg.inv(K))
+    np.testing.assert_allclose(wrong("homography_backwards", "rotation_homography")(P1, P2),
+                               K @ R.T @ np.linalg.inv(K), atol=1e-15)
+
+
+def test_rays_behind_the_turned_camera():
+    # a half turn about y (same centre): the principal point's ray is behind camera 2, and the
+    # homography still maps it to camera 2's principal point
+    K = np.array([[100.0, 0.0, 50.0], [0.0, 100.0, 40.0], [0.0, 0.0, 1.0]])
+    P1 = pc.projection_matrix(K, np.eye(3), np.zeros(3))
+    P2 = -pc.projection_matrix(K, np.diag([-1.0, 1.0, -1.0]), np.zeros(3))   # det M2 < 0
+    xi = np.array([[50.0, 40.0]])
+    from coursecheck.parts import notebook_of
+
+    assert notebook_of("ps6_two_cameras").namespace()["pixels_in_rotated_view"](
+        P1, P2, xi).shape == (0, 2)
+    np.testing.assert_allclose(wrong("rays_behind_kept", "pixels_in_rotated_view")(P1, P2, xi),
+                               xi)
+    # w2 = +1 because P2 was multiplied by -1: the w > 0 rule keeps the ray
+    np.testing.assert_allclose(wrong("naive_w_sign", "pixels_in_rotated_view")(P1, P2, xi), xi)
+
+
+def test_dlt_row_mistakes_by_hand():
+    # X = (1, 2, 3, 1) seen at (x, y, w) = (4, 5, 1): the first row is (0, -X^T, 5 X^T)
+    import sympy as sp
+    from coursecheck.parts import PARTS
+
+    values = {"x": 4, "y": 5, "w": 1, "X1": 1, "X2": 2, "X3": 3, "X4": 1}
+
+    def at(matrix):
+        return np.array(matrix.subs({s: values[s.name] for s in matrix.free_symbols}), float)
+
+    right = at(PARTS["ps7_dlt_rows_symbolic"].reference)
+    np.testing.assert_array_equal(right[0], [0, 0, 0, 0, -1, -2, -3, -1, 5, 10, 15, 5])
+    np.testing.assert_array_equal(at(wrong("cross_product_reversed", "A_point")()), -right)
+    # by columns, entry 1 of p is P[1, 0], whose coefficient in the first row is -w X1 = -1
+    by_columns = at(wrong("p_stacked_by_columns", "A_point")())
+    np.testing.assert_array_equal(by_columns[0, :3], [0, -1, 5])
+    assert isinstance(PARTS["ps7_dlt_rows_symbolic"].reference, sp.MatrixBase)
 
 
 def test_closest_point_on_the_first_ray_is_not_the_midpoint():

@@ -129,6 +129,7 @@ BOOK = {
     "ps6_ray_midpoint": "camera_anatomy.html#sec-back-projection",
     "ps6_triangulate": "camera_anatomy.html#sec-back-projection",
     "ps6_ray_angle": "camera_anatomy.html#sec-back-projection",
+    "ps6_homography_symbolic": "two_cameras.html#the-key-relationships-in-homogeneous-coordinates",
     "ps7_normalization_matrix": "calibration.html#sec-dlt-normalisation",
     "ps7_dlt_projection": "calibration.html#sec-dlt-equations",
     "ps7_camera_K": "camera_models.html#sec-rq",
@@ -138,6 +139,7 @@ BOOK = {
     "ps7_calibrate_R": "camera_models.html#sec-rq",
     "ps7_calibrate_C": "camera_models.html#sec-rq",
     "ps7_rms_error": "calibration.html#sec-reprojection-error",
+    "ps7_dlt_rows_symbolic": "calibration.html#sec-dlt-equations",
     # ps8: the epipolar and calibration-in-practice chapters' sections
     "ps8_fundamental_from_pose": "epipolar_geometry.html#the-fundamental-matrix",
     "ps8_epipolar_symbolic": "epipolar_geometry.html#the-fundamental-matrix",

@@ -28,6 +28,16 @@ squared_distances = Mistake(
     "returns the squared distances |e(P h(X_i)) - xi_i|^2: the reprojection error of a "
     "correspondence is the distance itself, in pixels (square it only to sum for the RMS)",
 )
+cross_product_reversed = Mistake(
+    "cross_product_reversed",
+    "writes the rows of P h(X) x h(xi) instead of h(xi) x P h(X): the cross product changes "
+    "sign when its factors swap",
+)
+p_stacked_by_columns = Mistake(
+    "p_stacked_by_columns",
+    "stacks the columns of P into p (vec P) instead of its rows p1, p2, p3: the coefficient "
+    "of row j of P is a multiple of h(X)^T, in entries 4(j-1)+1 to 4j of p",
+)
 not_denormalised = Mistake(
     "not_denormalised",
     "returns the camera of the normalised coordinates: undo the normalisation, "

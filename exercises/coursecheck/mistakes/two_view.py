@@ -3,7 +3,7 @@
 import numpy as np
 
 from . import Mistake
-from .camera import first_singular_vector, no_perspective_divide
+from .camera import first_singular_vector, naive_w_sign, no_perspective_divide
 from .extrinsics import R_instead_of_R_transpose
 from .homogeneous import drop_w_without_dividing
 from .intrinsics import K_instead_of_K_inverse
@@ -20,8 +20,18 @@ translation_not_rotated = Mistake(
 )
 homography_K_not_inverted = Mistake(
     "homography_K_not_inverted",
-    "writes K2 R K1 instead of K2 R K1^-1: the pixels of camera 1 must first be turned back "
-    "into ray directions by K1^-1",
+    "writes M2 M1 (K2 R K1) instead of M2 M1^-1 (K2 R K1^-1): the pixels of camera 1 must "
+    "first be turned back into ray directions by M1^-1",
+)
+homography_backwards = Mistake(
+    "homography_backwards",
+    "returns M1 M2^-1, which maps camera 2's pixels to camera 1's: P2 = H P1 gives "
+    "H = M2 M1^-1",
+)
+rays_behind_kept = Mistake(
+    "rays_behind_kept",
+    "keeps every pixel: H maps a ray behind camera 2 to a pixel too (the pixel of the opposite "
+    "ray), so drop the rays whose depth sign in camera 2, sign(det M) w, is negative",
 )
 homography_R_transposed = Mistake(
     "homography_R_transposed",
@@ -58,21 +68,37 @@ def relative_pose_world_translation(R1, C1, R2, C2):
 
 
 @homography_K_not_inverted.replaces("rotation_homography")
-def rotation_homography_K(K1, K2, R):
-    return np.asarray(K2, dtype=float) @ np.asarray(R, dtype=float) @ np.asarray(K1, dtype=float)
+def rotation_homography_M(P1, P2):
+    return np.asarray(P2, dtype=float)[:, :3] @ np.asarray(P1, dtype=float)[:, :3]
 
 
-@homography_R_transposed.replaces("rotation_homography")
-def rotation_homography_R_transposed(K1, K2, R):
-    K1, K2, R = (np.asarray(a, dtype=float) for a in (K1, K2, R))
-    return K2 @ R.T @ np.linalg.inv(K1)
+@homography_backwards.replaces("rotation_homography")
+def rotation_homography_backwards(P1, P2):
+    P1, P2 = np.asarray(P1, dtype=float), np.asarray(P2, dtype=float)
+    return P1[:, :3] @ np.linalg.inv(P2[:, :3])
 
 
 @no_perspective_divide.replaces("pixels_in_rotated_view")
-def pixels_in_rotated_view_no_divide(K1, K2, R, pixels):
-    K1, K2, R, pixels = (np.asarray(a, dtype=float) for a in (K1, K2, R, pixels))
-    H = K2 @ R @ np.linalg.inv(K1)
-    return (np.hstack([pixels, np.ones((len(pixels), 1))]) @ H.T)[:, :2]
+def pixels_in_rotated_view_no_divide(P1, P2, pixels):
+    P1, P2, pixels = (np.asarray(a, dtype=float) for a in (P1, P2, pixels))
+    x = np.hstack([pixels, np.ones((len(pixels), 1))]) @ (P2[:, :3] @ np.linalg.inv(P1[:, :3])).T
+    in_front = np.linalg.det(P1[:, :3]) * np.linalg.det(P2[:, :3]) * x[:, 2] > 0
+    return x[in_front, :2]
+
+
+@naive_w_sign.replaces("pixels_in_rotated_view")
+def pixels_in_rotated_view_naive_w(P1, P2, pixels):
+    P1, P2, pixels = (np.asarray(a, dtype=float) for a in (P1, P2, pixels))
+    x = np.hstack([pixels, np.ones((len(pixels), 1))]) @ (P2[:, :3] @ np.linalg.inv(P1[:, :3])).T
+    x = x[x[:, 2] > 0]                              # w > 0, whatever the signs of P1 and P2
+    return x[:, :2] / x[:, 2:]
+
+
+@rays_behind_kept.replaces("pixels_in_rotated_view")
+def pixels_in_rotated_view_all(P1, P2, pixels):
+    P1, P2, pixels = (np.asarray(a, dtype=float) for a in (P1, P2, pixels))
+    x = np.hstack([pixels, np.ones((len(pixels), 1))]) @ (P2[:, :3] @ np.linalg.inv(P1[:, :3])).T
+    return x[:, :2] / x[:, 2:]
 
 
 @R_instead_of_R_transpose.replaces("ray_directions")

@@ -25,8 +25,10 @@ the same camera, compared by value (``EXACT_*``).
 
 import numpy as np
 import projective_camera as pc
+import sympy as sp
 from projective_camera import normalization_matrix, reprojection_errors
 
+from .. import generators as gen
 from ..compare import Allclose, Projective
 from ..properties import NearScene, ReprojectionRms, Reprojects
 from ._notebook import Notebook
@@ -177,6 +179,25 @@ def _cases_reprojection(rng):
     return cases
 
 
+def _dlt_rows():
+    """The first two components of h(xi) x P h(X) as rows acting on p = (p1; p2; p3), with the
+    homogeneous pixel h(xi) = (x, y, w): [0, -w X^T, y X^T; w X^T, 0, -x X^T]."""
+    x, y, w = sp.symbols("x y w")
+    Xh = sp.Matrix([sp.symbols("X1:5")])
+    zero = sp.zeros(1, 4)
+    return sp.Matrix([[zero, -w * Xh, y * Xh], [w * Xh, zero, -x * Xh]])
+
+
+#: Where the symbolic part's sample points lie: a pixel (x, y) and a w of either sign, a world
+#: point of either sign. The rows are polynomials: no denominator to keep away from 0.
+RANGES = {"x": (0.0, 1000.0), "y": (0.0, 1000.0), "w": (0.5, 2.0, True),
+          **{f"X{i}": (0.0, 3.0, True) for i in range(1, 5)}}
+
+
+def _cases_symbolic(rng):
+    return gen.subs_cases(rng, RANGES)
+
+
 NOTEBOOK.part("ps7_normalization_matrix", "normalization_matrix", _cases_normalization,
               Allclose())
 NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, Reprojects(
@@ -199,3 +220,5 @@ NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_determined,
               public_make_cases=_cases_noiseless)
 NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, ReprojectionRms(
     rtol=EXACT_RMS.rtol, atol=EXACT_RMS.atol), public_make_cases=_cases_noiseless)
+NOTEBOOK.sympy_part("ps7_dlt_rows_symbolic", "A_point", _dlt_rows(), _cases_symbolic,
+                    symbolic=RANGES)
