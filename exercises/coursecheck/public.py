@@ -129,7 +129,7 @@ BOOK = {
     "ps6_ray_midpoint": "camera_anatomy.html#sec-back-projection",
     "ps6_triangulate": "camera_anatomy.html#sec-back-projection",
     "ps6_ray_angle": "camera_anatomy.html#sec-back-projection",
-    "ps6_homography_symbolic": "two_cameras.html#the-key-relationships-in-homogeneous-coordinates",
+    "ps6_homography_symbolic": "homographies.html#sec-rotation-homography",
     "ps7_normalization_matrix": "calibration.html#sec-dlt-normalisation",
     "ps7_dlt_projection": "calibration.html#sec-dlt-equations",
     "ps7_camera_K": "camera_models.html#sec-rq",
