@@ -340,14 +340,6 @@ def _grade(course, args, progress) -> int:
     options = course.options(args)
     grader = Grader(course, args.assignment, options)
     unlimited = _say_limits(grader.settings, options)
-    from .lateness import describe_lateness
-
-    try:  # read before the run (stamps do not change in it), so a bad setting costs no grade
-        lateness = describe_lateness(course, args.assignment)
-    except CourseError as exc:
-        lateness = {}
-        print(f"autograder: WARNING: lateness not shown in the table ({exc}); grading goes on, "
-              "fix the setting before `autograder export`", file=sys.stderr)
     try:
         rows = grader.run(jobs=options.jobs or None, force=args.force, students=args.student,
                           progress=progress)
@@ -360,6 +352,16 @@ def _grade(course, args, progress) -> int:
         sys.stderr.flush()
         # Worker threads may still be returning from killed jails; none of them writes.
         os._exit(130)
+    from .lateness import describe_lateness
+
+    # Read after the run, which has checked the gradebook (its URL, its schema) and recorded
+    # every grade: a bad lateness setting then costs the table its lateness, never a grade.
+    try:
+        lateness = describe_lateness(course, args.assignment)
+    except CourseError as exc:
+        lateness = {}
+        print(f"autograder: WARNING: lateness not shown in the table ({exc}); the grades are "
+              "recorded, fix the setting before `autograder export`", file=sys.stderr)
     for row in rows:  # the grade table's details say how late each late submission is
         if lateness.get(row["student"], "").startswith("late"):
             row["status"] = f"{row['status']}; {lateness[row['student']]}"
