@@ -43,6 +43,21 @@ not_denormalised = Mistake(
     "returns the camera of the normalised coordinates: undo the normalisation, "
     "P = T^-1 P~ U",
 )
+denormalised_backwards = Mistake(
+    "denormalised_backwards",
+    "undoes the normalisation with the similarities the wrong way round, P = T P~ U^-1: P~ maps "
+    "normalised world points U h(X) to normalised pixels T h(xi), so P = T^-1 P~ U",
+)
+rms_distance_normalisation = Mistake(
+    "rms_distance_normalisation",
+    "scales the points to an RMS distance of sqrt(n) from their centroid: the task's convention "
+    "(Hartley's, as in the book) is a mean distance of sqrt(n)",
+)
+mean_instead_of_rms = Mistake(
+    "mean_instead_of_rms",
+    "returns the mean of the reprojection errors: the RMS error is the square root of the mean "
+    "of their squares, sqrt(sum e_i^2 / N), never smaller than the mean",
+)
 
 
 @translation_not_scaled.replaces("normalization_matrix")
@@ -172,3 +187,55 @@ def calibrated_C_plus(X, pixels):
                    np.hstack([zero, Xh, -xh[:, 1:2] * Xh])])
     P = np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 4)) @ U
     return np.linalg.solve(P[:, :3], P[:, 3])        # C solves M C = -p4
+
+
+
+# Each variant is a whole solution cell, as a student writes it (numpy only; see
+# tests/test_mistakes.py), hence the normalisation written out in each.
+@rms_distance_normalisation.replaces("normalization_matrix")
+def normalization_matrix_rms_distance(points):
+    points = np.asarray(points, dtype=float)
+    n = points.shape[1]
+    c = points.mean(axis=0)
+    s = np.sqrt(n) / np.sqrt(np.mean(np.sum((points - c) ** 2, axis=1)))   # the RMS distance
+    T = np.eye(n + 1)
+    T[:n, :n] *= s
+    T[:n, n] = -s * c
+    return T
+
+
+@denormalised_backwards.replaces("dlt_projection")
+def dlt_projection_denormalised_backwards(X, pixels):
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    U, T = np.eye(X.shape[1] + 1), np.eye(pixels.shape[1] + 1)
+    for M, pts in ((U, X), (T, pixels)):
+        c = pts.mean(axis=0)
+        s = np.sqrt(pts.shape[1]) / np.mean(np.linalg.norm(pts - c, axis=1))
+        M[:-1, :-1] *= s
+        M[:-1, -1] = -s * c
+    Xh = np.hstack([X, np.ones((len(X), 1))]) @ U.T
+    xh = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh, zero, -xh[:, :1] * Xh]),
+                   np.hstack([zero, Xh, -xh[:, 1:2] * Xh])])
+    return T @ np.linalg.svd(A)[2][-1].reshape(3, 4) @ np.linalg.inv(U)   # not T^-1 P~ U
+
+
+@mean_instead_of_rms.replaces("rms_error")
+def rms_error_mean(X, pixels):
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    U, T = np.eye(4), np.eye(3)
+    for M, pts in ((U, X), (T, pixels)):
+        c = pts.mean(axis=0)
+        s = np.sqrt(pts.shape[1]) / np.mean(np.linalg.norm(pts - c, axis=1))
+        M[:-1, :-1] *= s
+        M[:-1, -1] = -s * c
+    Xh = np.hstack([X, np.ones((len(X), 1))])
+    xh = np.hstack([pixels, np.ones((len(pixels), 1))]) @ T.T
+    zero = np.zeros_like(Xh)
+    A = np.vstack([np.hstack([Xh @ U.T, zero, -xh[:, :1] * (Xh @ U.T)]),
+                   np.hstack([zero, Xh @ U.T, -xh[:, 1:2] * (Xh @ U.T)])])
+    P = np.linalg.solve(T, np.linalg.svd(A)[2][-1].reshape(3, 4)) @ U
+    x = Xh @ P.T
+    errors = np.linalg.norm(x[:, :2] / x[:, 2:] - pixels, axis=1)
+    return float(np.mean(errors))                    # not sqrt(mean(errors ** 2))
