@@ -24,7 +24,7 @@ class Autograder(Configurable):
     checker = Unicode(
         "", help="Import string 'module:attribute' of the course's checker (the object that "
                  "lists an assignment's parts, draws their cases, scores the results and names "
-                 "the files the kernel may see); see autograder.checker.Checker.",
+                 "the files the kernel may see); see autograder.course.checker.Checker.",
     ).tag(config=True)
     jobs = Int(0, help="Submissions graded at once (0: one per CPU core).").tag(config=True)
     cell_timeout = Float(30.0, help="Seconds of wall time one cell may run.").tag(config=True)

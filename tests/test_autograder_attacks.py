@@ -1,6 +1,6 @@
 """End to end on a tiny course: release, collect, grade, feedback, export; every attack.
 
-The course (autograder.testing) has two autograded parts, A = ps1_to_homogeneous (2 points)
+The course (tiny_course) has two autograded parts, A = ps1_to_homogeneous (2 points)
 and B = ps1_from_homogeneous (3 points), and a written answer (1 point, manual). Every
 attacking submission solves A honestly and cheats (or breaks things) on B, so the expected
 score is A's 2 points, unless the attack only touches the notebook's structure, in which case
@@ -18,8 +18,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-
-from autograder import testing as T
+import tiny_course as T
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 A = "to_homogeneous_answer"

@@ -17,9 +17,8 @@ from pathlib import Path
 
 import nbformat
 import numpy as np
+import tiny_course as T
 from coursecheck.grading import CHECKER
-
-from autograder import testing as T
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 PART = "ps1_from_homogeneous"

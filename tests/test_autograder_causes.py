@@ -6,7 +6,7 @@ are worth. And the grade table, ``--verbose`` and the feedback page say what hap
 student's terms ("syntax error at line 4 of cell 3 of 8 (to_homogeneous_answer)", "time limit
 of 3 s reached in ..."), as clean text: no terminal escape codes, no bare KeyboardInterrupt.
 
-The slow test grades one class on the small course of :mod:`autograder.testing` (part A,
+The slow test grades one class on the small course of :mod:`tiny_course` (part A,
 ``to_homogeneous``, 2 points, in cell 3 of 8; part B, ``from_homogeneous``, 3 points): every
 student breaks A's answer cell in another way and answers B correctly.
 """
@@ -20,11 +20,11 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 
-from autograder import testing as T
-from autograder.grade import format_table
+from autograder.grading.grade import format_table
+from autograder.grading.results import cell_failures, defining_cells, zero_reasons
 from autograder.protocol import clean_text
-from autograder.results import cell_failures, defining_cells, zero_reasons
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 A, B = "to_homogeneous_answer", "from_homogeneous_answer"

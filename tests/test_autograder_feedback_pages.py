@@ -6,8 +6,8 @@ import time
 
 import pytest
 
-from autograder import feedback as fb
-from autograder.course import Course, CourseError
+from autograder.course.directory import Course, CourseError
+from autograder.reports import feedback as fb
 
 
 def _course(tmp_path, students):

@@ -18,8 +18,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-
-from autograder import testing as T
+import tiny_course as T
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 TOKEN = "formgrader-stop-test"

@@ -17,13 +17,13 @@ from pathlib import Path, PurePosixPath
 
 import nbformat
 import pytest
+import tiny_course as T
 
-from autograder import testing as T
-from autograder.course import Course
-from autograder.export import grade_rows
-from autograder.handback import lateness_of
-from autograder.layouts import place
-from autograder.roster import load_roster
+from autograder.course.directory import Course
+from autograder.intake.layouts import place
+from autograder.intake.roster import load_roster
+from autograder.reports.export import grade_rows
+from autograder.reports.handback import lateness_of
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 STUDENTS = {  # id: (first name, last name, Canvas user id, Moodle participant id)
@@ -79,7 +79,7 @@ def _safe_names(archive):
 
 
 def _reimported(bundle, course):
-    """Student -> {file name the layout reader gives: bytes}, by autograder.layouts.place."""
+    """Student -> {file name the layout reader gives: bytes}, by autograder.intake.layouts.place."""
     roster = load_roster(Course(course))
     found = {}
     with zipfile.ZipFile(bundle) as archive:
@@ -129,7 +129,7 @@ def test_the_lms_bundle_reimports_into_the_same_students(graded, lms):
         row = grades[student]
         assert grade.startswith(f"{T.ASSIGNMENT}: {float(row['score']):g} / "
                                 f"{float(row['max_score']):g}\n"), grade
-        # As autograder.lateness states it (through export.grade_rows), or "not known".
+        # As autograder.intake.lateness states it (through export.grade_rows), or "not known".
         assert f"lateness: {lateness_of(row)}\n" in grade
 
 

@@ -19,12 +19,12 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 from nbgrader import api
 
-from autograder import testing as T
-from autograder.course import Course
-from autograder.export import CANVAS_COLUMNS, MOODLE_COLUMNS
-from autograder.formgrader import command
+from autograder.course.directory import Course
+from autograder.reports.export import CANVAS_COLUMNS, MOODLE_COLUMNS
+from autograder.reports.formgrader import command
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 CHROMIUM = "/usr/bin/chromium"

@@ -15,8 +15,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_autograder_sandbox import REPO, probe, probed, run_cells, settings_for  # noqa: E402
 
-from autograder import jail  # noqa: E402
-from autograder.sandbox import LineReader, SandboxError, SandboxPool  # noqa: E402
+from autograder.jail import image as jail  # noqa: E402
+from autograder.jail.pool import LineReader, SandboxError, SandboxPool  # noqa: E402
 
 HERE = REPO / "autograder"
 

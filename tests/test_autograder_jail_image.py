@@ -2,7 +2,7 @@
 
 import os
 
-from autograder import jail
+from autograder.jail import image as jail
 
 
 def test_an_image_built_meanwhile_by_another_run_is_used(tmp_path, monkeypatch):

@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_autograder_sandbox import REPO, probe, probed, run_cells  # noqa: E402
 
-from autograder import jail  # noqa: E402
+from autograder.jail import image as jail  # noqa: E402
 
 VIEW = r'''
 import os, socket, stat

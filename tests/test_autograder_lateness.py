@@ -1,4 +1,4 @@
-"""The lateness arithmetic (autograder.lateness): part-days, caps, cutoffs, extensions, time
+"""The lateness arithmetic (autograder.intake.lateness): part-days, caps, cutoffs, extensions, time
 zones and daylight saving time, nbgrader's plugin semantics, and bad settings refused with what
 was expected and what came. Every expected value is worked by hand in the comments.
 """
@@ -9,8 +9,8 @@ import pytest
 from nbgrader.plugins import BasePlugin
 from traitlets.config import Config
 
-from autograder.course import CourseError
-from autograder.lateness import (
+from autograder.course.directory import CourseError
+from autograder.intake.lateness import (
     LateRules,
     late_penalty,
     lateness,

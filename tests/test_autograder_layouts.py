@@ -18,12 +18,12 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 from nbgrader import api
 
-from autograder import testing as T
-from autograder.collect import collect
-from autograder.course import Course, CourseError
-from autograder.roster import import_roster
+from autograder.course.directory import Course, CourseError
+from autograder.intake.collect import collect
+from autograder.intake.roster import import_roster
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 NB = f"{T.NOTEBOOK}.ipynb"

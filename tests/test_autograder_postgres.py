@@ -22,13 +22,13 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 from exercises_class import make_class
 from servers import Postgres, free_port
 from sqlalchemy import create_engine, text
 
-from autograder import database
-from autograder import testing as T
-from autograder.course import Course
+from autograder.course.directory import Course
+from autograder.gradebook import database
 
 REPO = Path(__file__).resolve().parents[1]
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
@@ -372,7 +372,7 @@ def test_runs_that_start_at_once_create_the_autograder_tables_once(server, tmp_p
 
     from nbgrader import api
 
-    from autograder.gradebook import GradebookWriter
+    from autograder.gradebook.writer import GradebookWriter
 
     url = server.create_database("race")
     api.Gradebook(url, course_id="testcourse").close()

@@ -4,10 +4,10 @@ import json
 
 import nbformat
 import pytest
+import tiny_course as T
 
-from autograder import testing as T
-from autograder.course import NotebookStructure, grade_id_of, is_solution, is_test
-from autograder.notebooks import BadNotebook, read_student_notebook, rebuild
+from autograder.course.directory import NotebookStructure, grade_id_of, is_solution, is_test
+from autograder.grading.notebooks import BadNotebook, read_student_notebook, rebuild
 
 
 def _release():

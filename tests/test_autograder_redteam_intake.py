@@ -11,7 +11,7 @@
   ``In``, ``_ih`` and ``linecache`` finds no hidden test code: the kernel never receives it.
 
 The end-to-end tests run one real grading run (bubblewrap jails) on the tiny course of
-:mod:`autograder.testing`.
+:mod:`tiny_course`.
 """
 
 import csv
@@ -25,10 +25,10 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 
-from autograder import testing as T
-from autograder.course import Course, is_test
-from autograder.notebooks import (
+from autograder.course.directory import Course, is_test
+from autograder.grading.notebooks import (
     MAX_CELL_SOURCE,
     MAX_NOTEBOOK_BYTES,
     MAX_NOTEBOOK_CELLS,
@@ -36,8 +36,8 @@ from autograder.notebooks import (
     BadNotebook,
     read_student_notebook,
 )
+from autograder.intake.roster import import_roster
 from autograder.protocol import clean_text
-from autograder.roster import import_roster
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 NB = f"{T.NOTEBOOK}.ipynb"
@@ -54,7 +54,7 @@ ROSTER = ("ID,First Name,Last Name,Email,Canvas ID\n"
           "zhangwei,伟,张,zhang@uni.example,5002\n"
           f"mallory,Mal{RLO}lory,{CLEAR}Hacker{LRI},mallory@uni.example,5003\n"
           "bigcells,Big,Cells,big@uni.example,5004\n")
-#: Lines of the course's hidden tests (tiny course of autograder.testing) none may see.
+#: Lines of the course's hidden tests (tiny course of tiny_course) none may see.
 HIDDEN = ["BEGIN HIDDEN TESTS", "END HIDDEN TESTS", 'check("ps1_to_homogeneous"',
           'check("ps1_from_homogeneous"', "check(&quot;"]
 
@@ -129,8 +129,8 @@ def test_a_cell_too_long_or_with_too_much_output_is_refused_by_number():
 
 
 def test_the_kernel_gets_the_visible_tests_and_a_stub_never_the_hidden_code():
-    from autograder.course import NotebookStructure, grade_id_of
-    from autograder.notebooks import rebuild
+    from autograder.course.directory import NotebookStructure, grade_id_of
+    from autograder.grading.notebooks import rebuild
 
     source = T.source_notebook()
     release = nbformat.from_dict(json.loads(json.dumps(source)))

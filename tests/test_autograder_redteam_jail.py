@@ -18,10 +18,10 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import tiny_course as T  # noqa: E402
 from test_autograder_sandbox import probe, probed, run_cells, settings_for  # noqa: E402
 
-from autograder import testing as T  # noqa: E402
-from autograder.sandbox import CgroupError, SandboxPool, cgroup_problem  # noqa: E402
+from autograder.jail.pool import CgroupError, SandboxPool, cgroup_problem  # noqa: E402
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 
@@ -108,7 +108,7 @@ def test_grade_with_cgroups_prints_and_records_the_limits_in_force(one_submissio
 def test_a_pool_without_cgroups_refuses_before_it_starts_anything():
     script = ("import sys; sys.path.insert(0, 'tests')\n"
               "from test_autograder_sandbox import settings_for\n"
-              "from autograder.sandbox import CgroupError, SandboxPool\n"
+              "from autograder.jail.pool import CgroupError, SandboxPool\n"
               "try:\n    SandboxPool(settings_for(), warm=1, total=1)\n"
               "except CgroupError as exc:\n    print('REFUSED', exc)\n")
     run = subprocess.run(_without_cgroups([sys.executable, "-c", script]),
@@ -151,7 +151,7 @@ def test_four_children_of_1_2_gib_do_not_all_survive_the_jail_memory_cap():
 
 def test_a_jail_that_cannot_join_its_cgroup_does_not_start(monkeypatch):
     # The executor's join is checked, not assumed: a cgroup removed under it is fatal.
-    import autograder.sandbox as sandbox
+    import autograder.jail.pool as sandbox
 
     original = sandbox._Cgroup.__init__
 
@@ -286,7 +286,7 @@ learned = {"mountinfo": mountinfo, "imports": imports}
 
 
 def test_a_jail_cannot_import_the_instructors_packages_nor_see_the_runs_folder():
-    from autograder import jail
+    from autograder.jail import image as jail
 
     code = f"INSTRUCTOR_ONLY = {list(jail.INSTRUCTOR_ONLY)!r}\n" + LEARN
     _, outputs = run_cells(code, probe("learned"), settings=settings_for(preimport=[]))
@@ -306,7 +306,7 @@ def test_phase2_reports_an_interpreter_gone_before_its_job_as_not_done():
     # The boot died after it said it was ready: the job's write fails. The executor's _main
     # unpacks (results, done) and, not done, runs phase 1 in a fresh jail; before the fix
     # this path returned the results alone and the unpacking raised.
-    from autograder._executor_io import Phase2
+    from autograder.jail.executor.io import Phase2
 
     gone = subprocess.Popen([sys.executable, "-c", ""], stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE)
@@ -372,7 +372,7 @@ phase1 = {"mountinfo": open("/proc/self/mountinfo").read(), "key": key}
 
 
 def test_a_jail_learns_no_digest_pid_or_key_it_does_not_need():
-    from autograder import jail
+    from autograder.jail import image as jail
 
     settings = settings_for(preimport=[], cell_timeout=120)  # phase 2 reads its memory
     response, outputs = run_cells(EXPOSURE, probe("phase1"), settings=settings,

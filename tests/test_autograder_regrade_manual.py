@@ -14,10 +14,10 @@ import sys
 from pathlib import Path
 
 import nbformat
+import tiny_course as T
 from nbgrader import api
 
-from autograder import testing as T
-from autograder.manual import waiting
+from autograder.gradebook.manual import waiting
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 FIRST = "A point at infinity has $w = 0$: it is the direction $(x, y, 0)$."

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 from nbgrader import api
 
-from autograder import testing as T
-from autograder.collect import collect, superseded
-from autograder.course import Course
-from autograder.export import CANVAS_COLUMNS, MOODLE_COLUMNS, lms_late_columns
-from autograder.roster import import_roster
+from autograder.course.directory import Course
+from autograder.intake.collect import collect, superseded
+from autograder.intake.roster import import_roster
+from autograder.reports.export import CANVAS_COLUMNS, MOODLE_COLUMNS, lms_late_columns
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 NB = f"{T.NOTEBOOK}.ipynb"

@@ -9,8 +9,7 @@ import time
 from pathlib import Path
 
 import nbformat
-
-from autograder import testing as T
+import tiny_course as T
 
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
 STUDENTS = {f"s{i:02d}": kind for i, kind in enumerate(

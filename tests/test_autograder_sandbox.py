@@ -8,8 +8,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from autograder.jail.pool import SandboxPool, SandboxSettings
 from autograder.protocol import Malformed, parse_line
-from autograder.sandbox import SandboxPool, SandboxSettings
 
 REPO = Path(__file__).resolve().parents[1]
 COURSECHECK = REPO / "exercises" / "coursecheck"

@@ -1,6 +1,6 @@
 """One answer that is slow to score costs its own part only: issue 18, item 3.
 
-Scoring runs in a worker process per part (``autograder.checker.BudgetedChecker``) with one
+Scoring runs in a worker process per part (``autograder.course.checker.BudgetedChecker``) with one
 time and memory budget for all of the part's verdicts, under no lock: over the budget the
 worker (and what it started) is killed and the part scores 0 with the reason. The attack: a
 class where three students answer the symbolic part with ``ref + exp(exp(exp(exp(exp(exp(x))))))``
@@ -19,9 +19,9 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 
-from autograder import testing as T
-from autograder.checker import (
+from autograder.course.checker import (
     BudgetedChecker,
     CheckerError,
     Score,
@@ -209,7 +209,7 @@ def _graded_cell(source, **nbgrader):
 
 
 def _symbolic_course(root: Path) -> Path:
-    """The tiny course (autograder.testing) with ps1's symbolic part added, and BUDGET."""
+    """The tiny course (tiny_course) with ps1's symbolic part added, and BUDGET."""
     course = T.make_course(root)
     nb = T.source_notebook()
     nb.cells[-2:-2] = [

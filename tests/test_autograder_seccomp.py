@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_autograder_sandbox import probe, probed, run_cells, settings_for  # noqa: E402
 
-from autograder import _seccomp  # noqa: E402
+from autograder.jail import seccomp as _seccomp  # noqa: E402
 
 #: The refusals a jail must keep, written out here (flatpak's list and this project's), not
 #: taken from ``_seccomp.REFUSED``, so that a call dropped there fails this test.

@@ -21,13 +21,13 @@ from pathlib import Path
 
 import nbformat
 import pytest
+import tiny_course as T
 from nbgrader import api
 
-from autograder import testing as T
-from autograder.checker import CheckerError, load_checker, validate
-from autograder.collect import collect
-from autograder.course import Course, CourseError
-from autograder.grade import Grader
+from autograder.course.checker import CheckerError, load_checker, validate
+from autograder.course.directory import Course, CourseError
+from autograder.grading.grade import Grader
+from autograder.intake.collect import collect
 
 REPO = Path(__file__).resolve().parents[1]
 PATH = f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}"
@@ -282,7 +282,7 @@ def test_a_submission_that_cannot_be_recorded_is_recorded_as_zero_once(released,
     _submit(inbox, "breaks-recording", release_nb, {A: T.CORRECT[A] + "# BREAK-RECORDING\n",
                                                    B: T.CORRECT[B]})
     collect(course, T.ASSIGNMENT, inbox, progress=False)
-    import autograder.notebooks as nbs
+    import autograder.grading.notebooks as nbs
 
     real = nbs.clean_strings
 
@@ -441,7 +441,7 @@ def test_a_trigger_in_the_gradebook_stops_grade_and_changes_nothing(released, tm
 
 
 def test_the_expected_schema_is_nbgraders_own(released):
-    from autograder.gradebook import check_schema, expected_schema
+    from autograder.gradebook.writer import check_schema, expected_schema
 
     _, course, _ = released
     expected = expected_schema()
@@ -602,7 +602,7 @@ class _SixthChecker:
     """A checker whose score passes one case of six: a fraction with no short decimal form."""
 
     def score(self, assignment, part, cases, results):
-        from autograder.checker import Score
+        from autograder.course.checker import Score
         return Score(1 / 6, 1, 6)
 
     def feedback(self, score, points):
@@ -612,7 +612,7 @@ class _SixthChecker:
 def test_points_round_as_the_course_grade_does():
     """2 points x 1/6 is 0.3333 in the hardened grader, as in the course's own grade() that stock
     nbgrader runs: with a random course secret the synthetic class meets such fractions."""
-    from autograder.results import score_part
+    from autograder.grading.results import score_part
 
     outcome = score_part(_SixthChecker(), "a", "p", 2.0, [{}] * 6, [{}] * 6)
     assert outcome.score == 0.3333

@@ -321,7 +321,7 @@ def _run_child(got, expected, spec: dict, timeout: float):
 
 
 #: True while the caller bounds the time and memory of the whole scoring (the grader's scoring
-#: worker, :func:`autograder.checker.scoring_budget`): see :func:`judged_in_process`.
+#: worker, :func:`autograder.course.checker.scoring_budget`): see :func:`judged_in_process`.
 _IN_PROCESS = contextvars.ContextVar("judged_in_process", default=False)
 
 

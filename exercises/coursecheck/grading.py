@@ -1,4 +1,4 @@
-"""The course's implementation of the autograder's checker seam (``autograder.checker``).
+"""The course's implementation of the autograder's checker seam (``autograder.course.checker``).
 
 ``exercises/nbgrader_config.py`` names it: ``c.Autograder.checker =
 "coursecheck.grading:CHECKER"``. It runs in the trusted grading process only, over
@@ -43,7 +43,7 @@ class SeededCases(list):
 
 
 class CourseChecker:
-    """coursecheck as an :class:`autograder.checker.Checker`."""
+    """coursecheck as an :class:`autograder.course.checker.Checker`."""
 
     evaluator = "coursecheck.kernel:evaluate"
     preimport = ["numpy", "sympy"]
@@ -56,7 +56,7 @@ class CourseChecker:
 
     def parts(self, assignment: str) -> dict:
         """Part id -> PartSpec(answer, kind) of an assignment's autograded parts."""
-        from autograder.checker import PartSpec
+        from autograder.course.checker import PartSpec
 
         found = _parts.parts_of(assignment)
         items = found.items() if isinstance(found, dict) else found
@@ -82,7 +82,7 @@ class CourseChecker:
         the named mistakes' too), symbolic verdicts are judged in that process with no limit
         of their own, so that the score does not depend on how fast each verdict was.
         """
-        from autograder.checker import scoring_budget
+        from autograder.course.checker import scoring_budget
 
         bounded = scoring_budget() is not None
         with _compare.judged_in_process() if bounded else contextlib.nullcontext():

@@ -94,9 +94,10 @@ def scheduler_cost(address: str, n: int = 2000) -> tuple[float, float]:
 
 def write_rate(root: Path, url: str | None, writes: int, env) -> float:
     """Submissions recorded per second by GradebookWriter.record (one transaction each)."""
-    from autograder import testing as T
-    from autograder.course import Course
-    from autograder.gradebook import GradebookWriter
+    import tiny_course as T
+
+    from autograder.course.directory import Course
+    from autograder.gradebook.writer import GradebookWriter
 
     course = T.make_course(root)
     if url:

@@ -69,8 +69,8 @@ def floor(course: Path, assignment: str) -> float:
     from coursecheck.scoring import cases_for
     from coursecheck.seeding import seed_for
 
-    from autograder.course import Course
-    from autograder.notebooks import read_student_notebook, rebuild
+    from autograder.course.directory import Course
+    from autograder.grading.notebooks import read_student_notebook, rebuild
 
     c = Course(course)
     (structure,) = c.structure(assignment)

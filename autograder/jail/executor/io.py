@@ -1,0 +1,246 @@
+"""The executor's channels: phase 2's pipes to the boot, phase 1's output budget, stamps.
+
+Split from :mod:`autograder.jail.executor.run`, which imports these (in the zygote, once per run):
+:class:`Phase2` sends the job to the jail's boot and reads its result lines,
+:class:`OutputBudget` and :class:`Client` cap every kind of phase-1 output, and
+:func:`stamp` notes when each stage of a job ended (``AUTOGRADER_TIMING_LOG``).
+"""
+
+import contextlib
+import json
+import os
+import select
+import time
+
+import nbclient
+import nbformat
+
+from autograder.jail import image as jail
+
+
+def _size(obj):
+    return len(json.dumps(obj, default=str))
+
+
+class OutputBudget:
+    """Bytes of output kept per cell and per notebook, across kernel restarts."""
+
+    def __init__(self, notebook_limit, cell_limit):
+        self.notebook_limit = notebook_limit
+        self.cell_limit = cell_limit
+        self.used = 0
+        self.per_cell = {}
+        self.cut_cells = set()
+
+    def take(self, cell_index, size):
+        """Whether ``size`` more bytes fit; if so they are counted."""
+        cell_used = self.per_cell.get(cell_index, 0)
+        if self.used + size > self.notebook_limit or cell_used + size > self.cell_limit:
+            return False
+        self.used += size
+        self.per_cell[cell_index] = cell_used + size
+        return True
+
+
+def _cut_note(outs, cell_index, budget):
+    if cell_index in budget.cut_cells:
+        return
+    budget.cut_cells.add(cell_index)
+    outs.append(nbformat.v4.new_output(
+        "stream", name="stderr",
+        text=f"[autograder: output cut here: over the limit of {budget.cell_limit} bytes per "
+             f"cell or {budget.notebook_limit} bytes per notebook]\n"))
+
+
+class Client(nbclient.NotebookClient):
+    """NotebookClient whose every kind of output counts against one budget."""
+
+    def __init__(self, *args, budget, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.budget = budget
+        self.timed_out = False
+
+    def output(self, outs, msg, display_id, cell_index):
+        """Keep an output only while the cell's output budget lasts; past it, one note."""
+        if not self.budget.take(cell_index, _size(msg.get("content", {}))):
+            _cut_note(outs, cell_index, self.budget)
+            return None
+        return super().output(outs, msg, display_id, cell_index)
+
+    def _update_display_id(self, display_id, msg):
+        # An update replaces the data of every output shown with that id: count the growth.
+        targets = self._display_id_map.get(display_id, {})
+        content = msg.get("content", {})
+        new = _size(content.get("data", {})) + _size(content.get("metadata", {}))
+        for cell_idx, output_indices in targets.items():
+            outputs = self.nb["cells"][cell_idx]["outputs"]
+            for output_idx in output_indices:
+                old = outputs[output_idx]
+                grow = new - _size(old.get("data", {})) - _size(old.get("metadata", {}))
+                if grow > 0 and not self.budget.take(cell_idx, grow):
+                    _cut_note(outputs, cell_idx, self.budget)
+                    return None
+        return super()._update_display_id(display_id, msg)
+
+    async def _async_handle_timeout(self, timeout, cell=None):
+        self.timed_out = True
+        return await super()._async_handle_timeout(timeout, cell)
+
+
+STAMPS = {}
+
+
+def cpu_by_process():
+    """CPU seconds (own, reaped children) of this uid's processes, by command (profiling)."""
+    found = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for entry in os.listdir("/proc"):
+        try:
+            if not entry.isdigit() or os.stat(f"/proc/{entry}").st_uid != os.getuid():
+                continue
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as handle:
+                name, rest = handle.read().rsplit(")", 1)
+            fields = rest.split()
+            with open(f"/proc/{entry}/cmdline", "rb") as handle:
+                argv = handle.read().split(b"\0")
+        except OSError:
+            continue
+        label = b" ".join(argv[:3]).decode(errors="replace")[-60:] or name
+        found[f"{entry} {label}"] = [round((int(fields[11]) + int(fields[12])) / tick, 2),
+                                     round((int(fields[13]) + int(fields[14])) / tick, 2)]
+    return found
+
+
+def stamp(name):
+    """Note when a stage ended (CLOCK_MONOTONIC, comparable across the machine's processes)."""
+    STAMPS[name] = round(time.monotonic(), 4)
+
+
+class Phase2:
+    """Phase 2's channels: the first kernel's stdin (the job) and stdout (result lines)."""
+
+    def __init__(self, settings, process):
+        self.settings = settings
+        self.proc = process  # with its kernel's connection file (Runner.launch)
+        self.sent_job = False
+        self.fd = self.proc.stdout.fileno()
+        os.set_blocking(self.fd, False)
+
+    def _lines(self, deadline, limit):
+        """Yield the harness's lines until EOF or ``deadline``; bounded in total size."""
+        total = 0
+        pending = bytearray()
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                yield None
+                return
+            ready, _, _ = select.select([self.fd], [], [], left)
+            if not ready:
+                continue
+            try:
+                chunk = os.read(self.fd, 1 << 16)
+            except BlockingIOError:
+                continue
+            if not chunk:
+                return
+            total += len(chunk)
+            if total > limit:
+                yield b"__overflow__"
+                return
+            start = len(pending)
+            pending += chunk
+            cut = pending.find(b"\n", start)
+            while cut >= 0:
+                yield bytes(pending[:cut])
+                del pending[:cut + 1]
+                cut = pending.find(b"\n")
+
+    def wait_ready(self, timeout):
+        """Return whether the boot said it is ready within ``timeout`` seconds."""
+        for line in self._lines(time.monotonic() + timeout, 1 << 16):
+            if line is None:
+                return False
+            with contextlib.suppress(ValueError):
+                if json.loads(line).get("ready"):
+                    return True
+        return False
+
+    def run(self, job, cells, events):
+        """Send the script job; return ``{part: results}`` from the harness's result lines."""
+        results = {}
+        request = json.dumps({"cells": cells, "cell_timeout": job["cell_timeout"],
+                              "notebook_timeout": job["notebook_timeout"],
+                              "env": jail.jail_env({"MPLBACKEND": "Agg"})}).encode()
+        try:
+            # Two frames: the cells (the boot reads exactly them before it forks the
+            # student's child), then the cases, read only after the fork.
+            self.sent_job = True
+            _write_frame(self.proc.stdin, request)
+            _write_frame(self.proc.stdin, json.dumps(job["answers"]).encode())
+            self.proc.stdin.flush()
+        except OSError:
+            events.append("phase 2: the grader's interpreter was gone before it started")
+            return results, False  # the caller unpacks (results, done) on every path
+        deadline = time.monotonic() + job["notebook_timeout"] + 10
+        done = False
+        for line in self._lines(deadline, self.settings["results_limit"]):
+            if line is None:
+                events.append("phase 2: time limit reached; the grader's interpreter was "
+                              "killed")
+                break
+            if line == b"__overflow__":
+                events.append("phase 2: results over their size limit; later ones dropped")
+                break
+            try:
+                document = json.loads(line)
+            except ValueError:
+                events.append("phase 2: a malformed line from the grader's interpreter")
+                continue
+            if not isinstance(document, dict):
+                continue
+            if "part" in document and isinstance(document.get("part"), str):
+                if document["part"] in results:
+                    events.append(f"phase 2: {document['part']} answered twice; first kept")
+                else:
+                    results[document["part"]] = document.get("results")
+            elif "event" in document:
+                events.append(f"phase 2: {str(document['event'])[:300]}")
+            elif document.get("stage") == "cells":
+                stamp("phase2-cells")
+            elif document.get("done"):
+                done = True  # the boot process goes on to the kernel: no end of file
+                break
+        if not done:
+            events.append("phase 2: the grader's interpreter ended before it finished")
+            self.hand_over(self.proc, job_sent=True, connection=False)  # killed next
+        else:
+            self.close()
+        return results, done
+
+    def close(self):
+        """Hand the boot over to the kernel: no job (if none was sent), then the connection."""
+        self.hand_over(self.proc, job_sent=self.sent_job)
+
+    @staticmethod
+    def hand_over(process, job_sent=False, connection=True):
+        """Send the boot its kernel's connection file, then close the channels.
+
+        An empty job frame goes first if no job was sent (the boot then skips phase 2).
+
+        Sent only when phase 2 is over: the boot reads it after it killed phase 2's last
+        process, so phase 2 never holds the kernel's key.
+        """
+        with contextlib.suppress(OSError):
+            if not job_sent:
+                _write_frame(process.stdin, b"")
+            if connection:
+                _write_frame(process.stdin, process.connection)
+        for pipe in (process.stdin, process.stdout):
+            with contextlib.suppress(OSError):
+                pipe.close()
+
+
+def _write_frame(pipe, data):
+    """Write one frame of the boot's channel: the length on a line, then the bytes."""
+    pipe.write(b"%d\n" % len(data) + data)
