@@ -54,7 +54,7 @@ class Mistake:
     >>> import numpy as np
     >>> m = MISTAKES["plus_RC"]
     >>> sorted(m.variants)
-    ['projection_matrix', 'world_to_camera']
+    ['world_to_camera']
     >>> m.variants["world_to_camera"](np.eye(3), [1.0, 2.0, 3.0])[:3, 3]
     array([1., 2., 3.])
     """

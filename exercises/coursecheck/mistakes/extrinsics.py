@@ -63,11 +63,6 @@ def world_to_camera_R_transposed(R, C):
     return E
 
 
-@R_transpose_instead_of_R.replaces("projection_matrix")
-def projection_matrix_R_transposed(K, R, C):
-    return K @ R.T @ np.hstack([np.eye(3), -np.reshape(C, (3, 1))])
-
-
 @translate_then_rotate_wrong_order.replaces("world_to_camera")
 def world_to_camera_wrong_order(R, C):
     E = np.eye(4)

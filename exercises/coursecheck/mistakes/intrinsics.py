@@ -22,21 +22,6 @@ K_instead_of_K_inverse = Mistake(
 )
 
 
-@swapped_principal_point.replaces("calibration_matrix")
-def calibration_matrix_swapped(f, m_x, m_y, p_x, p_y, s):
-    return np.array([[f * m_x, s, p_y], [0.0, f * m_y, p_x], [0.0, 0.0, 1.0]], dtype=float)
-
-
-@skew_wrong_entry.replaces("calibration_matrix")
-def calibration_matrix_skew_below(f, m_x, m_y, p_x, p_y, s):
-    return np.array([[f * m_x, 0.0, p_x], [s, f * m_y, p_y], [0.0, 0.0, 1.0]], dtype=float)
-
-
-@forgot_pixel_scaling.replaces("calibration_matrix")
-def calibration_matrix_unscaled(f, m_x, m_y, p_x, p_y, s):
-    return np.array([[f, s, p_x], [0.0, f, p_y], [0.0, 0.0, 1.0]], dtype=float)
-
-
 @K_instead_of_K_inverse.replaces("canonical_coordinates")
 def canonical_coordinates_times_K(K, pixels):
     xi = np.asarray(pixels, dtype=float)

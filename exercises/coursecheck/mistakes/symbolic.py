@@ -5,8 +5,8 @@ assigns it to the notebook's variable (see :func:`coursecheck.mistakes.variant_s
 import sympy as sp
 
 from .calibration import cross_product_reversed, p_stacked_by_columns
-from .camera import direction_w_one, k_is_e3, no_perspective_divide
-from .extrinsics import R_instead_of_R_transpose, wrong_sign_of_C
+from .camera import direction_w_one, no_perspective_divide
+from .extrinsics import R_instead_of_R_transpose
 from .homogeneous import drop_w_without_dividing
 from .two_view import homography_K_not_inverted, homography_R_transposed
 
@@ -41,30 +41,6 @@ def image_point_without_divide():
     f = sp.Symbol("f")
     X = sp.Matrix(sp.symbols("X1:5"))
     return sp.Matrix([f * X[0], f * X[1]])
-
-
-@wrong_sign_of_C.replaces("eta")
-def eta_plus_t():
-    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2", positive=True)
-    t = sp.Matrix(sp.symbols("t1:4", real=True))
-    X = sp.Matrix(sp.symbols("X1:4", real=True))
-    R = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)", real=True))
-    xi = sp.Matrix([[s1 * f, 0, c1], [0, s2 * f, c2], [0, 0, 1]]) * R * (X + t)  # X - t
-    return sp.Matrix([xi[0] / xi[2], xi[1] / xi[2]])
-
-
-@k_is_e3.replaces("eta")
-def eta_depth_is_Z():
-    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2", positive=True)
-    t = sp.Matrix(sp.symbols("t1:4", real=True))
-    X = sp.Matrix(sp.symbols("X1:4", real=True))
-    R = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)", real=True))
-    d = X - t
-    depth = d[2]  # should be k^T (X - t), (R.row(2) * d)[0]
-    eta = sp.Matrix([s1 * f * (R.row(0) * d)[0] / depth + c1,
-                     s2 * f * (R.row(1) * d)[0] / depth + c2])
-    return eta
-
 
 
 # ps6's symbols, written out in each variant: a variant is a whole solution cell, sp only

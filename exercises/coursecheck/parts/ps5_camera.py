@@ -1,28 +1,51 @@
-"""ps5_camera: the calibration matrix, the finite camera P = K R [I | -C] and its decomposition."""
+"""ps5_camera: the calibration matrix from a sensor, after cropping and resizing, the field of
+view, canonical coordinates, the decomposition of P, the depth sign, and a zoom in symbols."""
 
 import numpy as np
 import projective_camera as pc
 import sympy as sp
-from projective_camera import decompose_projection, projection_matrix
+from projective_camera import decompose_projection
 
 from .. import generators as gen
-from ..compare import Allclose, Projective
+from ..compare import Allclose
 from ._notebook import Notebook
-from .ps3_rotations_extrinsics import t
 
 NOTEBOOK = Notebook(__name__)
-NOTEBOOK.library(pc.calibration_matrix, projection_matrix, decompose_projection)
+NOTEBOOK.library(decompose_projection)
 
 
 @NOTEBOOK.function
-def pixels(K, R, C, X):
-    return pc.project(projection_matrix(K, R, C), X)
+def calibration_from_sensor(f_mm, pitch_x_um, pitch_y_um, width, height):
+    # pixels per millimetre are 1000 / pitch (pitch in micrometres); with pixel centres at the
+    # integers the grid's centre, taken as the principal point, is ((W - 1) / 2, (H - 1) / 2)
+    return pc.calibration_matrix(
+        f_mm, 1000.0 / pitch_x_um, 1000.0 / pitch_y_um, (width - 1) / 2, (height - 1) / 2, 0.0
+    )
+
+
+@NOTEBOOK.function
+def resized_calibration(K, x0, y0, crop_width, crop_height, new_width, new_height):
+    # the window's pixel edges [x0 - 1/2, x0 + crop_width - 1/2] become [-1/2, new_width - 1/2]:
+    # u' = a (u - x0 + 1/2) - 1/2, and pixels map by A, so K' = A K
+    a, b = new_width / crop_width, new_height / crop_height
+    A = np.array([[a, 0.0, a * (0.5 - x0) - 0.5], [0.0, b, b * (0.5 - y0) - 0.5], [0.0, 0.0, 1.0]])
+    return A @ np.asarray(K, dtype=float)
+
+
+@NOTEBOOK.function
+def field_of_view(K, width, height):
+    # column u is seen at arctan((u - p_x) / alpha_x) from the axis (zero skew); the image's
+    # edges are u = -1/2 and u = W - 1/2 with pixel centres at the integers
+    K = np.asarray(K, dtype=float)
+    (ax, px), (ay, py) = (K[0, 0], K[0, 2]), (K[1, 1], K[1, 2])
+    fov_x = np.arctan((px + 0.5) / ax) + np.arctan((width - 0.5 - px) / ax)
+    fov_y = np.arctan((py + 0.5) / ay) + np.arctan((height - 0.5 - py) / ay)
+    return np.degrees([fov_x, fov_y])
 
 
 @NOTEBOOK.function
 def canonical_coordinates(K, pixels):
     return pc.canonical_image_coordinates(K, pixels)
-
 
 
 @NOTEBOOK.function
@@ -50,23 +73,84 @@ def decomposed_C(P):
     return decompose_projection(P)[2]
 
 
-def _cases_calibration(rng):
-    keys = ("f", "m_x", "m_y", "p_x", "p_y", "s")
-    return [{"args": [k[name] for name in keys]}
-            for k in (gen.intrinsics(rng) for _ in range(4))]
+#: Image sizes of real sensors (width, height): 4:3, 3:2 and 16:9, so that W != H always and
+#: a swapped principal point shows.
+SENSOR_SIZES = (
+    (640, 480),
+    (1280, 960),
+    (2048, 1536),
+    (4000, 3000),
+    (6000, 4000),
+    (1920, 1080),
+    (3840, 2160),
+    (4608, 3456),
+)
 
 
-def _cases_KRC(rng):
-    return [{"args": [gen.calibration(rng).tolist(), gen.rotation(rng).tolist(),
-                      gen.center(rng).tolist()]} for _ in range(4)]
-
-
-def _cases_pixels(rng):
+def _cases_sensor(rng):
+    """Lenses of 2-85 mm on sensors with pitches of 1-8 um; the second and fourth cases have
+    non-square pixels (pitches differing by 2-6 %), which show a swapped pair of pitches."""
     cases = []
-    for m in (4, 3, 5, 2):
-        K, R, C, _ = gen.camera(rng, scale=False)
-        X = np.round(gen.points_in_front(rng, R, C, m), 3)
-        cases.append({"args": [K.tolist(), R.tolist(), C.tolist(), X.tolist()]})
+    for square in (True, False, True, False):
+        W, H = SENSOR_SIZES[rng.integers(len(SENSOR_SIZES))]
+        pitch_x = float(np.round(rng.uniform(1.0, 8.0), 2))
+        pitch_y = (
+            pitch_x
+            if square
+            else float(np.round(pitch_x * (1 + rng.choice([-1, 1]) * rng.uniform(0.02, 0.06)), 3))
+        )
+        f_mm = float(np.round(rng.uniform(2.0, 85.0), 2))
+        cases.append({"args": [f_mm, pitch_x, pitch_y, int(W), int(H)]})
+    return cases
+
+
+def _camera_of_image(rng, W, H):
+    """K of a W x H image: focal lengths 0.6-2 W, non-square by up to 3 %, skew of either sign,
+    the principal point within 5 % of the image's centre."""
+    ax = rng.uniform(0.6, 2.0) * W
+    return np.array(
+        [
+            [
+                ax,
+                rng.choice([-1, 1]) * rng.uniform(0.5, 3.0),
+                (W - 1) / 2 + rng.uniform(-0.05, 0.05) * W,
+            ],
+            [0.0, ax * rng.uniform(0.97, 1.03), (H - 1) / 2 + rng.uniform(-0.05, 0.05) * H],
+            [0.0, 0.0, 1.0],
+        ]
+    ).round(3)
+
+
+def _cases_resize(rng):
+    """Crops of 40-90 % of the image at an integer corner, resized to between 0.25 and 2.5
+    times their size (the two axes by different factors in every other case): a factor of 1
+    would hide the half-pixel shift, so every factor is at least 10 % away from it."""
+    cases = []
+    for uniform in (True, False, True, False):
+        W, H = SENSOR_SIZES[rng.integers(len(SENSOR_SIZES))]
+        K = _camera_of_image(rng, W, H)
+        cw, ch = int(rng.uniform(0.4, 0.9) * W), int(rng.uniform(0.4, 0.9) * H)
+        x0, y0 = int(rng.integers(0, W - cw + 1)), int(rng.integers(0, H - ch + 1))
+        a = rng.choice([rng.uniform(0.25, 0.9), rng.uniform(1.1, 2.5)])
+        b = a if uniform else rng.choice([rng.uniform(0.25, 0.9), rng.uniform(1.1, 2.5)])
+        nw, nh = max(int(round(a * cw)), 2), max(int(round(b * ch)), 2)
+        cases.append({"args": [K.tolist(), x0, y0, cw, ch, nw, nh]})
+    return cases
+
+
+def _cases_fov(rng):
+    """Zero-skew cameras with non-square pixels (1-5 %, so that swapping alpha_x and alpha_y
+    shows) and the principal point 8-20 % of the image off its centre on both axes (so that
+    assuming it at the centre shows)."""
+    cases = []
+    for _ in range(4):
+        W, H = SENSOR_SIZES[rng.integers(len(SENSOR_SIZES))]
+        ax = rng.uniform(0.5, 2.0) * W
+        ay = ax * (1 + rng.choice([-1, 1]) * rng.uniform(0.01, 0.05))
+        px = (W - 1) / 2 + rng.choice([-1, 1]) * rng.uniform(0.08, 0.2) * W
+        py = (H - 1) / 2 + rng.choice([-1, 1]) * rng.uniform(0.08, 0.2) * H
+        K = np.array([[ax, 0.0, px], [0.0, ay, py], [0.0, 0.0, 1.0]]).round(3)
+        cases.append({"args": [K.tolist(), int(W), int(H)]})
     return cases
 
 
@@ -102,43 +186,50 @@ def _cases_decompose(rng):
     return cases
 
 
-X3 = sp.Matrix(sp.symbols("X1:4"))
-#: A general rotation, written by its rows i, j, k (r11 ... r33): the formula holds for any R,
-#: and with R_z alone k would be e3, which hides the denominator k^T (X - t).
-R_general = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)"))
+def _zoomed_pixel():
+    """Where pixel (u, v) goes when the camera zooms from K1 to K2 and nothing else moves:
+    e(K2 K1^-1 h(u, v)), the ray K1^-1 h(xi) seen again through K2."""
+    a1, b1, a2, b2, u0, v0, s1, s2, u, v = sp.symbols("a1 b1 a2 b2 u0 v0 s1 s2 u v")
+    K1 = sp.Matrix([[a1, s1, u0], [0, b1, v0], [0, 0, 1]])
+    K2 = sp.Matrix([[a2, s2, u0], [0, b2, v0], [0, 0, 1]])
+    x = K2 * K1.inv() * sp.Matrix([u, v, 1])
+    return sp.Matrix([x[0] / x[2], x[1] / x[2]])
 
 
-def _pixel_formula():
-    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2")
-    i, j, k = R_general.row(0), R_general.row(1), R_general.row(2)
-    d = X3 - t
-    den = (k * d)[0]
-    return sp.Matrix([s1 * f * (i * d)[0] / den + c1, s2 * f * (j * d)[0] / den + c2])
-
-
-#: The symbols of the sympy part and where their sample points lie (f, s1, s2, c1, c2 are
-#: positive; r33 is kept away from 0 so that the denominator is too).
-RANGES = {"f": (0.5, 5.5), "s1": (50.0, 150.0), "s2": (50.0, 150.0), "c1": (200.0, 400.0),
-          "c2": (100.0, 300.0), **{str(r): (-1.0, 1.0) for r in R_general}, "r33": (2.0, 3.0),
-          "t1": (-2.0, 2.0), "t2": (-2.0, 2.0), "t3": (-2.0, 0.0), "X1": (-3.0, 3.0),
-          "X2": (-3.0, 3.0), "X3": (1.0, 5.0)}
+#: Where the symbolic part's sample points lie: focal lengths (pixels) and the principal point
+#: positive, as the notebook declares them, the zoom by a factor 0.4-2.5 either way; skews of
+#: either sign, so that a skew put in K[1, 0] or with the wrong sign changes the values.
+RANGES = {
+    "a1": (400.0, 1200.0),
+    "b1": (400.0, 1200.0),
+    "a2": (500.0, 2500.0),
+    "b2": (500.0, 2500.0),
+    "u0": (200.0, 500.0),
+    "v0": (150.0, 400.0),
+    "s1": (0.5, 3.0, True),
+    "s2": (0.5, 3.0, True),
+    "u": (0.0, 640.0),
+    "v": (0.0, 480.0),
+}
 
 
 def _cases_symbolic(rng):
     return gen.subs_cases(rng, RANGES)
 
 
-NOTEBOOK.part("ps5_calibration_matrix", "calibration_matrix", _cases_calibration, Projective())
-NOTEBOOK.part("ps5_projection_matrix", "projection_matrix", _cases_KRC, Projective())
-NOTEBOOK.part("ps5_pixels", "pixels", _cases_pixels, Allclose())
+NOTEBOOK.part("ps5_sensor_calibration", "calibration_from_sensor", _cases_sensor, Allclose())
+# K' is unique once K[2, 2] = 1 is kept; entries are up to about 10^4 px, rtol 1e-6 is 0.01 px
+# at most, far below the half-pixel shift of the smallest mistake ((a - 1) / 2 >= 0.05 px).
+NOTEBOOK.part("ps5_resized_calibration", "resized_calibration", _cases_resize, Allclose())
+# Degrees; the smallest mistake's effect (the principal point taken at the centre) is above
+# 0.05 deg on these cases, rtol 1e-6 of 30-110 deg is at most 1.1e-4 deg.
+NOTEBOOK.part("ps5_field_of_view", "field_of_view", _cases_fov, Allclose())
 NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose())
 # The task asks for K normalised (K[2, 2] = 1, positive diagonal): compared entry by entry.
-NOTEBOOK.part("ps5_decompose_K", "decomposed_K", _cases_decompose,
-              Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_decompose_R", "decomposed_R", _cases_decompose,
-              Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_decompose_C", "decomposed_C", _cases_decompose,
-              Allclose(rtol=1e-5, atol=1e-7))
+NOTEBOOK.part("ps5_decompose_K", "decomposed_K", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7))
+NOTEBOOK.part("ps5_decompose_R", "decomposed_R", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7))
+NOTEBOOK.part("ps5_decompose_C", "decomposed_C", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7))
 NOTEBOOK.part("ps5_behind_camera", "behind_camera", _cases_behind, Allclose())
-NOTEBOOK.sympy_part("ps5_pixel_formula", "eta", _pixel_formula(), _cases_symbolic,
-                    symbolic=RANGES)
+NOTEBOOK.sympy_part(
+    "ps5_zoomed_pixel", "zoomed_pixel", _zoomed_pixel(), _cases_symbolic, symbolic=RANGES
+)
