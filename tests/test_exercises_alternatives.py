@@ -237,18 +237,34 @@ def _image_point():
 
 # ps5 ---------------------------------------------------------------------------------------
 
-def calibration_matrix(f, m_x, m_y, p_x, p_y, s):
-    return np.array([[m_x, s / f, p_x], [0.0, m_y, p_y], [0.0, 0.0, 1.0]]) @ np.diag([f, f, 1.0])
+def calibration_from_sensor(f_mm, pitch_x_um, pitch_y_um, width, height):
+    # K_s K_f as the book factors it; the centre as the mean of the pixel centres 0 .. W - 1
+    K_f = np.diag([f_mm, f_mm, 1.0])
+    K_s = np.diag([1e3 / pitch_x_um, 1e3 / pitch_y_um, 1.0])
+    K_s[:2, 2] = np.arange(int(width)).mean(), np.arange(int(height)).mean()
+    return K_s @ K_f
 
 
-def projection_matrix(K, R, C):
-    K, R, C = _a(K), _a(R), _a(C)
-    return K @ np.column_stack([R, -R @ C])
+def resized_calibration(K, x0, y0, crop_width, crop_height, new_width, new_height):
+    # each axis: the affine map sending the window's two edges to the new image's two edges
+    A = np.eye(3)
+    for axis, (start, old, new) in enumerate(((x0, crop_width, new_width),
+                                               (y0, crop_height, new_height))):
+        edges = np.array([[start - 0.5, 1.0], [start + old - 0.5, 1.0]])
+        A[axis, [axis, 2]] = np.linalg.solve(edges, [-0.5, new - 0.5])
+    return A @ _a(K)
 
 
-def pixels(K, R, C, X):
-    x = to_camera_coordinates(R, C, X) @ _a(K).T
-    return x[:, :2] / x[:, 2:]
+def field_of_view(K, width, height):
+    # the angle between the back-projected rays of the two edge pixels, by arccos
+    K = _a(K)
+    px, py = K[0, 2], K[1, 2]
+    edges = [((-0.5, py), (width - 0.5, py)), ((px, -0.5), (px, height - 0.5))]
+    angles = []
+    for a, b in edges:
+        ra, rb = np.linalg.solve(K, _h([a, b]).T).T
+        angles.append(np.arccos(ra @ rb / np.linalg.norm(ra) / np.linalg.norm(rb)))
+    return np.rad2deg(angles)
 
 
 def canonical_coordinates(K, pixels):
@@ -283,14 +299,13 @@ def behind_camera(P, X):
     return (_a(X) - C) @ R[2] < 0                  # depth along the principal axis
 
 
-def _eta():
-    # the notebook's own symbols, with its assumptions (see _g_inverse)
-    f, s1, s2, c1, c2 = sp.symbols("f s1 s2 c1 c2", positive=True)
-    t = sp.Matrix(sp.symbols("t1:4", real=True))
-    X = sp.Matrix(sp.symbols("X1:4", real=True))
-    R = sp.Matrix(3, 3, sp.symbols("r1:4(1:4)", real=True))
-    v = sp.Matrix([[s1 * f, 0, c1], [0, s2 * f, c2], [0, 0, 1]]) * R * (X - t)
-    return sp.Matrix([v[0] / v[2], v[1] / v[2]])
+def _zoomed_pixel():
+    # the notebook's symbols; K1^-1 worked out by hand (back-substitution), then K2
+    a1, b1, a2, b2, u0, v0 = sp.symbols("a1 b1 a2 b2 u0 v0", positive=True)
+    s1, s2, u, v = sp.symbols("s1 s2 u v", real=True)
+    y = (v - v0) / b1                              # canonical coordinates of (u, v)
+    x = (u - u0 - s1 * y) / a1
+    return sp.Matrix([a2 * x + s2 * y + u0, b2 * y + v0])
 
 
 # ps6 ---------------------------------------------------------------------------------------
@@ -552,15 +567,15 @@ ALTERNATIVES = {
     "ps4_vanishing_line": vanishing_line,
     "ps4_is_degenerate": is_degenerate,
     "ps4_canonical_symbolic": _image_point(),
-    "ps5_calibration_matrix": calibration_matrix,
-    "ps5_projection_matrix": projection_matrix,
-    "ps5_pixels": pixels,
+    "ps5_sensor_calibration": calibration_from_sensor,
+    "ps5_resized_calibration": resized_calibration,
+    "ps5_field_of_view": field_of_view,
     "ps5_canonical_coordinates": canonical_coordinates,
     "ps5_decompose_K": decomposed_K,
     "ps5_decompose_R": decomposed_R,
     "ps5_decompose_C": decomposed_C,
     "ps5_behind_camera": behind_camera,
-    "ps5_pixel_formula": _eta(),
+    "ps5_zoomed_pixel": _zoomed_pixel(),
     "ps6_relative_pose": relative_pose,
     "ps6_rotation_homography": rotation_homography,
     "ps6_pixels_in_rotated_view": pixels_in_rotated_view,

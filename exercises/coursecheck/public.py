@@ -106,14 +106,14 @@ BOOK = {
     "ps4_null_vector": "projection_matrix.html#sec-projection-null-space",
     "ps4_vanishing_point": "points_at_infinity.html#sec-vanishing-point",
     "ps4_canonical_symbolic": "canonical_camera.html#the-canonical-camera",
-    "ps5_calibration_matrix": "intrinsics.html#sec-k",
-    "ps5_projection_matrix": "finite_camera.html#the-centre-is-the-null-space",
-    "ps5_pixels": "finite_camera.html#with-the-reference-library",
+    "ps5_sensor_calibration": "intrinsics.html#the-sensor-grid",
+    "ps5_resized_calibration": "intrinsics.html#sec-crop-resize",
+    "ps5_field_of_view": "camera_anatomy.html#sec-field-of-view",
     "ps5_canonical_coordinates": "intrinsics.html#sec-k",
     "ps5_decompose_K": "camera_models.html#sec-rq",
     "ps5_decompose_R": "camera_models.html#sec-rq",
     "ps5_decompose_C": "camera_models.html#sec-rq",
-    "ps5_pixel_formula": "intrinsics.html#sec-k",
+    "ps5_zoomed_pixel": "intrinsics.html#sec-crop-resize",
     "ps1_direction_angle": "points_at_infinity.html#directions-but-without-sign-or-length",
     "ps2_transform_lines": "lines_vanishing.html#lines-of-the-projective-plane",
     "ps3_rotation_about_axis": "rotations.html#sec-axis-angle",
@@ -225,6 +225,14 @@ EDGE_CASES: dict[str, list] = {
         _args((-1.0 * np.hstack([np.eye(3), np.zeros((3, 1))])).tolist(),       # -[I | 0]
               [[0.0, 0.0, 5.0], [0.0, 0.0, -5.0], [1.0, 2.0, 0.5]]),
     ],
+    # non-square pixels on a 4:3 sensor: every units and centre convention gives another K
+    "ps5_sensor_calibration": [_args(4.0, 2.0, 2.5, 640, 480)],
+    # a crop, then a different upscale on each axis, of a skewed camera
+    "ps5_resized_calibration": [_args([[800.0, 1.5, 330.0], [0.0, 810.0, 250.0],
+                                       [0.0, 0.0, 1.0]], 100, 60, 400, 300, 600, 360)],
+    # the principal point 80 and 60 px off the centre, non-square pixels
+    "ps5_field_of_view": [_args([[800.0, 0.0, 399.5], [0.0, 820.0, 299.5], [0.0, 0.0, 1.0]],
+                                640, 480)],
     "ps5_decompose_K": [_args((-3.0 * np.asarray(_P0)).tolist())],     # det M < 0
     "ps5_decompose_R": [_args((-3.0 * np.asarray(_P0)).tolist())],
     "ps5_decompose_C": [_args((-3.0 * np.asarray(_P0)).tolist())],
