@@ -97,22 +97,6 @@ def _e_of_scaled():
 
 # ps2 ---------------------------------------------------------------------------------------
 
-def translation_matrix(t):
-    t = _a(t)
-    return np.block([[np.eye(len(t)), t[:, None]], [np.zeros((1, len(t))), 1.0]])
-
-
-def rotation_matrix_2d(theta):
-    z = np.exp(1j * float(theta))
-    return np.array([[z.real, -z.imag, 0.0], [z.imag, z.real, 0.0], [0.0, 0.0, 1.0]])
-
-
-def homogeneous_from_linear(A):
-    H = np.pad(_a(A), ((0, 1), (0, 1)))
-    H[-1, -1] = 1.0
-    return H
-
-
 def apply_transform(M, points):
     M, X = _a(M), _a(points)
     image = X @ M[:, :-1].T + M[:, -1]
@@ -123,6 +107,31 @@ def rotate_about_point(theta, c):
     c = _a(c)
     R = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
     return np.block([[R, (c - R @ c)[:, None]], [np.zeros((1, 2)), 1.0]])
+
+
+def rotation_center(G):
+    G = _a(G)                                      # the eigenvector of eigenvalue G[2, 2]
+    values, vectors = np.linalg.eig(G)
+    v = vectors[:, np.argmin(np.abs(values - G[2, 2]))].real
+    return v[:2] / v[2]
+
+
+def similarity_from_two_points(p, q):
+    p, q = _a(p) @ [1.0, 1j], _a(q) @ [1.0, 1j]    # z -> a z + b in complex numbers
+    a = (q[1] - q[0]) / (p[1] - p[0])
+    b = q[0] - a * p[0]
+    return -2.0 * np.array([[a.real, -a.imag, b.real], [a.imag, a.real, b.imag],
+                            [0.0, 0.0, 1.0]])     # up to scale
+
+
+def is_similarity(H):
+    H = _a(H)
+    if not np.allclose(H[2, :2], 0.0, atol=1e-7 * abs(H[2, 2])):
+        return False
+    A = H[:2, :2] / H[2, 2]                        # A^T A = s^2 I and det A > 0
+    gram = A.T @ A
+    return bool(np.allclose(gram, gram.trace() / 2 * np.eye(2), atol=1e-7 * gram.trace())
+                and np.linalg.det(A) > 0)
 
 
 def transform_lines(H, lines):
@@ -542,11 +551,11 @@ ALTERNATIVES = {
     "ps1_direction_angle": direction_angle,
     "ps1_euclidean_distance": euclidean_distance,
     "ps1_scaled_transform": _e_of_scaled(),
-    "ps2_translation_matrix": translation_matrix,
-    "ps2_rotation_matrix_2d": rotation_matrix_2d,
-    "ps2_homogeneous_from_linear": homogeneous_from_linear,
     "ps2_apply_transform": apply_transform,
     "ps2_rotate_about_point": rotate_about_point,
+    "ps2_rotation_center": rotation_center,
+    "ps2_similarity_from_points": similarity_from_two_points,
+    "ps2_is_similarity": is_similarity,
     "ps2_transform_lines": transform_lines,
     "ps2_vanishing_limit": _limit_image(),
     "ps3_rotation_z": rotation_z,

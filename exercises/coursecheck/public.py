@@ -86,11 +86,11 @@ BOOK = {
     "ps1_is_at_infinity": "points_at_infinity.html#walking-off-to-infinity",
     "ps1_euclidean_distance": "homogeneous_coordinates.html#sec-projective-equality",
     "ps1_scaled_transform": "transformations.html#sec-scale-invariance",
-    "ps2_translation_matrix": "transformations.html#sec-2d-transformations",
-    "ps2_rotation_matrix_2d": "transformations.html#sec-2d-transformations",
-    "ps2_homogeneous_from_linear": "transformations.html#sec-2d-transformations",
     "ps2_apply_transform": "transformations.html#sec-2d-transformations",
     "ps2_rotate_about_point": "transformations.html#sec-2d-transformations",
+    "ps2_rotation_center": "transformations.html#sec-rotation-centre",
+    "ps2_similarity_from_points": "transformation_hierarchy.html#sec-hierarchy-classes",
+    "ps2_is_similarity": "transformation_hierarchy.html#sec-hierarchy-classes",
     "ps2_vanishing_limit": "points_at_infinity.html#sec-vanishing-point",
     "ps3_rotation_z": "rotations.html#orthogonality-and-the-determinant",
     "ps3_rotation_from_axes": "rotations.html#a-rotation-from-three-axes",
@@ -189,9 +189,12 @@ EDGE_CASES: dict[str, list] = {
                                   [3.0, 4.0, 0.25]])],
     "ps1_euclidean_distance": [_args([[2.0, 0.0, 2.0], [3.0, 3.0, -3.0]],
                                      [[-4.0, -4.0, -2.0], [1.0, 1.0, 1.0]])],
-    "ps2_translation_matrix": [_args([0.0, 0.0]), _args([-1.5, 2.0, -3.0])],
-    "ps2_rotation_matrix_2d": [_args(0.0), _args(float(np.pi / 2)), _args(-0.5)],
-    "ps2_homogeneous_from_linear": [_args([[1.0, 0.0], [0.0, -1.0]])],   # a reflection
+    "ps2_rotation_center": [_args([[-2.0, 0.0, 4.0], [0.0, -2.0, 0.0], [0.0, 0.0, 2.0]])],
+    "ps2_is_similarity": [
+        _args([[0.0, 2.0, 1.0], [2.0, 0.0, 1.0], [0.0, 0.0, 1.0]]),       # s times a reflection
+        _args([[0.0, -2.0, 1.0], [2.0, 0.0, 1.0], [0.0, 0.0, -1.0]]),     # a similarity times -1
+        _args([[0.0, -2.0, 1.0], [2.0, 0.0, 1.0], [0.1, 0.0, 1.0]]),      # a last row (a, b, 1)
+    ],
     "ps2_rotate_about_point": [_args(float(np.pi / 2), [1.0, 0.0])],
     "ps3_rotation_z": [_args(float(np.pi / 2))],
     "ps3_is_rotation": [

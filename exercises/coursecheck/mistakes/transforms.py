@@ -26,20 +26,10 @@ def to_camera_coordinates_row_vs_column(R, C, X):
     return (np.hstack([X, np.ones((X.shape[0], 1))]) @ E)[:, :3]
 
 
-translation_in_last_row = Mistake(
-    "translation_in_last_row",
-    "puts the translation t in the last row instead of the last column (that is the transpose "
-    "of the translation matrix)",
-)
 clockwise = Mistake(
     "clockwise",
     "rotates clockwise (sin with the wrong sign): a positive angle turns counter-clockwise, "
     "[[cos, -sin], [sin, cos]]",
-)
-zero_corner = Mistake(
-    "zero_corner",
-    "leaves the bottom-right entry of the homogeneous matrix 0 instead of 1, so every point "
-    "is sent to infinity",
 )
 rotate_about_wrong_order = Mistake(
     "rotate_about_wrong_order",
@@ -48,32 +38,10 @@ rotate_about_wrong_order = Mistake(
 )
 
 
-@translation_in_last_row.replaces("translation_matrix")
-def translation_matrix_last_row(t):
-    t = np.asarray(t, dtype=float)
-    T = np.eye(len(t) + 1)
-    T[-1, :-1] = t
-    return T
-
-
-@clockwise.replaces("rotation_matrix_2d")
-def rotation_matrix_2d_clockwise(theta):
-    c, s = np.cos(float(theta)), np.sin(float(theta))
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 @clockwise.replaces("rotation_z")
 def rotation_z_clockwise(theta):
     c, s = np.cos(float(theta)), np.sin(float(theta))
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-@zero_corner.replaces("homogeneous_from_linear")
-def homogeneous_from_linear_zero_corner(A):
-    A = np.asarray(A, dtype=float)
-    H = np.zeros((len(A) + 1, len(A) + 1))
-    H[:-1, :-1] = A
-    return H
 
 
 @rotate_about_wrong_order.replaces("rotate_about_point")
