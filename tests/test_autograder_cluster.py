@@ -25,7 +25,7 @@ import pytest
 from exercises_class import make_class
 from servers import DaskCluster, free_port, make_certificates, tls_environment
 
-from autograder.grading.engines.cluster import compare_reports, worker_report
+from autograder.grading.engines.dask import compare_reports, worker_report
 
 REPO = Path(__file__).resolve().parents[1]
 ASSIGNMENT = "ps1_homogeneous"

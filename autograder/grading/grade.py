@@ -9,14 +9,12 @@ Flow for one submission (worker thread, trusted):
 3. phase 1 runs the notebook (feedback, visible tests); phase 2, in a fresh interpreter in a
    fresh jail, runs the notebook's non-test code as a script and calls each part's answer on
    its cases: those results, re-validated with :mod:`autograder.protocol`, are what the
-   checker scores (:mod:`autograder.grading.results`), and a
-   part whose test cell did not end "ok" in
-   phase 1 gets 0.
+   checker scores (:mod:`autograder.grading.results`), and a part whose test cell did not
+   end "ok" in phase 1 gets 0.
 
-Where the jails run is the engine's business (:mod:`autograder.grading.engines.cluster`):
-a pool on this
-machine by default, or the workers of a Dask cluster (``--cluster``); the grader only calls
-``pool.run`` and cannot tell them apart.
+Where the jails run is the engine's business (:mod:`autograder.grading.engines`): a pool on
+this machine by default, or the workers of a Dask cluster (``--cluster``); the grader only
+calls ``pool.run`` and cannot tell them apart.
 
 The main thread alone writes: the autograded notebooks (test cells carry the release's text
 and the trusted feedback; every output made inert) and then, in one transaction, the grades
@@ -72,7 +70,7 @@ from autograder.gradebook.writer import (
     run_lock,
 )
 from autograder.grading import notebooks as nbs
-from autograder.grading.engines.cluster import engine_for
+from autograder.grading.engines import engine_for
 from autograder.grading.results import (
     cell_failures,
     cell_label,
@@ -477,7 +475,7 @@ class Grader:
             ``pool_factory(settings, warm, total)`` instead of a real :class:`SandboxPool`
             (tests of the trusted side give a fake one; no jail is started then).
         engine : optional
-            Where the jails run (:mod:`autograder.grading.engines.cluster`); default: the Dask
+            Where the jails run (:mod:`autograder.grading.engines`); default: the Dask
             cluster of the
             options' ``cluster`` if one is named, else a local pool of ``jobs`` jails.
 

@@ -10,7 +10,7 @@ import threading
 
 from distributed import WorkerPlugin, get_worker
 
-from autograder.grading.engines.cluster import build_pool
+from autograder.grading.engines.local import build_pool
 from autograder.jail.pool import SandboxError, SandboxPool, sandbox_available
 
 

@@ -1,4 +1,4 @@
-"""Where the jails run: this machine (the default) or the workers of a Dask cluster.
+"""Jails on the workers of a Dask cluster (``autograder grade --cluster tcp://...``).
 
 :class:`autograder.grading.grade.Grader` asks an *engine* for a pool and calls ``pool.run(notebook,
 test_cells, answers, files)`` from its threads, one call per notebook; everything else
@@ -35,7 +35,6 @@ from pathlib import Path
 from autograder.course.directory import CourseError
 from autograder.jail.pool import (
     SandboxError,
-    SandboxPool,
     cgroups_on_workers,
     describe_limits,
     sandbox_available,
@@ -118,66 +117,6 @@ def compare_reports(mine: dict, reports: dict) -> list:
     return problems
 
 
-def build_pool(settings, warm: int, total: int, zygote=None) -> SandboxPool:
-    """Return a :class:`SandboxPool` on this machine, closing the zygote if it cannot be built.
-
-    Two runs (or two workers on one machine) that start together both build the same jail
-    image; :func:`autograder.jail.image.build_image` takes the loser's failed rename (ENOTEMPTY) for
-    "built meanwhile" and uses the winner's image.
-    """
-    from autograder.jail.pool import Zygote
-
-    zygote = zygote or Zygote()
-    try:
-        return SandboxPool(settings, warm=warm, total=total, zygote=zygote)
-    except BaseException:
-        zygote.close()
-        raise
-
-
-class LocalEngine:
-    """Jails on this machine: a :class:`SandboxPool` of ``jobs`` warm jails.
-
-    Parameters
-    ----------
-    settings : SandboxSettings
-    jobs : int
-        Submissions graded at once.
-    zygote : autograder.jail.pool.Zygote, optional
-        Started earlier (the pool closes it).
-    pool_factory : callable, optional
-        ``pool_factory(settings, warm, total)`` instead of a real pool (tests of the trusted
-        side).
-
-    """
-
-    def __init__(self, settings, jobs: int, zygote=None, pool_factory=None):
-        self.settings, self.jobs = settings, jobs
-        self.zygote, self.pool_factory = zygote, pool_factory
-        self.name = f"{jobs} local job(s)"
-
-    def _pool(self, warm, total, zygote=None):
-        if self.pool_factory is not None:
-            return self.pool_factory(self.settings, warm, total)
-        return build_pool(self.settings, warm, total, zygote)
-
-    def open(self, total: int):
-        """Return the run's pool (``run``, ``self_test``, ``close``) for ``total`` jobs."""
-        zygote, self.zygote = self.zygote, None
-        return self._pool(self.jobs, total, zygote)
-
-    def one_off(self):
-        """Return a pool for one extra job (closed by the caller)."""
-        return self._pool(1, 1)
-
-    def close(self):
-        """Release what :meth:`open` did not take."""
-        if self.zygote is not None:
-            self.zygote.close()
-            self.zygote = None
-
-
-# -- the Dask side -------------------------------------------------------------------------
 
 class DaskPool:
     """The pool a :class:`DaskEngine` hands to the grader: ``run`` is one Dask task."""
@@ -402,15 +341,4 @@ def _probe(address: str):
         pass
 
 
-def engine_for(options, settings, jobs, zygote=None, pool_factory=None):
-    """Return the engine the options ask for: a cluster if one is named, else local."""
-    address = getattr(options, "cluster", "") or ""
-    if address and pool_factory is None:
-        if zygote is not None:
-            zygote.close()
-        return DaskEngine(address, settings, jobs=getattr(options, "jobs", 0) or None)
-    return LocalEngine(settings, jobs, zygote, pool_factory)
-
-
-__all__ = ["DaskEngine", "LocalEngine", "compare_reports", "course_version",
-           "engine_for", "worker_report"]
+__all__ = ["DaskEngine", "compare_reports", "course_version", "worker_report"]
