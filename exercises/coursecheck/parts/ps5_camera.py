@@ -100,7 +100,7 @@ def _cases_sensor(rng):
             else float(np.round(pitch_x * (1 + rng.choice([-1, 1]) * rng.uniform(0.02, 0.06)), 3))
         )
         f_mm = float(np.round(rng.uniform(2.0, 85.0), 2))
-        cases.append({"args": [f_mm, pitch_x, pitch_y, int(W), int(H)]})
+        cases.append({"args": [f_mm, pitch_x, pitch_y, float(W), float(H)]})
     return cases
 
 
@@ -134,7 +134,8 @@ def _cases_resize(rng):
         a = rng.choice([rng.uniform(0.25, 0.9), rng.uniform(1.1, 2.5)])
         b = a if uniform else rng.choice([rng.uniform(0.25, 0.9), rng.uniform(1.1, 2.5)])
         nw, nh = max(int(round(a * cw)), 2), max(int(round(b * ch)), 2)
-        cases.append({"args": [K.tolist(), x0, y0, cw, ch, nw, nh]})
+        # sizes and corners as floats: the kernel hands every number over as a float
+        cases.append({"args": [K.tolist(), *(float(n) for n in (x0, y0, cw, ch, nw, nh))]})
     return cases
 
 
@@ -150,7 +151,7 @@ def _cases_fov(rng):
         px = (W - 1) / 2 + rng.choice([-1, 1]) * rng.uniform(0.08, 0.2) * W
         py = (H - 1) / 2 + rng.choice([-1, 1]) * rng.uniform(0.08, 0.2) * H
         K = np.array([[ax, 0.0, px], [0.0, ay, py], [0.0, 0.0, 1.0]]).round(3)
-        cases.append({"args": [K.tolist(), int(W), int(H)]})
+        cases.append({"args": [K.tolist(), float(W), float(H)]})
     return cases
 
 
