@@ -63,6 +63,8 @@ def generic_arguments(function, rng):
         return (K, R, C)
     if function == "canonical_coordinates":
         return (K, rng.uniform(0, 1000, (10, 2)))
+    if function == "normalization_matrix":  # world points: for pixels sqrt(n) is sqrt(2) anyway
+        return (rng.uniform(-500.0, 500.0, (10, 3)),)
     if function == "from_homogeneous":
         return (rng.normal(size=(10, 4)),)
     if function == "decompose_projection":  # a negative multiple: det M < 0
