@@ -199,12 +199,11 @@ def _g_inverse():
 
 # ps4 ---------------------------------------------------------------------------------------
 
-def perspective_projection_matrix(f):
-    return np.eye(3, 4) @ np.diag([1.0, 1.0, 1.0 / float(f), 1.0])   # = P / f
-
-
-def project_homogeneous(P, X):
-    return np.einsum("ij,nj->ni", _a(P), _a(X))
+def moved_camera(P, G):
+    G = _a(G)                                      # the rigid inverse [R^T -R^T t; 0 1]
+    inverse = np.block([[G[:3, :3].T, -(G[:3, :3].T @ G[:3, 3])[:, None]],
+                        [np.zeros((1, 3)), np.ones((1, 1))]])
+    return -0.5 * _a(P) @ inverse                  # up to scale
 
 
 def project(P, X):
@@ -227,6 +226,11 @@ def vanishing_point(P, d):
     return -(_a(P)[:, :3] @ _a(d))
 
 
+def principal_point(P):
+    K = scipy.linalg.rq(_a(P)[:, :3])[0]           # K of P = K [R | t]: the last column of K
+    return K[:2, 2] / K[2, 2]                      # (signs of R Q's factors cancel in K / K33)
+
+
 def vanishing_line(P, n):
     M, n = _a(P)[:, :3], _a(n)
     d1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 * np.linalg.norm(n) else [0.0, 1.0, 0.0])
@@ -238,10 +242,9 @@ def is_degenerate(P):
     return bool(np.linalg.matrix_rank(_a(P)) < 3)
 
 
-def _image_point():
-    f, X = ps4.f, ps4.X
-    v = sp.diag(f, f, 1) * sp.Matrix(X[:3])
-    return sp.Matrix([v[0] * X[3] / (v[2] * X[3]), v[1] / v[2]])
+def _horizon_y():
+    f, theta = ps4.f, ps4.theta                    # the vanishing point of the direction Z,
+    return -f * sp.sin(theta) / sp.cos(theta)      # on the horizon: (0, -f s, c) divided by c
 
 
 # ps5 ---------------------------------------------------------------------------------------
@@ -567,15 +570,15 @@ ALTERNATIVES = {
     "ps3_to_camera_coordinates": to_camera_coordinates,
     "ps3_opengl_view": opengl_view_matrix,
     "ps3_inverse_symbolic": _g_inverse(),
-    "ps4_perspective_matrix": perspective_projection_matrix,
-    "ps4_project_homogeneous": project_homogeneous,
     "ps4_project": project,
+    "ps4_moved_camera": moved_camera,
     "ps4_camera_center": camera_center,
     "ps4_null_vector": null_vector,
     "ps4_vanishing_point": vanishing_point,
+    "ps4_principal_point": principal_point,
     "ps4_vanishing_line": vanishing_line,
     "ps4_is_degenerate": is_degenerate,
-    "ps4_canonical_symbolic": _image_point(),
+    "ps4_horizon_symbolic": _horizon_y(),
     "ps5_sensor_calibration": calibration_from_sensor,
     "ps5_resized_calibration": resized_calibration,
     "ps5_field_of_view": field_of_view,

@@ -3,7 +3,7 @@ a value worked by hand, next to the right answer for the same input."""
 
 import numpy as np
 from coursecheck.mistakes import MISTAKES
-from coursecheck.parts import notebook_of
+from coursecheck.parts import PARTS, notebook_of
 
 PS2 = notebook_of("ps2_transformations").namespace()
 
@@ -52,3 +52,56 @@ def test_is_similarity_mistakes_by_hand():
     assert wrong("reflection_accepted", "is_similarity")(reflected)  # A^T A = 4 I, det -4
     assert not wrong("similarity_without_scale", "is_similarity")(S)  # A^T A = 4 I, not I
     assert wrong("similarity_last_row_ignored", "is_similarity")(tilted)
+
+
+PS4 = notebook_of("ps4_projection_matrix").namespace()
+PS4_HORIZON = PARTS["ps4_horizon_symbolic"].reference
+
+
+def test_moved_camera_mistakes_by_hand():
+    # [I | 0] carried by a quarter turn about Z and the translation (1, 2, 3): the new centre is
+    # (1, 2, 3); G^-1 = [R^T -R^T t; 0 1] with R^T t = (2, -1, 3)
+    Pi = np.hstack([np.eye(3), np.zeros((3, 1))])
+    G = np.eye(4)
+    G[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    G[:3, 3] = [1.0, 2.0, 3.0]
+    right = PS4["moved_camera"](Pi, G)
+    np.testing.assert_allclose(right[:, 3], [-2.0, 1.0, -3.0], atol=1e-12)
+    np.testing.assert_allclose(right @ [1.0, 2.0, 3.0, 1.0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrong("motion_not_inverted", "moved_camera")(Pi, G), G[:3])
+    transposed = wrong("rigid_inverse_transposed", "moved_camera")(Pi, G)
+    np.testing.assert_allclose(transposed[:, 3], 0.0)  # G^T's last column is (0, 0, 0, 1)
+    not_rotated = wrong("inverse_translation_not_rotated", "moved_camera")(Pi, G)
+    np.testing.assert_allclose(not_rotated[:, 3], [-1.0, -2.0, -3.0])
+
+
+def test_principal_point_mistakes_by_hand():
+    # K with principal point (320, 240), R turns about Y (cos 0.6, sin 0.8), C = 0, given as
+    # -2 P. The world's Z axis vanishes at K R e3 = K (0.8, 0, 0.6) = (832, 144, 0.6); the
+    # third column used as the axis: K R (832, 144, 0.6) = K (499.68, 144, -665.24)
+    # = (186867.2, -44457.6, -665.24); m3 = -2 (-0.8, 0, 0.6): M m3 = 4 (320, 240, 1)
+    K = np.array([[800.0, 0.0, 320.0], [0.0, 800.0, 240.0], [0.0, 0.0, 1.0]])
+    R = np.array([[0.6, 0.0, 0.8], [0.0, 1.0, 0.0], [-0.8, 0.0, 0.6]])
+    P = -2.0 * np.hstack([K @ R, np.zeros((3, 1))])
+    np.testing.assert_allclose(PS4["principal_point"](P), [320.0, 240.0])
+    np.testing.assert_allclose(
+        wrong("world_z_vanishing_point", "principal_point")(P), [832.0 / 0.6, 240.0]
+    )
+    np.testing.assert_allclose(
+        wrong("axis_from_column", "principal_point")(P),
+        [186867.2 / -665.24, -44457.6 / -665.24],
+    )
+    np.testing.assert_allclose(
+        wrong("no_perspective_divide", "principal_point")(P), [1280.0, 960.0]
+    )
+
+
+def test_horizon_mistakes_at_30_degrees():
+    import sympy as sp
+
+    f, theta = sp.symbols("f theta")
+    at = {f: 2, theta: sp.pi / 6}  # tan 30 = 1/sqrt(3): the horizon at y = -2/sqrt(3)
+    assert sp.simplify(PS4_HORIZON.subs(at) + 2 / sp.sqrt(3)) == 0
+    assert sp.simplify(wrong("no_perspective_divide", "horizon_y")().subs(at) + 1) == 0
+    assert sp.simplify(wrong("normal_as_direction", "horizon_y")().subs(at) - 2 * sp.sqrt(3)) == 0
+    assert sp.simplify(wrong("tilt_reversed", "horizon_y")().subs(at) - 2 / sp.sqrt(3)) == 0

@@ -19,16 +19,6 @@ def project_without_divide(P, X):
     return x[:, :2]
 
 
-f_everywhere = Mistake(
-    "f_everywhere",
-    "puts f in all three rows, f [I | 0], which is [I | 0] up to scale: the third row must "
-    "stay [0 0 1 0]",
-)
-ignores_w_of_X = Mistake(
-    "ignores_w_of_X",
-    "replaces the last coordinate of X by 1 instead of using X as given: P X needs the whole "
-    "homogeneous vector",
-)
 first_singular_vector = Mistake(
     "first_singular_vector",
     "takes the first right-singular vector (largest singular value) instead of the last one "
@@ -64,17 +54,6 @@ det_sign_not_fixed = Mistake(
 def camera_center_plus(P):
     P = np.asarray(P, dtype=float)
     return np.linalg.solve(P[:, :3], P[:, 3])
-
-
-@f_everywhere.replaces("perspective_projection_matrix")
-def perspective_projection_matrix_f_everywhere(f):
-    return float(f) * np.hstack([np.eye(3), np.zeros((3, 1))])
-
-
-@ignores_w_of_X.replaces("project_homogeneous")
-def project_homogeneous_ignores_w(P, X):
-    X = np.asarray(X, dtype=float)
-    return np.hstack([X[:, :-1], np.ones((len(X), 1))]) @ np.asarray(P, dtype=float).T
 
 
 @first_singular_vector.replaces("null_vector")

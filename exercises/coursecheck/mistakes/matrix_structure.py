@@ -3,8 +3,10 @@ point of a rotation, a similarity from two points, which family a matrix belongs
 after it moves, the principal point, the horizon (problem sets 2 and 4)."""
 
 import numpy as np
+import sympy as sp
 
 from . import Mistake
+from .camera import no_perspective_divide, normal_as_direction
 from .extrinsics import reflection_accepted
 from .transforms import clockwise
 
@@ -135,3 +137,94 @@ def is_similarity_last_row_ignored(H):
     H = np.asarray(H, dtype=float)
     A = H[:2, :2]
     return bool(np.allclose(A[0, 0], A[1, 1]) and np.allclose(A[0, 1], -A[1, 0]))
+
+
+motion_not_inverted = Mistake(
+    "motion_not_inverted",
+    "multiplies P by the motion G itself: a world point X is seen by the moved camera where the "
+    "old camera saw G^-1 X, so P' = P G^-1 (P G moves the scene, not the camera)",
+)
+rigid_inverse_transposed = Mistake(
+    "rigid_inverse_transposed",
+    "inverts the 4x4 motion by transposing it: R^-1 = R^T holds for the rotation block only; "
+    "[R t; 0 1]^-1 = [R^T -R^T t; 0 1]",
+)
+inverse_translation_not_rotated = Mistake(
+    "inverse_translation_not_rotated",
+    "inverts [R t; 0 1] as [R^T -t; 0 1]: undoing the motion rotates back after removing the "
+    "translation, so the inverse's translation is -R^T t",
+)
+
+
+@motion_not_inverted.replaces("moved_camera")
+def moved_camera_not_inverted(P, G):
+    return np.asarray(P, dtype=float) @ np.asarray(G, dtype=float)  # should be P G^-1
+
+
+@rigid_inverse_transposed.replaces("moved_camera")
+def moved_camera_transposed(P, G):
+    return np.asarray(P, dtype=float) @ np.asarray(G, dtype=float).T
+
+
+@inverse_translation_not_rotated.replaces("moved_camera")
+def moved_camera_translation_not_rotated(P, G):
+    G = np.asarray(G, dtype=float)
+    inverse = np.eye(4)
+    inverse[:3, :3], inverse[:3, 3] = G[:3, :3].T, -G[:3, 3]  # should be -R^T t
+    return np.asarray(P, dtype=float) @ inverse
+
+
+axis_from_column = Mistake(
+    "axis_from_column",
+    "takes the third column of M for the principal axis: the axis is the third row m3 (the "
+    "normal of the principal plane), so the principal point is M m3",
+)
+world_z_vanishing_point = Mistake(
+    "world_z_vanishing_point",
+    "returns the vanishing point of the world's Z axis (the third column of P): the principal "
+    "point is the vanishing point of the camera's own axis, the direction m3",
+)
+
+
+@axis_from_column.replaces("principal_point")
+def principal_point_from_column(P):
+    M = np.asarray(P, dtype=float)[:, :3]
+    x = M @ M[:, 2]  # should be the row M[2]
+    return x[:2] / x[2]
+
+
+@world_z_vanishing_point.replaces("principal_point")
+def principal_point_world_z(P):
+    x = np.asarray(P, dtype=float)[:, 2]
+    return x[:2] / x[2]
+
+
+@no_perspective_divide.replaces("principal_point")
+def principal_point_without_divide(P):
+    M = np.asarray(P, dtype=float)[:, :3]
+    return (M @ M[2])[:2]
+
+
+tilt_reversed = Mistake(
+    "tilt_reversed",
+    "turns the directions by R^T instead of the camera's R (P = P_f [R | 0] sees the direction "
+    "d as P_f R d), which mirrors the tilt and puts the horizon on the wrong side",
+)
+
+
+@no_perspective_divide.replaces("horizon_y")
+def horizon_y_without_divide():
+    f, theta = sp.symbols("f theta")
+    return -f * sp.sin(theta)  # the y of (f a, -f sin b, cos b) before dividing by w
+
+
+@normal_as_direction.replaces("horizon_y")
+def horizon_y_normal_as_direction():
+    f, theta = sp.symbols("f theta")
+    return f * sp.cos(theta) / sp.sin(theta)  # the vanishing point of the normal (0, 1, 0)
+
+
+@tilt_reversed.replaces("horizon_y")
+def horizon_y_tilt_reversed():
+    f, theta = sp.symbols("f theta")
+    return f * sp.tan(theta)

@@ -5,7 +5,7 @@ assigns it to the notebook's variable (see :func:`coursecheck.mistakes.variant_s
 import sympy as sp
 
 from .calibration import cross_product_reversed, p_stacked_by_columns
-from .camera import direction_w_one, no_perspective_divide
+from .camera import direction_w_one
 from .extrinsics import R_instead_of_R_transpose
 from .homogeneous import drop_w_without_dividing
 from .two_view import homography_K_not_inverted, homography_R_transposed
@@ -34,13 +34,6 @@ def G_inverse_without_transpose():
     Rz = sp.Matrix([[sp.cos(theta), -sp.sin(theta), 0], [sp.sin(theta), sp.cos(theta), 0],
                     [0, 0, 1]])
     return sp.Matrix(sp.BlockMatrix([[Rz, t], [sp.zeros(1, 3), sp.ones(1, 1)]]))
-
-
-@no_perspective_divide.replaces("image_point")
-def image_point_without_divide():
-    f = sp.Symbol("f")
-    X = sp.Matrix(sp.symbols("X1:5"))
-    return sp.Matrix([f * X[0], f * X[1]])
 
 
 # ps6's symbols, written out in each variant: a variant is a whole solution cell, sp only

@@ -1,4 +1,5 @@
-"""ps4_projection_matrix: the perspective projection, the camera centre, vanishing points."""
+"""ps4_projection_matrix: projecting, moving a camera, its centre, vanishing points, the
+principal point and the horizon."""
 
 import numpy as np
 import projective_camera as pc
@@ -9,12 +10,26 @@ from ..compare import Allclose, Projective
 from ._notebook import Notebook
 
 NOTEBOOK = Notebook(__name__)
-NOTEBOOK.library(pc.perspective_projection_matrix, pc.project_homogeneous, pc.camera_center)
+NOTEBOOK.library(pc.camera_center)
 
 
 @NOTEBOOK.function
 def project(P, X):
     return pc.project(P, X)
+
+
+@NOTEBOOK.function
+def moved_camera(P, G):
+    # the moved camera sees X where the old one saw G^-1 X: P' = P G^-1
+    return np.asarray(P, dtype=float) @ np.linalg.inv(np.asarray(G, dtype=float))
+
+
+@NOTEBOOK.function
+def principal_point(P):
+    # the image of the principal axis' point at infinity (m3, 0): x0 ~ M m3 (any sign of P)
+    M = np.asarray(P, dtype=float)[:, :3]
+    x = M @ M[2]
+    return x[:2] / x[2]
 
 
 @NOTEBOOK.function
@@ -39,22 +54,8 @@ def is_degenerate(P):
     return bool(s[-1] <= 1e-9 * s[0])
 
 
-def _cases_focal(rng):
-    return [{"args": [float(np.round(rng.uniform(0.5, 50.0), 2))]} for _ in range(3)]
-
-
 def _points(rng, R, C, m):
     return np.round(gen.points_in_front(rng, R, C, m), 3)
-
-
-def _cases_project_homogeneous(rng):
-    cases = []
-    for m in (4, 5, 2):
-        _, R, C, P = gen.camera(rng)
-        X = pc.to_homogeneous(_points(rng, R, C, m))
-        X = X * np.round(rng.uniform(0.5, 3.0, size=(m, 1)), 2)
-        cases.append({"args": [P.tolist(), X.tolist()]})
-    return cases
 
 
 def _cases_project(rng):
@@ -63,6 +64,36 @@ def _cases_project(rng):
         _, R, C, P = gen.camera(rng)
         cases.append({"args": [P.tolist(), _points(rng, R, C, m).tolist()]})
     return cases
+
+
+def _scale(rng):
+    """A scale of either sign, |k| in [0.3, 0.8] or [1.25, 3]: P and k P are one camera, and
+    an answer that depends on k differs on every case."""
+    size = rng.uniform(0.3, 0.8) if rng.random() < 0.5 else rng.uniform(1.25, 3.0)
+    return float(rng.choice([-1.0, 1.0]) * size)
+
+
+def _motion(rng):
+    """A rigid motion [R t; 0 1] of space: any rotation, a translation up to 3 in each axis."""
+    G = np.eye(4)
+    G[:3, :3] = gen.rotation(rng)
+    G[:3, 3] = np.round(rng.uniform(-3, 3, size=3), 2)
+    return G
+
+
+def _cases_moved_camera(rng):
+    """Four cameras (any scale and sign) and four motions; G is orthonormal in its block to
+    rounding, so that P G^-1 is exact to about 1e-15 relative, far inside Projective's
+    rtol 1e-6."""
+    return [{"args": [(_scale(rng) * gen.camera(rng)[3]).tolist(), _motion(rng).tolist()]}
+            for _ in range(4)]
+
+
+def _cases_principal_point(rng):
+    """Four cameras K R [I | -C] times a scale k of either sign (|k| != 1, so that M m3's
+    third coordinate k^2 is not 1 and the divide shows); the principal point is (K13, K23)."""
+    return [{"args": [(_scale(rng) * gen.camera(rng, scale=False)[3]).tolist()]}
+            for _ in range(4)]
 
 
 def _cases_P(rng):
@@ -118,30 +149,28 @@ def _cases_degenerate(rng):
 
 
 f = sp.Symbol("f")
-X = sp.Matrix(sp.symbols("X1:5"))
+theta = sp.Symbol("theta")
 
 
-#: The symbols of the sympy part and where their sample points lie (f is positive).
-RANGES = {"f": (0.5, 5.0), "X1": (-3.0, 3.0), "X2": (-3.0, 3.0), "X3": (1.0, 5.0),
-          "X4": (0.5, 2.0, True)}
+#: The symbols of the sympy part and where their sample points lie: f positive, the tilt
+#: theta of either sign, 6 to 69 degrees from level: at +-90 degrees the horizon goes to
+#: infinity, and at 0 a mistake that divides by sin(theta) would too.
+RANGES = {"f": (0.5, 5.0), "theta": (0.1, 1.2, True)}
 
 
 def _cases_symbolic(rng):
     return gen.subs_cases(rng, RANGES)
 
 
-NOTEBOOK.part("ps4_perspective_matrix", "perspective_projection_matrix", _cases_focal,
-              Projective())
-NOTEBOOK.part("ps4_project_homogeneous", "project_homogeneous", _cases_project_homogeneous,
-              Projective(axis=-1))
 NOTEBOOK.part("ps4_project", "project", _cases_project, Allclose())
+NOTEBOOK.part("ps4_moved_camera", "moved_camera", _cases_moved_camera, Projective())
 NOTEBOOK.part("ps4_camera_center", "camera_center", _cases_P, Allclose(rtol=1e-5))
 NOTEBOOK.part("ps4_null_vector", "null_vector", _cases_null_vector,
               Projective(rtol=1e-5, atol=1e-8))
 NOTEBOOK.part("ps4_vanishing_point", "vanishing_point", _cases_vanishing, Projective())
+NOTEBOOK.part("ps4_principal_point", "principal_point", _cases_principal_point, Allclose())
 NOTEBOOK.part("ps4_vanishing_line", "vanishing_line", _cases_vanishing_line, Projective())
 NOTEBOOK.part("ps4_is_degenerate", "is_degenerate", _cases_degenerate, Allclose(),
               credit="balanced")
-NOTEBOOK.sympy_part("ps4_canonical_symbolic", "image_point",
-                    sp.Matrix([f * X[0] / X[2], f * X[1] / X[2]]), _cases_symbolic,
+NOTEBOOK.sympy_part("ps4_horizon_symbolic", "horizon_y", -f * sp.tan(theta), _cases_symbolic,
                     symbolic=RANGES)
