@@ -101,6 +101,23 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(e.g. -- --no-browser --port 8890).")
     p.add_argument("jupyter_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
 
+    p = sub.add_parser("mark", help="grade written answers with their rubric (local page)",
+                       description="Open a local page (127.0.0.1, a token in its URL) that "
+                                   "shows one written answer at a time with its rubric items "
+                                   "and comment bank, and saves the score and comment into "
+                                   "nbgrader's gradebook. With --student and --part, mark "
+                                   "one answer without the page (--apply ITEMS, --comment, "
+                                   "--score).")
+    p.add_argument("assignment")
+    p.add_argument("--part", help="only this written part (its grade_id)")
+    p.add_argument("--port", type=int, default=0, help="the page's port (default: a free one)")
+    p.add_argument("--student", help="mark this student's answer without the page")
+    p.add_argument("--apply", default=None, metavar="ID,ID",
+                   help="the rubric items earned, comma-separated ('' for none)")
+    p.add_argument("--comment", default="", help="the comment to the student")
+    p.add_argument("--score", type=float, default=None,
+                   help="an explicit score (default: the sum of the items applied)")
+
     final = argparse.ArgumentParser(add_help=False)
     final.add_argument("--final", action="store_true",
                        help="count written answers nobody graded yet as 0 (by default they "
@@ -191,6 +208,8 @@ def main(argv=None) -> int:
 
             extra = [a for a in args.jupyter_args if a != "--"]
             return run(course, extra)
+        elif args.command == "mark":
+            return _mark(course, args)
         elif args.command == "status":
             from autograder.gradebook.manual import format_status, formgrader_hint, status_rows
 
@@ -227,6 +246,27 @@ def main(argv=None) -> int:
     except CourseError as exc:
         print(f"autograder: error: {exc}", file=sys.stderr)
         return 2
+    return 0
+
+
+def _mark(course, args) -> int:
+    """``autograder mark``: the marking page, or one answer marked from the command line."""
+    if args.student is None:
+        if args.apply is not None or args.comment or args.score is not None:
+            raise CourseError("--apply, --comment and --score mark one answer: give "
+                              "--student and --part too")
+        from autograder.reports.marking import serve
+
+        return serve(course, args.assignment, args.part, args.port)
+    if args.part is None:
+        raise CourseError("--student marks one answer: give its written part with --part")
+    from autograder.gradebook.rubric import mark
+
+    items = [i.strip() for i in (args.apply or "").split(",") if i.strip()]
+    saved = mark(course, args.assignment, args.student, args.part, items, args.comment,
+                 args.score)
+    print(f"{args.student} {args.part}: {saved['score']:g} / {saved['points']:g}"
+          + (f" (items {', '.join(saved['applied'])})" if saved["applied"] else ""))
     return 0
 
 
