@@ -80,6 +80,7 @@ sphinx:
   local_extensions:
     course_links: book/_ext
     plotly_offline: book/_ext
+    page_loading: book/_ext
   config:
     # The full extension list, replacing Jupyter Book's default: sphinx_thebe (which
     # would load thebe from unpkg.com on demand, and declares its config twice) and
@@ -98,6 +99,7 @@ sphinx:
       - sphinx_proof
       - course_links
       - plotly_offline  # serves plotly.js from _static on the pages with an interactive figure
+      - page_loading  # text first, then math: head scripts deferred, MathJax and icons late
     # MathJax 3 is served from _static/mathjax (copied there by sphinx-mathjax-offline);
     # set explicitly so that the path does not depend on extension order.
     mathjax_path: mathjax/tex-chtml.js
