@@ -142,6 +142,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report-dir", type=Path,
                    help="report folder (default: COURSE/reports/ASSIGNMENT)")
 
+    p = sub.add_parser("report", help="the class report alone (per part, per student, plots)",
+                       parents=[final],
+                       description="Write COURSE/reports/ASSIGNMENT/index.html (per part: pass "
+                                   "rate, difficulty, discrimination, named mistakes, why "
+                                   "parts got 0; per student: score, lateness, attempts, a "
+                                   "page of their own) without the CSV; `export` writes it "
+                                   "too.")
+    p.add_argument("assignment")
+    p.add_argument("--out", type=Path, dest="report_dir",
+                   help="report folder (default: COURSE/reports/ASSIGNMENT)")
+
+    p = sub.add_parser("similarity", help="pairs of submissions with similar code (an aid, "
+                       "not a verdict)",
+                       description="Compare every pair of submissions' answer code with "
+                                   "copydetect, the release's starter code excluded, and "
+                                   "write the most similar pairs side by side, shared spans "
+                                   "marked, to COURSE/reports/ASSIGNMENT/similarity.html. "
+                                   "Nothing is graded or penalised.")
+    p.add_argument("assignment")
+    p.add_argument("--top", type=int, default=20, help="pairs shown (default: 20)")
+    p.add_argument("--out", type=Path, help="folder (default: COURSE/reports/ASSIGNMENT)")
+
     p = sub.add_parser("handback", help="feedback back to students: per-student zips and the "
                        "LMS's upload bundle", parents=[final],
                        description="Zip each student's grade, lateness and feedback pages "
@@ -243,9 +265,27 @@ def main(argv=None) -> int:
             print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
             _say_waiting(course, args.assignment, args.final, "their cells are empty in the "
                          "CSV and left out of the report's pass rates")
+        elif args.command == "report":
+            from autograder.reports.class_report import class_report
+
+            print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
+        elif args.command == "similarity":
+            return _similarity(course, args)
     except CourseError as exc:
         print(f"autograder: error: {exc}", file=sys.stderr)
         return 2
+    return 0
+
+
+def _similarity(course, args) -> int:
+    """``autograder similarity``: write the page, list the pairs it shows."""
+    from autograder.reports.similarity import similarity_report
+
+    path, pairs = similarity_report(course, args.assignment, args.top, args.out)
+    for rank, pair in enumerate(pairs[:args.top], start=1):
+        print(f"{rank:3d}. {pair.similarity:4.0%}  {pair.first.student}  {pair.second.student}")
+    print(f"similarity: {path} ({len(pairs)} pair(s) share code beyond the starter code; an "
+          "aid for reading, not a verdict)")
     return 0
 
 
