@@ -2,7 +2,7 @@
 
 A course sets them next to nbgrader's own options::
 
-    c.Autograder.checker = "coursecheck.grading:CHECKER"
+    c.Autograder.checker = "mycourse.grading:CHECKER"
     c.Autograder.cell_timeout = 30.0
 
 and every option can be overridden on the command line of ``autograder grade``

@@ -48,8 +48,7 @@ MAX_RESULTS = 1_000
 MAX_LINE = 2 * MAX_NUMBERS * 26 + 64 * 1024
 #: Largest total of numbers over one part's results.
 MAX_TOTAL_NUMBERS = 2 * MAX_NUMBERS
-# An int strictly beyond this cannot become a float (float(2**1024) overflows); the same bound
-# coursecheck's to_floats used.
+# An int strictly beyond this cannot become a float (float(2**1024) overflows).
 _MAX_INT = 2**1023
 # A JSON integer literal longer than this many digits is beyond _MAX_INT (309 digits) anyway,
 # and refusing it before int() keeps a huge literal from costing quadratic time.

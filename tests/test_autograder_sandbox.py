@@ -7,20 +7,19 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from coursecheck.grading import CHECKER
 
 from autograder.jail.pool import SandboxPool, SandboxSettings
 from autograder.protocol import Malformed, parse_line
 
 REPO = Path(__file__).resolve().parents[1]
-COURSECHECK = REPO / "exercises" / "coursecheck"
 FORBIDDEN = ["projective_camera", "coursecheck.scoring", "coursecheck.parts",
              "coursecheck.grading"]
 
 
 def kernel_files():
-    """The course's kernel files: the emit shim as coursecheck/__init__.py and kernel.py."""
-    return {"coursecheck/__init__.py": (COURSECHECK / "emit_shim.py").read_text("utf-8"),
-            "coursecheck/kernel.py": (COURSECHECK / "kernel.py").read_text("utf-8")}
+    """The course's kernel files, as its checker gives them to the grader."""
+    return CHECKER.kernel_files()
 
 
 def settings_for(**overrides):

@@ -497,8 +497,14 @@ def test_collect_takes_the_course_lock(released, tmp_path):
 
 # -- item 11: the seam ------------------------------------------------------------------------
 
+#: What the autograder may not name: it knows a course through its configuration alone.
+COURSE_NAMES = ("coursecheck", "projective_camera", "projective-camera")
+
+
 def test_autograder_imports_nothing_of_the_course():
-    for path in sorted((REPO / "autograder").glob("*.py")):
+    paths = sorted((REPO / "autograder").rglob("*.py"))
+    assert len(paths) > 30 and any(p.parent.name == "inside" for p in paths)
+    for path in paths:
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
             names = []
@@ -507,8 +513,18 @@ def test_autograder_imports_nothing_of_the_course():
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 names = [node.module or ""]
             for name in names:
-                assert name.split(".")[0] not in ("coursecheck", "projective_camera"), (
-                    f"{path.name} imports {name}")
+                assert name.split(".")[0] not in COURSE_NAMES, f"{path} imports {name}"
+
+
+def test_autograder_names_nothing_of_the_course():
+    """Not in a string, a comment or a docstring either, in any file of the package."""
+    files = [p for p in sorted((REPO / "autograder").rglob("*")) if p.is_file()
+             and "__pycache__" not in p.parts]
+    assert any(p.suffix == ".py" for p in files)
+    for path in files:
+        text = path.read_text(encoding="utf-8", errors="replace").lower()
+        for name in COURSE_NAMES:
+            assert name not in text, f"{path.relative_to(REPO)} names {name}"
 
 
 def test_a_missing_or_incomplete_checker_is_a_clear_error(released, tmp_path):

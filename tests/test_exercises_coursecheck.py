@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from coursecheck import kernel, parts, scoring, seeding
+from coursecheck.grading import CHECKER
 from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import PARTS
 
@@ -420,48 +421,21 @@ def _write_cases(path, student="frank"):
     return table
 
 
-def test_emit_mode_full_package(monkeypatch, tmp_path, capsys):
-    cases_file, results_file = tmp_path / "cases.json", tmp_path / "results.jsonl"
-    _write_cases(cases_file)
-    monkeypatch.setenv("COURSECHECK_MODE", "emit")
-    monkeypatch.setenv("COURSECHECK_CASES", str(cases_file))
-    monkeypatch.setenv("COURSECHECK_RESULTS", str(results_file))
-    assert coursecheck.check("ps1_to_homogeneous", _to_h, points=1) is None
-    assert coursecheck.check("ps1_from_homogeneous", lambda X: X, points=2) is None  # no raise
-    assert coursecheck.check("ps1_unknown", _to_h, points=2) is None
-    lines = [json.loads(x) for x in results_file.read_text().splitlines()]
-    assert [x["part"] for x in lines] == ["ps1_to_homogeneous", "ps1_from_homogeneous",
-                                          "ps1_unknown"]
-    assert all(set(x) == {"part", "results"} for x in lines)
-    assert lines[2]["results"] == []
-    out = capsys.readouterr().out
-    assert "expected" not in out and "passed" not in out
-    seed = seeding.seed_for("frank", "ps1_homogeneous", "ps1_to_homogeneous")
-    assert scoring.score("ps1_to_homogeneous", seed, lines[0]["results"]).fraction == 1.0
-
-
-def test_emit_mode_needs_its_files(monkeypatch):
-    monkeypatch.setenv("COURSECHECK_MODE", "emit")
-    monkeypatch.delenv("COURSECHECK_CASES", raising=False)
-    with pytest.raises(RuntimeError, match="COURSECHECK_CASES"):
-        coursecheck.check("ps1_to_homogeneous", _to_h, points=1)
-
-
-def test_emit_shim_alone(tmp_path, tool_env):
-    """The sandbox layout: coursecheck/ = emit_shim.py as __init__.py + kernel.py, and the
-    grader's autograder/protocol.py beside an empty autograder/__init__.py, nothing else;
-    projective_camera must not be importable and is not needed."""
+def test_kernel_files_alone(tmp_path, tool_env):
+    """The jail's layout: the checker's kernel files (KERNEL_INIT as coursecheck/__init__.py and
+    kernel.py) and the grader's autograder/protocol.py, nothing else; projective_camera must
+    not be importable and is not needed. ``check`` only says the answer was taken, and
+    ``evaluate`` gives the results the trusted side scores."""
     sandbox = tmp_path / "sandbox"
-    (sandbox / "coursecheck").mkdir(parents=True)
-    shutil.copy(COURSECHECK / "emit_shim.py", sandbox / "coursecheck" / "__init__.py")
-    shutil.copy(COURSECHECK / "kernel.py", sandbox / "coursecheck" / "kernel.py")
+    for name, text in CHECKER.kernel_files().items():
+        (sandbox / name).parent.mkdir(parents=True, exist_ok=True)
+        (sandbox / name).write_text(text, encoding="utf-8")
     (sandbox / "autograder").mkdir()
-    (sandbox / "autograder" / "__init__.py").write_text("")
     shutil.copy(ROOT / "autograder" / "protocol.py", sandbox / "autograder" / "protocol.py")
-    cases_file, results_file = tmp_path / "cases.json", tmp_path / "results.jsonl"
+    cases_file = tmp_path / "cases.json"
     table = _write_cases(cases_file, student="gina")
     script = """
-import sys, builtins
+import json, sys, builtins
 real_import = builtins.__import__
 def guarded(name, *args, **kwargs):
     if name.startswith("projective_camera"):
@@ -471,24 +445,24 @@ builtins.__import__ = guarded
 import numpy as np
 import coursecheck
 assert coursecheck.__file__.startswith(sys.argv[1]), coursecheck.__file__
-from coursecheck import check
-check("ps1_to_homogeneous", lambda X: np.hstack([X, np.ones((len(X), 1))]), points=1)
+from coursecheck import check, evaluate
 check("ps1_from_homogeneous", lambda X: X[:, :-1], points=2)
+cases = json.load(open(sys.argv[2]))
+print(json.dumps(evaluate(lambda X: X[:, :-1], cases["ps1_from_homogeneous"])))
 print(sorted(m for m in sys.modules if m.startswith("coursecheck")))
 """
-    env = dict(tool_env)
-    env.update(COURSECHECK_MODE="emit", COURSECHECK_CASES=str(cases_file),
-               COURSECHECK_RESULTS=str(results_file), PYTHONPATH=str(sandbox))
-    proc = subprocess.run([sys.executable, "-c", script, str(sandbox)],
+    env = dict(tool_env, PYTHONPATH=str(sandbox))
+    proc = subprocess.run([sys.executable, "-c", script, str(sandbox), str(cases_file)],
                           capture_output=True, text=True, env=env, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
-    assert "['coursecheck', 'coursecheck.kernel']" in proc.stdout
-    lines = [json.loads(x) for x in results_file.read_text().splitlines()]
-    assert [x["part"] for x in lines] == ["ps1_to_homogeneous", "ps1_from_homogeneous"]
-    assert [len(x["results"]) for x in lines] == [len(table[x["part"]]) for x in lines]
+    said, results, modules = proc.stdout.splitlines()
+    assert said == "ps1_from_homogeneous: answer recorded for grading."
+    assert modules == "['coursecheck', 'coursecheck.kernel']"
+    results = json.loads(results)
+    assert len(results) == len(table["ps1_from_homogeneous"])
     seed = seeding.seed_for("gina", "ps1_homogeneous", "ps1_from_homogeneous")
-    result = scoring.score("ps1_from_homogeneous", seed, lines[1]["results"])
+    result = scoring.score("ps1_from_homogeneous", seed, results)
     assert result.passed == 0 and result.mistakes == ["drop_w_without_dividing"]
 
 
@@ -509,8 +483,8 @@ def test_kernel_imports_only_numpy_sympy_and_stdlib():
     imported = {a.name.split(".")[0] for n in ast.walk(protocol) if isinstance(n, ast.Import)
                 for a in n.names}
     assert imported <= set(sys.stdlib_module_names)
-    shim = ast.parse((COURSECHECK / "emit_shim.py").read_text())
-    modules = {(n.module, n.level) for n in ast.walk(shim) if isinstance(n, ast.ImportFrom)}
+    init = ast.parse(CHECKER.kernel_files()["coursecheck/__init__.py"])
+    modules = {(n.module, n.level) for n in ast.walk(init) if isinstance(n, ast.ImportFrom)}
     assert modules == {("kernel", 1)}
 
 

@@ -3,7 +3,7 @@
 The autograder knows nothing of any course's library; everything course-specific comes from
 one object the course names in its ``nbgrader_config.py``::
 
-    c.Autograder.checker = "coursecheck.grading:CHECKER"
+    c.Autograder.checker = "mycourse.grading:CHECKER"
 
 loaded with importlib in the trusted process (never in a jail) and checked by
 :func:`validate` before a run starts. The interface is :class:`Checker`.

@@ -52,7 +52,6 @@ def nbgrader_env(course=None):
     """
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    env.pop("COURSECHECK_MODE", None)
     if course is not None and course.overrides_nbgrader_db:
         from sqlalchemy.engine import make_url
 

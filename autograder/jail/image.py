@@ -193,7 +193,7 @@ def build_image(forbidden_modules=(), hidden=()) -> Path:
     version, stdlib, executable, libs, site = _sources()
     hidden = hidden_roots(hidden)
     tops = {m.split(".")[0] for m in forbidden_modules} | {"autograder"} | _NOT_IN_JAIL
-    # A course module that is *only* forbidden in part (coursecheck.scoring) still has its
+    # A course module that is *only* forbidden in part (a course's scoring module) still has its
     # top level in kernel_files; leaving the installed one out keeps the rest out too.
     digest = hashlib.sha256(f"{LAYOUT}\0{version}\0{sorted(tops)}\0{hidden}".encode())
     listings = {}

@@ -60,8 +60,8 @@ class SandboxSettings:
     Parameters
     ----------
     kernel_files : dict
-        Relative path -> text of the files put on the kernel's ``sys.path`` (e.g.
-        ``coursecheck/__init__.py``); ``autograder/protocol.py`` is added.
+        Relative path -> text of the files put on the kernel's ``sys.path`` (the checker's
+        ``kernel_files``); ``autograder/protocol.py`` is added.
     evaluator : str
         ``"module:function"`` called in phase 2 as ``function(answer, cases)``.
     preimport : list of str
@@ -80,7 +80,7 @@ class SandboxSettings:
     """
 
     kernel_files: dict
-    evaluator: str = "coursecheck.kernel:evaluate"
+    evaluator: str
     preimport: list = field(default_factory=lambda: ["numpy"])
     forbidden_modules: list = field(default_factory=list)
     cell_timeout: float = 30.0

@@ -4,16 +4,15 @@ A hidden test cell is one call, ``check("ps3_world_to_camera", world_to_camera, 
 whose part id equals the cell's nbgrader ``grade_id`` and whose ``points`` equal the cell's
 nbgrader points.
 
-* Stock nbgrader (``COURSECHECK_MODE`` unset): ``check`` draws the hidden cases for this
+* Stock nbgrader and the student's own runs: ``check`` draws the hidden cases for this
   student (and attempt, ``$COURSECHECK_ATTEMPT``, default 0), evaluates the answer, scores it
   against the reference library, prints the feedback to stdout, raises ``AssertionError`` when
   the answer earns nothing, returns the partial points (as the cell's value) when it earns some
   and ``None`` when all cases pass.
-* Hardened grader (``COURSECHECK_MODE=emit``): ``check`` only evaluates the answer on the cases
-  in ``$COURSECHECK_CASES`` and appends the results to ``$COURSECHECK_RESULTS``
-  (see :func:`coursecheck.kernel.emit`); the kernel then sees only ``kernel.py``, a
-  ``coursecheck/__init__.py`` of the grader's choosing (``emit_shim.py``, or
-  ``coursecheck.grading``'s) and the grader's ``autograder/protocol.py``.
+* Hardened grader: the kernel never sees this module. It sees only ``kernel.py``, a
+  ``coursecheck/__init__.py`` whose ``check`` says the answer was taken
+  (:data:`coursecheck.grading.KERNEL_INIT`) and the grader's ``autograder/protocol.py``; the
+  grader calls the answer on the hidden cases itself, through ``kernel.evaluate``.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ import sys
 from pathlib import Path
 
 from . import kernel, seeding
-from .kernel import emit, evaluate
+from .kernel import evaluate
 from .seeding import seed_for
 
 __all__ = ["check", "evaluate", "identify", "seed_for", "kernel", "seeding"]
@@ -101,9 +100,6 @@ def check(part_id: str, answer, points: float):
     Feedback goes to stdout only (nbgrader gives zero to a cell with stderr output) and
     warnings raised while scoring are silenced for the same reason.
     """
-    if os.environ.get("COURSECHECK_MODE", "").strip().lower() == "emit":
-        return emit(part_id, answer, points)
-
     import contextlib
     import io
     import warnings

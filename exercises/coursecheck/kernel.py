@@ -1,19 +1,19 @@
 """Evaluate a student's answer on test cases, turning every result into plain JSON numbers.
 
 This module is the only part of coursecheck that runs next to the student's code in the
-hardened grader, where it is copied into the sandbox as ``coursecheck/kernel.py`` beside the
-emit shim (``emit_shim.py`` copied as ``coursecheck/__init__.py``) and the grader's wire format
+hardened grader, where it is copied into the sandbox as ``coursecheck/kernel.py`` beside a
+``coursecheck/__init__.py`` whose ``check`` only says the answer was taken
+(:data:`coursecheck.grading.KERNEL_INIT`) and the grader's wire format
 ``autograder/protocol.py``. It therefore imports numpy, sympy, the standard library and that
 protocol module only, never the reference library, and it never sees an expected answer: it
-only calls, converts (with ``protocol.encode_value``, the same validation the grader applies
-to what comes back) and, in emit mode, writes results.
+only calls and converts (with ``protocol.encode_value``, the same validation the grader
+applies to what comes back).
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
-import json
 import math
 import os
 import warnings
@@ -30,10 +30,9 @@ from autograder.protocol import (
     SYMBOL_NAME,
     Rejected,
     encode_value,
-    result_line,
 )
 
-__all__ = ["evaluate", "emit", "encode_expr", "to_floats", "Rejected"]
+__all__ = ["evaluate", "encode_expr", "to_floats", "Rejected"]
 
 #: Largest number of entries accepted in one returned value (the protocol's one limit).
 MAX_ENTRIES = MAX_NUMBERS
@@ -270,43 +269,3 @@ def evaluate(answer, cases):
             warnings.simplefilter("ignore")
             results.append(_evaluate_one(answer, case))
     return results
-
-
-def emit(part_id: str, answer, points=None) -> None:
-    """Emit mode of ``check``: evaluate on the grader's cases and append the results.
-
-    Parameters
-    ----------
-    part_id : str
-        The part id (the test cell's ``grade_id``); the key of the cases in
-        ``$COURSECHECK_CASES``.
-    answer : callable or sympy expression
-        The student's answer.
-    points : float, optional
-        Ignored (the trusted grader knows the points); accepted so that test cells read the same
-        in both modes.
-
-    Returns
-    -------
-    None
-
-    Notes
-    -----
-    Reads the JSON object ``{part_id: [case, ...], ...}`` from the file named by
-    ``$COURSECHECK_CASES`` and appends one line ``{"part": part_id, "results": [...]}`` to the
-    file named by ``$COURSECHECK_RESULTS``. A part with no cases in the file gets
-    ``"results": []``. Prints only that the answer was recorded.
-    """
-    cases_path = os.environ.get("COURSECHECK_CASES")
-    results_path = os.environ.get("COURSECHECK_RESULTS")
-    if not cases_path or not results_path:
-        raise RuntimeError("coursecheck emit mode needs COURSECHECK_CASES and COURSECHECK_RESULTS")
-    with open(cases_path, encoding="utf-8") as fh:
-        table = json.load(fh)
-    cases = table.get(str(part_id), []) if isinstance(table, dict) else []
-    results = evaluate(answer, cases)
-    line = result_line(str(part_id), results)
-    with open(results_path, "a", encoding="utf-8") as fh:
-        fh.write(line + "\n")
-    print(f"{part_id}: answer recorded for grading.")
-    return None

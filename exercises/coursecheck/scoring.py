@@ -280,8 +280,8 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
         The cases the answer was evaluated on (from :func:`cases_for`); the reference is
         recomputed on them here.
     results : list of dict
-        What :func:`coursecheck.kernel.evaluate` returned on ``cases``, possibly read back from
-        the emit file. Missing, extra or malformed entries count as failed cases.
+        What :func:`coursecheck.kernel.evaluate` returned on ``cases``, as the grader received
+        them. Missing, extra or malformed entries count as failed cases.
 
     Returns
     -------

@@ -91,7 +91,6 @@ O_PATH = getattr(os, "O_PATH", 0o10000000)
 VIEW = str(jail.STATE / "view")  # inside the executor's mount namespace only
 PRIVATE = str(jail.STATE / "jail")  # the executor's own folder (its uid, 0700)
 SECCOMP_FD = 9
-IO_DIR = "/run/io"  # read-only in the kernel: the (empty) cases file of emit-mode shims
 
 _libc = ctypes.CDLL(None, use_errno=True)
 
@@ -172,8 +171,8 @@ def setup_as_root(settings):
         os.close(fd)
     os.chmod(VIEW, 0o755)
     os.mkdir(PRIVATE, 0o700)
-    for sub in ("work1", "work2", "io", "runtime", "home"):
-        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub.startswith(("work", "io")) else 0o700)
+    for sub in ("work1", "work2", "runtime", "home"):
+        os.mkdir(f"{PRIVATE}/{sub}", 0o755 if sub.startswith("work") else 0o700)
         os.chown(f"{PRIVATE}/{sub}", uid, uid)
     fd = os.open(f"{PRIVATE}/seccomp.bpf", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     os.write(fd, jail.seccomp_program())
@@ -235,9 +234,7 @@ class Runner:
 
     def __init__(self, settings):
         self.settings = settings
-        env = jail.jail_env({"COURSECHECK_MODE": "emit",
-                             "COURSECHECK_CASES": f"{IO_DIR}/cases.json",
-                             "COURSECHECK_RESULTS": "/tmp/.results.jsonl"})
+        env = jail.jail_env()
         boot = json.dumps({"limits": settings["limits"], "preimport": settings["preimport"],
                            "evaluator": settings["evaluator"]})
         # One kernel spec per work folder: work1 for the jail phase 2 ran in, work2 for a
@@ -247,7 +244,6 @@ class Runner:
             # signal, and nothing else holds its stdin and stdout (phase 2's channels).
             argv = jail_command(settings, f"{PRIVATE}/{work}", True, env, [
                 "--as-pid-1",
-                "--ro-bind", f"{PRIVATE}/io", IO_DIR,
             ]) + [f"{jail.VENV}/bin/python", "-s", f"{jail.BOOT}/kernel_boot.py", boot]
             os.makedirs(f"{PRIVATE}/kernels/{work}", exist_ok=True)
             with open(f"{PRIVATE}/kernels/{work}/kernel.json", "w", encoding="utf-8") as fh:
@@ -534,12 +530,6 @@ async def _main(settings, out, log_fd):
     elif phase2 is not None:
         phase2.close()
     stamp("phase2")
-    # Phase 1's emit shim reads a cases file, but its results are never read: it gets every
-    # part with no case, so phase 1 neither spends time on the hidden cases nor sees them.
-    cases = {part: [] for part in job.get("answers", {})}
-    fd = os.open(f"{PRIVATE}/io/cases.json", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o444)
-    with os.fdopen(fd, "w", encoding="utf-8") as handle:
-        json.dump(cases, handle)
     if done:
         try:
             await runner.connect()
