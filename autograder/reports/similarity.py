@@ -41,6 +41,13 @@ __all__ = ["Pair", "Submission", "release_code", "student_code", "similar_pairs"
 #: Characters of filtered code (copydetect's ``noise_t``, its default): a shared run shorter
 #: than this is noise (``return np.asarray(`` alone is not a copy).
 NOISE_THRESHOLD = 25
+#: Put between two cells of a student's code: a character the Python lexer keeps as one
+#: token, so that it stays in copydetect's filtered text, where every k-gram across it is
+#: dropped. Cells are separate pieces of code: without it, the end of one answer and the
+#: start of the next cell's starter code make k-grams the release does not hold, and two
+#: students who wrote next to nothing would share them. Taken out of the students' own text
+#: first (a private-use character), and not shown.
+CELL_BREAK = "\ue000"
 #: Most characters of one student's code compared: 20 notebooks' worth of answers; beyond it
 #: the code is cut (said on the page), so one huge file cannot make the report slow.
 MAX_CODE = 200_000
@@ -88,8 +95,9 @@ def _release_notebooks(course, assignment):
 
 def release_code(course, assignment: str) -> str:
     """Return every code cell of the release notebooks: the code all students start from."""
-    return "\n\n".join(cell.source for _, nb in _release_notebooks(course, assignment)
-                       for cell in nb.cells if cell.cell_type == "code")
+    return "".join(f"{CELL_BREAK}\n{cell.source}\n"
+                   for _, nb in _release_notebooks(course, assignment)
+                   for cell in nb.cells if cell.cell_type == "code")
 
 
 def _own_cells(nb, solution_ids, release_sources):
@@ -105,7 +113,8 @@ def _own_cells(nb, solution_ids, release_sources):
             continue
         if cell.source.strip() in release_sources:
             continue
-        yield (clean_text(gid or f"cell {number} (added)", 80), clean_text(cell.source))
+        yield (clean_text(gid or f"cell {number} (added)", 80),
+               clean_text(cell.source).replace(CELL_BREAK, "\ufffd"))
 
 
 def student_code(course, assignment: str) -> list:
@@ -139,7 +148,8 @@ def student_code(course, assignment: str) -> list:
                 continue
             for label, source in _own_cells(nb, solution_ids, release_sources):
                 # The header is a comment: copydetect's filter drops it, the page shows it.
-                parts.append(f"# --- {name}: {label} ---\n{source.rstrip()}\n")
+                label = label.replace(CELL_BREAK, "\ufffd")
+                parts.append(f"{CELL_BREAK}\n# --- {name}: {label} ---\n{source.rstrip()}\n")
         code = "\n".join(parts)
         if len(code) > MAX_CODE:
             code = code[:MAX_CODE]
@@ -149,12 +159,24 @@ def student_code(course, assignment: str) -> list:
 
 
 def _fingerprint(code: str, boilerplate):
+    """Return copydetect's fingerprint of ``code``, without the k-grams across two cells."""
     from copydetect import CodeFingerprint
+    from copydetect.utils import get_token_coverage
 
     # ``fp`` hands copydetect the text (it reads no file); the name only picks the lexer,
     # forced to Python anyway. win_size 1: copydetect's default (guarantee = noise).
-    return CodeFingerprint("answer.py", NOISE_THRESHOLD, 1, boilerplate, filter=True,
-                           language="python", fp=io.StringIO(code))
+    found = CodeFingerprint("answer.py", NOISE_THRESHOLD, 1, boilerplate, filter=True,
+                            language="python", fp=io.StringIO(code))
+    text, k = found.filtered_code, found.k
+    if CELL_BREAK in text:
+        kept = {}
+        for value, starts in found.hash_idx.items():
+            starts = [i for i in starts if CELL_BREAK not in text[i:i + k]]
+            if starts:
+                kept[value] = starts
+        found.hash_idx, found.hashes = kept, set(kept)
+        found.token_coverage = get_token_coverage(kept, k, len(text))
+    return found
 
 
 def _boilerplate(code: str):
@@ -204,6 +226,10 @@ def similar_pairs(submissions, boilerplate: str = "") -> list:
 
 def _segments(code: str, spans) -> list:
     """Split ``code`` into ``[(text, shared)]`` along the shared spans (escaped by Jinja)."""
+    return [(text.replace(CELL_BREAK, ""), shared) for text, shared in _split(code, spans)]
+
+
+def _split(code, spans):
     out, at = [], 0
     for start, end in sorted(spans):
         start, end = max(start, at), min(end, len(code))
