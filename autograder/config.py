@@ -17,6 +17,19 @@ import argparse
 from traitlets import Bool, Float, Int, Unicode
 from traitlets.config import Configurable
 
+#: The jails' default limits, written once: the options below and the jail's own settings
+#: (:class:`autograder.jail.pool.SandboxSettings` and :class:`~autograder.jail.pool.Limits`,
+#: used as they are by tests and the Dask workers) both take them from here.
+LIMITS = {
+    "cell_timeout": 30.0,
+    "notebook_timeout": 180.0,
+    "output_limit": 1024**2,
+    "max_restarts": 2,
+    "memory_limit": 2 * 1024**3,
+    "cpu_limit": 120,
+    "process_limit": 64,
+}
+
 
 class Autograder(Configurable):
     """Limits, timeouts and the course's checker for a grading run."""
@@ -27,16 +40,23 @@ class Autograder(Configurable):
                  "the files the kernel may see); see autograder.course.checker.Checker.",
     ).tag(config=True)
     jobs = Int(0, help="Submissions graded at once (0: one per CPU core).").tag(config=True)
-    cell_timeout = Float(30.0, help="Seconds of wall time one cell may run.").tag(config=True)
-    notebook_timeout = Float(180.0, help="Seconds of wall time one notebook may run in all."
+    cell_timeout = Float(LIMITS["cell_timeout"],
+                         help="Seconds of wall time one cell may run.").tag(config=True)
+    notebook_timeout = Float(LIMITS["notebook_timeout"],
+                             help="Seconds of wall time one notebook may run in all.",
                              ).tag(config=True)
-    output_limit = Int(1024**2, help="Bytes of cell output kept per notebook (the rest is cut "
-                                     "and the cut says so).").tag(config=True)
-    max_restarts = Int(2, help="Kernel restarts allowed per notebook after it dies.").tag(
-        config=True)
-    memory_limit = Int(2 * 1024**3, help="Bytes of memory one kernel may use.").tag(config=True)
-    cpu_limit = Int(120, help="Seconds of CPU time one kernel may use.").tag(config=True)
-    process_limit = Int(64, help="Processes one kernel may have at once.").tag(config=True)
+    output_limit = Int(LIMITS["output_limit"],
+                       help="Bytes of cell output kept per notebook (the rest is cut and the "
+                            "cut says so).").tag(config=True)
+    max_restarts = Int(LIMITS["max_restarts"],
+                       help="Kernel restarts allowed per notebook after it dies.",
+                       ).tag(config=True)
+    memory_limit = Int(LIMITS["memory_limit"],
+                       help="Bytes of memory one kernel may use.").tag(config=True)
+    cpu_limit = Int(LIMITS["cpu_limit"],
+                    help="Seconds of CPU time one kernel may use.").tag(config=True)
+    process_limit = Int(LIMITS["process_limit"],
+                        help="Processes one kernel may have at once.").tag(config=True)
     score_timeout = Float(
         20.0, help="Seconds of wall time scoring one part of one submission may take in all "
                    "(every verdict, the named mistakes' included), in a worker process of its "

@@ -185,11 +185,14 @@ def test_a_part_is_charged_only_for_the_cell_defining_its_answer():
          "metadata": {"nbgrader": {"grade_id": "p1", "grade": True}}}]
     failures = cell_failures(cells, ["skipped", "timeout", "ok", "ok"], 3, 2**30)
     tests = {"p0": 3, "p1": 3}
-    undefined = ["phase 2: p0: f0 is not defined after running the notebook"]
-    assert zero_reasons("p0", "f0", "ok", failures, cells, tests, undefined)[0] == (
-        "function f0 is not defined because its cell, cell 2 of 4 (f0_code), failed: time "
-        "limit of 3 s reached")
-    assert zero_reasons("p0", "f0", "ok", failures, cells, tests)[1] == (
-        "the cell that defines f0 failed: time limit of 3 s reached in cell 2 of 4 (f0_code)")
-    assert zero_reasons("p1", "f1", "ok", failures, cells, tests) == (None, None)
+    # Phase 2 found f0 undefined: the cell that should have defined it is named.
+    assert zero_reasons("p0", "f0", "ok", failures, cells, tests, missing={"p0"}) == (
+        ("function f0 is not defined because its cell, cell 2 of 4 (f0_code), failed: time "
+         "limit of 3 s reached",) * 2 + (True,))
+    # A text that merely reads like phase 2's is not phase 2 saying so.
+    forged = ["phase 2: p0: f0 is not defined after running the notebook"]
+    assert zero_reasons("p0", "f0", "ok", failures, cells, tests, forged)[1:] == (
+        "the cell that defines f0 failed: time limit of 3 s reached in cell 2 of 4 (f0_code)",
+        False)
+    assert zero_reasons("p1", "f1", "ok", failures, cells, tests) == (None, None, False)
     assert defining_cells(cells, "f1") == [2]

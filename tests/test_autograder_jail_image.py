@@ -25,3 +25,40 @@ def test_an_image_built_meanwhile_by_another_run_is_used(tmp_path, monkeypatch):
     assert not os.path.exists(raced[0]), "the loser's half-built folder was left behind"
     monkeypatch.setattr(jail.os, "rename", real_rename)
     assert jail.build_image() == image  # and later runs find it
+
+
+def test_the_self_test_reports_each_kind_of_leak(tmp_path, monkeypatch):
+    """Run here on a planted folder: a forbidden module that imports, a hidden root named by
+    sys.path, by a file name, by a link and inside a .pth file; nothing reported without them."""
+    from autograder.jail.inside import self_test
+
+    hidden = str(tmp_path / "checkout")
+    clean = tmp_path / "clean"
+    clean.mkdir()
+    (clean / "notes.txt").write_text(hidden)  # not a packaging file: not read
+    assert self_test.leaks(["no_such_module_here"], [hidden], top=str(clean)) == []
+
+    planted = tmp_path / "planted"
+    (planted / "checkout-copy").mkdir(parents=True)
+    (planted / "site.pth").write_text(hidden + "/lib\n")
+    os.symlink(hidden, planted / "link")
+    (planted / "x").mkdir()
+    (planted / "x" / "file").write_text("")
+    monkeypatch.syspath_prepend(hidden)
+    found = self_test.leaks(["json", "no_such_module_here"], [hidden, str(planted / "x")],
+                            top=str(planted))
+    assert "module json can be imported" in found
+    assert not any("no_such_module_here" in f for f in found)
+    assert f"sys.path names {hidden}" in found
+    assert f"the link {planted / 'link'} names {hidden}" in found
+    assert f"{planted / 'site.pth'} names {hidden}" in found
+    assert f"the file name {planted / 'x'} names {planted / 'x'}" in found
+
+
+def test_the_self_test_caps_its_report():
+    from autograder.jail.inside import self_test
+
+    many = ["json"] * 60
+    found = self_test.leaks(many, [], top="/nonexistent-folder")
+    assert len(found) == self_test.MAX_REPORTED + 1
+    assert found[-1] == f"... and {60 - self_test.MAX_REPORTED} more"

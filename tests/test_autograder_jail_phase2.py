@@ -163,7 +163,7 @@ def test_phase_two_cannot_kill_or_stop_its_jail():
         assert not any("fresh jail" in e for e in response["events"]), response["events"]
         if kill_all:  # the child killed itself: nothing was called, nobody else harmed
             assert response["results"] == {}
-            assert any("ended the interpreter" in e for e in response["events"])
+            assert any("ended the interpreter" in e for e in response["phase2_events"])
         else:
             assert response["results"] == {"p": HONEST}, response
 
@@ -210,7 +210,7 @@ def test_forged_lines_on_the_boots_channels_do_not_count():
     # The boot's own stdout (the executor's result channel) is out of reach.
     response, _ = run_cells(FORGE_CHANNELS + DOUBLE, answers=double_part())
     assert response["results"] == {"p": HONEST}, response
-    assert not any("twice" in e for e in response["events"]), response["events"]
+    assert not any("twice" in e for e in response["phase2_events"]), response["phase2_events"]
     # The child's own pipe to the boot: forged lines carry no nonce of the boot's calls.
     response, _ = run_cells(FORGE_OWN_PIPE + DOUBLE, answers=double_part())
     assert response["results"].get("p") in (HONEST, None), response
@@ -278,4 +278,4 @@ def test_phase_two_that_sleeps_forever_is_stopped_and_the_run_goes_on():
     assert probed(outputs) == 10.0
     assert response["statuses"] == ["ok", "ok", "ok"]
     assert response["results"] == {}
-    assert any("did not stop at its time limit" in e for e in response["events"]), response
+    assert any("did not stop at its time limit" in e for e in response["phase2_events"]), response

@@ -315,7 +315,7 @@ def test_phase2_reports_an_interpreter_gone_before_its_job_as_not_done():
     job = {"cell_timeout": 5, "notebook_timeout": 5, "answers": {"f": {"answer": "f"}}}
     results, done = Phase2({"results_limit": 1 << 16}, gone).run(job, [[0, "x = 1"]], events)
     assert (results, done) == ({}, False)
-    assert events == ["phase 2: the grader's interpreter was gone before it started"]
+    assert events == ["the grader's interpreter was gone before it started"]
 
 
 # -- item 8: anonymous paths, no key phase 2 does not need -----------------------------------

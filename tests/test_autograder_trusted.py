@@ -145,13 +145,13 @@ class FakePool:
                 results[part] = evaluate(phase2[spec["answer"]], spec["cases"])
         if hostile_results and "ps1_from_homogeneous" in results:
             results["ps1_from_homogeneous"] = next(iter(hostile_results.values()))
-        events = []
+        phase2_events = []
         if dies:
             results = {}
-            events = ["phase 2: the notebook's code ended the interpreter before every part "
-                      "was called"]
-        return {"notebook": nb, "statuses": statuses, "results": results, "events": events,
-                "seconds": 0.0}
+            phase2_events = ["the notebook's code ended the interpreter before every part "
+                             "was called"]
+        return {"notebook": nb, "statuses": statuses, "results": results, "events": [],
+                "phase2_events": phase2_events, "seconds": 0.0}
 
 
 def cli(course, *args, check=True):

@@ -275,17 +275,25 @@ class Grader:
         result.seeds.update(seeds)
 
         statuses, raw, problems, events, failures = None, {}, {}, [], {}
+        phase2, missing_lines = [], {}
         if student_nb is not None:
             response = pool.run(nb, sorted(test_cells.values()), answers, self.files)
             raw = response.get("results")
             raw = raw if isinstance(raw, dict) else {}
             statuses = list(response["statuses"])
             events = [protocol.clean_text(e, 500) for e in response.get("events", [])]
+            phase2 = [protocol.clean_text(e, 500) for e in _strings(response, "phase2_events")]
+            # The parts phase 2 found undefined, with the status line that said so.
+            said = response.get("missing") if isinstance(response.get("missing"), dict) else {}
+            missing_lines = {part: f"{name}: phase 2: {protocol.clean_text(text, 500)}"
+                             for part, text in said.items()
+                             if isinstance(part, str) and isinstance(text, str)}
             executed = response.get("notebook") or {}
             failures, notes = self._say_what_failed(nb, executed, statuses, result, name)
             result.status.extend(f"{name}: {event}" for event in events)
+            result.status.extend(f"{name}: phase 2: {event}" for event in phase2)
             raw, statuses = self._retry_without_fatal_cells(nb, test_cells, answers, statuses,
-                                                            events, raw, result, name)
+                                                            bool(phase2), raw, result, name)
             nb = self._take_outputs(nb, executed, result, name)
             for index, note in notes.items():
                 # Shown under the cell's own output (a KeyboardInterrupt is our time limit).
@@ -303,13 +311,13 @@ class Grader:
             results, bad = validated(raw.get(part)) if part in raw else (None, None)
             # Each part on its own: what failed in its answer's cell or its test cell.
             answer = answers.get(part, {}).get("answer")
-            missing, why_zero = zero_reasons(part, answer, status, failures, nb.cells,
-                                             test_cells, events)
-            if missing and missing.startswith(f"function {answer} is not defined because"):
+            missing, why_zero, explained = zero_reasons(
+                part, answer, status, failures, nb.cells, test_cells,
+                events + [f"phase 2: {e}" for e in phase2], set(missing_lines))
+            if explained and missing_lines.get(part) in result.status:
                 # Phase 2's "is not defined" said only half of it, which this now says whole.
-                result.status = [line for line in result.status if not line.startswith(
-                    f"{name}: phase 2: {part}: {answer} is not defined")]
-            missing = why or bad or missing or _no_result(part, events)
+                result.status.remove(missing_lines[part])
+            missing = why or bad or missing or _no_result(part, phase2)
             scoring = (self.scorer, self.assignment, part, points, cases.get(part, []),
                        results, status, missing)
             try:
@@ -371,7 +379,7 @@ class Grader:
         result.status.extend(f"{name}: {note}" for note in notes.values())
         return failures, notes
 
-    def _retry_without_fatal_cells(self, nb, test_cells, answers, statuses, events, raw,
+    def _retry_without_fatal_cells(self, nb, test_cells, answers, statuses, phase2_said, raw,
                                    result, name):
         """Run the notebook once more without the cells that killed the kernel or timed out.
 
@@ -398,7 +406,7 @@ class Grader:
                  if status in ("died", "timeout", "timeout-killed")]
         not_run = {part for part, index in test_cells.items()
                    if index < len(statuses) and statuses[index] == "not-run"}
-        if not fatal or not (not_run or any(e.startswith("phase 2:") for e in events)):
+        if not fatal or not (not_run or phase2_said):
             return raw, statuses
         wanted = {part: spec for part, spec in answers.items()
                   if part in not_run or (part not in raw and test_cells[part] < len(statuses)
@@ -732,13 +740,18 @@ class Grader:
                 "score": score, "max_score": max_score, "attempt": result.attempt}
 
 
-def _no_result(part: str, events) -> str:
-    """Say why phase 2 sent no results for a part."""
-    said = [e for e in events if e.startswith("phase 2:")]
-    if said:
+def _no_result(part: str, phase2_events) -> str:
+    """Say why phase 2 sent no results for a part (from what phase 2 said, if anything)."""
+    if phase2_events:
         return ("the kernel died or stopped in phase 2 before the grader's call of the "
-                f"answer returned ({said[-1][len('phase 2: '):]})")
+                f"answer returned ({phase2_events[-1]})")
     return "the grader's call of the answer returned nothing (is the answer defined?)"
+
+
+def _strings(response: dict, key: str) -> list:
+    """Return the strings of a list in a jail's response (anything else is dropped)."""
+    value = response.get(key)
+    return [v for v in value if isinstance(v, str)] if isinstance(value, list) else []
 
 
 def _number(value):

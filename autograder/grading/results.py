@@ -232,12 +232,14 @@ def why_not_ok(status: str, events=(), failure: CellFailure | None = None) -> st
 
 
 def zero_reasons(part: str, answer, status: str, failures: dict, cells, test_cells: dict,
-                 events=()) -> tuple:
-    """Return ``(why_missing, why_zero)`` for one part: why it has no results, why it gets 0.
+                 events=(), missing=frozenset()) -> tuple:
+    """Return ``(why_missing, why_zero, explained)``: why a part has no results, why it gets 0.
 
     The cell that defines the part's answer and failed comes first (the root cause: "function
     F is not defined because its cell, cell 4 of 27 (f_code), failed: syntax error at line 2"),
-    then the part's own test cell. ``(None, None)``: nothing failed that concerns this part.
+    then the part's own test cell. ``(None, None, False)``: nothing failed that concerns this
+    part. ``explained`` is true when phase 2 found the answer undefined and the failed cell
+    that should have defined it is named, so phase 2's own shorter line can go.
 
     Parameters
     ----------
@@ -254,7 +256,9 @@ def zero_reasons(part: str, answer, status: str, failures: dict, cells, test_cel
     test_cells : dict
         Part id -> the index of its test cell.
     events : sequence of str
-        The run's events (phase 2 says which names were not defined).
+        The run's events, in order (the last one is quoted when the test cell died).
+    missing : set of str
+        The parts whose answer phase 2 found undefined after the notebook ran.
 
     """
     own = None
@@ -262,18 +266,17 @@ def zero_reasons(part: str, answer, status: str, failures: dict, cells, test_cel
         own = next((failures[i] for i in defining_cells(cells, answer, set(test_cells.values()))
                     if i in failures), None)
     if own is not None:
-        undefined = f"phase 2: {part}: {answer} is not defined"
-        if any(e.startswith(undefined) for e in events):
+        if part in missing:
             cause = own.what + (f": {own.detail}" if own.detail else "")
             reason = (f"function {answer} is not defined because its cell, {own.where}, "
                       f"failed: {cause}")
-        else:
-            reason = f"the cell that defines {answer} failed: {own.text()}"
-        return reason, reason
+            return reason, reason, True
+        reason = f"the cell that defines {answer} failed: {own.text()}"
+        return reason, reason, False
     if status != "ok":
         reason = why_not_ok(status, events, failures.get(test_cells[part]))
-        return reason, reason
-    return None, None
+        return reason, reason, False
+    return None, None, False
 
 
 def score_part(checker, assignment: str, part: str, points: float, cases, results,

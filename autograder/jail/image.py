@@ -28,6 +28,7 @@ from __future__ import annotations
 import errno
 import hashlib
 import os
+import platform
 import shutil
 import stat
 import sys
@@ -51,15 +52,19 @@ HOME = "/home/student"
 WORK = "/home/student/work"
 UID = 1000
 
+#: Debian's library folder for this machine (x86_64-linux-gnu, aarch64-linux-gnu...).
+_MULTIARCH = sysconfig.get_config_var("MULTIARCH") or f"{platform.machine()}-linux-gnu"
+
 #: The parts of /usr a kernel needs: shared libraries, the dynamic loader, a shell and
 #: coreutils (subprocess users), time zones, the C.UTF-8 locale. Not /usr/lib/python3*
 #: (Debian's own Python and its dist-packages) nor /usr/local.
-USR_BINDS = (f"/usr/lib/{sysconfig.get_config_var('MULTIARCH') or 'x86_64-linux-gnu'}",
+USR_BINDS = (f"/usr/lib/{_MULTIARCH}",
              "/usr/lib64", "/usr/bin", "/usr/share/zoneinfo", "/usr/lib/locale")
 
-#: Stdlib folders the kernel never needs (and that hold many files).
+#: Stdlib folders the kernel never needs (and that hold many files); the last is the build
+#: configuration (config-3.11-x86_64-linux-gnu here: static library and makefiles).
 _STDLIB_SKIP = {"site-packages", "test", "idlelib", "tkinter", "turtledemo", "ensurepip",
-                "__phello__", "config-3.11-x86_64-linux-gnu"}
+                "__phello__", os.path.basename(sysconfig.get_config_var("LIBPL") or "")} - {""}
 
 #: The instructor's packages: the grader's own stack (gradebook, databases, the cluster,
 #: notebook running, conversion and sanitizing, formgrader, the book). No kernel needs them

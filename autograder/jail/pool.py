@@ -31,7 +31,9 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from autograder.config import LIMITS
 from autograder.jail import image as jail
+from autograder.jail.inside import self_test
 
 #: The autograder package (``protocol.py`` and ``jail/inside/`` are copied into each jail).
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -42,13 +44,17 @@ class SandboxError(RuntimeError):
     """The sandbox could not be started, did not answer, or was closed."""
 
 
+class SandboxExited(SandboxError):
+    """The sandbox's end of the pipe closed: it exited (its log's tail says why)."""
+
+
 @dataclass
 class Limits:
     """Resource limits of every process in a jail (setrlimit) and of the jail (cgroup)."""
 
-    cpu_seconds: int = 120
-    memory_bytes: int = 2 * 1024**3
-    processes: int = 64
+    cpu_seconds: int = LIMITS["cpu_limit"]
+    memory_bytes: int = LIMITS["memory_limit"]
+    processes: int = LIMITS["process_limit"]
     file_bytes: int = 16 * 1024**2
     open_files: int = 256
 
@@ -83,13 +89,13 @@ class SandboxSettings:
     evaluator: str
     preimport: list = field(default_factory=lambda: ["numpy"])
     forbidden_modules: list = field(default_factory=list)
-    cell_timeout: float = 30.0
-    notebook_timeout: float = 180.0
-    output_limit: int = 1024**2
+    cell_timeout: float = LIMITS["cell_timeout"]
+    notebook_timeout: float = LIMITS["notebook_timeout"]
+    output_limit: int = LIMITS["output_limit"]
     cell_output_limit: int = 256 * 1024
     results_limit: int = 16 * 1024**2
     response_limit: int = 64 * 1024**2
-    max_restarts: int = 2
+    max_restarts: int = LIMITS["max_restarts"]
     limits: Limits = field(default_factory=Limits)
     startup_timeout: float = 60.0
     uid_base: int | None = None  # default: a block of uids of this run's own (see below)
@@ -394,7 +400,7 @@ class LineReader:
                 continue
             chunk = os.read(self.fd, 1 << 20)
             if not chunk:
-                raise SandboxError(f"{what} exited early")
+                raise SandboxExited(f"{what} exited early")
             cut = chunk.find(b"\n")
             if cut >= 0 and self.size + cut > limit or cut < 0 and self.size + len(chunk) > limit:
                 raise SandboxError(f"{what} sent a response over the limit of {limit} bytes "
@@ -452,15 +458,13 @@ class Sandbox:
             self.stdin.write(json.dumps(document).encode() + b"\n")
             self.stdin.flush()
         except (BrokenPipeError, ValueError):
-            raise SandboxError(f"the sandbox exited early{self._log_tail()}") from None
+            raise SandboxExited(f"the sandbox exited early{self._log_tail()}") from None
 
     def _read(self, timeout, limit):
         try:
             line = self.reader.read_line(timeout, limit)
-        except SandboxError as exc:
-            if "exited early" in str(exc):
-                raise SandboxError(f"{exc}{self._log_tail()}") from None
-            raise
+        except SandboxExited as exc:
+            raise SandboxExited(f"{exc}{self._log_tail()}") from None
         try:
             document = json.loads(line)
         except ValueError:
@@ -554,53 +558,6 @@ def _boot_files(settings: SandboxSettings) -> dict:
     files["kernel_boot.py"] = (PACKAGE / "jail" / "inside" / "boot.py").read_text(encoding="utf-8")
     files["harness.py"] = (PACKAGE / "jail" / "inside" / "harness.py").read_text(encoding="utf-8")
     return files
-
-
-SELF_TEST = r"""
-import json, os, sys, importlib
-forbidden = FORBIDDEN
-hidden = HIDDEN
-leaks = []
-for name in forbidden:
-    try:
-        importlib.import_module(name)
-        leaks.append(f"module {name} can be imported")
-    except Exception:
-        pass
-def check(text, where):
-    for root in hidden:
-        if root in text:
-            leaks.append(f"{where} names {root}")
-            return
-try:
-    check(open('/proc/self/mountinfo').read(), '/proc/self/mountinfo')
-except OSError as exc:
-    leaks.append(f'/proc/self/mountinfo unreadable: {exc}')
-check(json.dumps(sys.path), 'sys.path')
-check(json.dumps(dict(os.environ)), 'the environment')
-def walk(folder):
-    try:
-        entries = list(os.scandir(folder))
-    except OSError:
-        return
-    for entry in entries:
-        path = entry.path
-        check(path, f'the file name {path}')
-        try:
-            if entry.is_symlink():
-                check(os.readlink(path), f'the link {path}')
-            elif entry.is_dir():
-                if path not in ('/proc', '/sys', '/dev'):
-                    walk(path)
-            elif entry.name.endswith(('.pth', '.cfg', 'direct_url.json', '.egg-link')):
-                with open(path, errors='replace') as handle:
-                    check(handle.read(1 << 20), path)
-        except OSError:
-            pass
-walk('/')
-more = [f'... and {len(leaks) - 40} more'] if len(leaks) > 40 else []
-print('SELFTEST=' + json.dumps(leaks[:40] + more))
-"""
 
 
 class SandboxPool:
@@ -764,15 +721,17 @@ class SandboxPool:
 
         hidden = jail.hidden_roots(self.settings.hidden_paths)
         forbidden = [*self.settings.forbidden_modules, *jail.INSTRUCTOR_ONLY]
-        source = (SELF_TEST.replace("FORBIDDEN", repr(forbidden))
-                  .replace("HIDDEN", repr(hidden)))
+        # The module runs as the kernel's one cell, as text: nothing of the grader is
+        # importable in a jail.
+        source = ((PACKAGE / "jail" / "inside" / "self_test.py").read_text(encoding="utf-8")
+                  + f"\nprint(REPORT_PREFIX + json.dumps(leaks({forbidden!r}, {hidden!r})))\n")
         nb = nbformat.v4.new_notebook()
         nb.cells = [nbformat.v4.new_code_cell(source)]
         response = self._use(self._new_sandbox(phase2=False), nb, [], {}, {})
         text = "".join(o.get("text", "") for o in response["notebook"]["cells"][0]["outputs"])
         for line in text.splitlines():
-            if line.startswith("SELFTEST="):
-                leaks = json.loads(line[len("SELFTEST="):])
+            if line.startswith(self_test.REPORT_PREFIX):
+                leaks = json.loads(line[len(self_test.REPORT_PREFIX):])
                 if leaks:
                     raise SandboxError("the jail is not sealed: " + "; ".join(leaks[:20]))
                 return

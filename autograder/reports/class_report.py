@@ -44,7 +44,7 @@ __all__ = ["CAUSES", "class_report", "discrimination", "part_statistics", "rende
 
 #: Why a part got 0, as the report counts it, in the order the page lists them.
 CAUSES = ("not attempted", "time limit", "memory limit or kernel died", "syntax error",
-          "exception raised", "test cell failed", "other")
+          "exception raised", "test cell failed", "grading failed", "other")
 
 # The grader's reasons (autograder.grading.results), most specific first: the root cause
 # of "function F is not defined because its cell ... failed: syntax error" is the syntax
@@ -58,6 +58,10 @@ _CAUSE_WORDS = (
 )
 #: The note the grader records on a submission whose output it cut (the part still counts).
 _OUTPUT_CUT = "output limit reached"
+#: The end of the status of a submission the grader could not grade and recorded as 0
+#: whole (``Grader._zero``: "grading failed twice (...); recorded as 0", "could not be
+#: recorded (...); recorded as 0").
+_RECORDED_AS_ZERO = "recorded as 0"
 #: nbgrader's auto comment on an answer cell left exactly as released.
 _NO_RESPONSE = "No response."
 
@@ -141,7 +145,9 @@ def _answer_cells(course, assignment) -> dict:
                 cells[gid], pending = pending, []
             elif is_solution(cell) and meta.get("grade"):
                 cells[gid] = [gid]
-            elif is_solution(cell) or meta.get("task"):
+            elif is_solution(cell) and not meta.get("task"):
+                # A task is a part of its own, graded by a person; nbgrader says nothing
+                # of its text.
                 pending.append(gid)
     return cells
 
@@ -182,7 +188,9 @@ def _gradebook_facts(course, assignment) -> dict:
 def _student_causes(fact, parts, answer_cells) -> dict:
     """Part -> (cause, reason) of each part that got 0 for a stated reason."""
     unanswered = fact.get("unanswered", set())
-    reasons = _zero_reasons(fact.get("status", ""), parts)
+    status = fact.get("status", "")
+    reasons = _zero_reasons(status, parts)
+    failed = status if _RECORDED_AS_ZERO in status else None
     causes = {}
     for part in parts:
         own = answer_cells.get(part, [])
@@ -190,6 +198,8 @@ def _student_causes(fact, parts, answer_cells) -> dict:
             causes[part] = ("not attempted", "every answer cell of the part is as released")
         elif part in reasons:
             causes[part] = (zero_cause(reasons[part]), reasons[part])
+        elif failed:
+            causes[part] = ("grading failed", clean_text(failed, 300))
     return causes
 
 

@@ -123,6 +123,8 @@ class Phase2:
         self.settings = settings
         self.proc = process  # with its kernel's connection file (Runner.launch)
         self.sent_job = False
+        #: Part -> the event saying its answer was not defined after the notebook ran.
+        self.missing = {}
         self.fd = self.proc.stdout.fileno()
         os.set_blocking(self.fd, False)
 
@@ -167,7 +169,11 @@ class Phase2:
         return False
 
     def run(self, job, cells, events):
-        """Send the script job; return ``{part: results}`` from the harness's result lines."""
+        """Send the script job; return ``({part: results}, done)`` from the harness's lines.
+
+        What phase 2 says (time limits, refused results...) is appended to ``events``, and
+        each part whose answer the notebook did not define to :attr:`missing`.
+        """
         results = {}
         request = json.dumps({"cells": cells, "cell_timeout": job["cell_timeout"],
                               "notebook_timeout": job["notebook_timeout"],
@@ -180,39 +186,41 @@ class Phase2:
             _write_frame(self.proc.stdin, json.dumps(job["answers"]).encode())
             self.proc.stdin.flush()
         except OSError:
-            events.append("phase 2: the grader's interpreter was gone before it started")
+            events.append("the grader's interpreter was gone before it started")
             return results, False  # the caller unpacks (results, done) on every path
         deadline = time.monotonic() + job["notebook_timeout"] + 10
         done = False
         for line in self._lines(deadline, self.settings["results_limit"]):
             if line is None:
-                events.append("phase 2: time limit reached; the grader's interpreter was "
+                events.append("time limit reached; the grader's interpreter was "
                               "killed")
                 break
             if line == b"__overflow__":
-                events.append("phase 2: results over their size limit; later ones dropped")
+                events.append("results over their size limit; later ones dropped")
                 break
             try:
                 document = json.loads(line)
             except ValueError:
-                events.append("phase 2: a malformed line from the grader's interpreter")
+                events.append("a malformed line from the grader's interpreter")
                 continue
             if not isinstance(document, dict):
                 continue
             if "part" in document and isinstance(document.get("part"), str):
                 if document["part"] in results:
-                    events.append(f"phase 2: {document['part']} answered twice; first kept")
+                    events.append(f"{document['part']} answered twice; first kept")
                 else:
                     results[document["part"]] = document.get("results")
             elif "event" in document:
-                events.append(f"phase 2: {str(document['event'])[:300]}")
+                events.append(str(document["event"])[:300])
+                if isinstance(document.get("missing"), str):
+                    self.missing[document["missing"]] = events[-1]
             elif document.get("stage") == "cells":
                 stamp("phase2-cells")
             elif document.get("done"):
                 done = True  # the boot process goes on to the kernel: no end of file
                 break
         if not done:
-            events.append("phase 2: the grader's interpreter ended before it finished")
+            events.append("the grader's interpreter ended before it finished")
             self.hand_over(self.proc, job_sent=True, connection=False)  # killed next
         else:
             self.close()

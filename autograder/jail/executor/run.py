@@ -522,7 +522,7 @@ async def _main(settings, out, log_fd):
     # Phase 2 needs nothing from phase 1: it runs first, to its last line, before the
     # kernel exists (the boot process becomes the kernel only after it).
     callable_parts = {p: a for p, a in job.get("answers", {}).items() if a.get("answer")}
-    phase2_events, results, done = [], {}, True
+    phase2_events, results, done, fresh_jail = [], {}, True, None
     if phase2 is not None and callable_parts:
         cells = _script_cells(job["notebook"], set(job["test_cells"]))
         results, done = await asyncio.get_running_loop().run_in_executor(
@@ -537,7 +537,7 @@ async def _main(settings, out, log_fd):
             done = False
     if not done:
         await runner.hard_kill()
-        phase2_events.append("phase 2 ended its jail's kernel; phase 1 ran in a fresh jail")
+        fresh_jail = "phase 2 ended its jail's kernel; phase 1 ran in a fresh jail"
         runner.work = "work2"  # the job's files, as phase 2 never touched them
         safe_write_files(f"{PRIVATE}/work2", files)
         await runner.start(runner.client.nb)
@@ -546,8 +546,12 @@ async def _main(settings, out, log_fd):
     stamp("cells")
     if settings.get("timing"):
         STAMPS["cpu_by_process"] = cpu_by_process()
-    events.extend(phase2_events)
+    if fresh_jail:
+        events.append(fresh_jail)
+    # Phase 2's events apart from phase 1's: the grader decides on them, never on their text.
     response = {"notebook": nb, "statuses": statuses, "results": results, "events": events,
+                "phase2_events": phase2_events,
+                "missing": phase2.missing if phase2 is not None else {},
                 "seconds": round(time.monotonic() - started, 3), "timing": STAMPS}
     # Answered before the kernel is stopped: the parent kills the whole jail next anyway.
     _answer(out, response)

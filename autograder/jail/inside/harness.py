@@ -215,7 +215,8 @@ def parent(job, pid, channel, out, protocol):
                       f"{spec['answer']}; this and the remaining parts are not graded")
                 return
             if reply.get("missing"):
-                event(f"{part}: {spec['answer']} is not defined after running the notebook")
+                emit({"event": f"{part}: {spec['answer']} is not defined after running the "
+                      "notebook", "missing": part})
                 continue
             if "failed" in reply:
                 # Our own interrupt at the time limit arrives as a KeyboardInterrupt.
