@@ -320,7 +320,8 @@ def test_the_applied_items_are_in_the_feedback_and_the_hostile_answer_is_not_liv
                f"{T.NOTEBOOK}.html").read_text(encoding="utf-8")
     assert "\u2717 [w-zero] 0 / 0.5" in hostile and "No answer to the question." in hostile
     assert "alert('pwned')" not in hostile and "onerror" not in hostile
-    assert "javascript:" not in hostile
+    assert "javascript:alert" not in hostile  # (nbgrader's own CSS names the scheme)
+    assert not re.search(r"<script(?![^>]*\bsrc=)[^>]*>[^<]*alert", hostile)
 
 
 def test_a_regrade_keeps_the_items_until_the_text_changes(graded, tmp_path):
@@ -344,3 +345,58 @@ def test_a_regrade_keeps_the_items_until_the_text_changes(graded, tmp_path):
     earlier = json.loads(superseded)[-1]
     assert earlier["manual_score"] == 0.5
     assert read_comment(earlier["manual_comment"]) == (["direction"], "Half.")
+
+
+# -- in a browser -------------------------------------------------------------------------
+
+CHROMIUM = "/usr/bin/chromium"
+LAUNCH_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+               "--disable-component-update"]
+
+
+def test_a_grader_marks_an_answer_in_chromium_with_the_keyboard_and_clicks(page, graded):
+    """Two items (one by keyboard), a bank comment and a free comment, then Save."""
+    assert Path(CHROMIUM).exists(), f"{CHROMIUM} is missing: apt-get install -y chromium"
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=LAUNCH_ARGS, headless=True)
+        try:
+            tab = browser.new_page()
+            requested, errors = [], []
+            tab.on("request", lambda r: requested.append(r.url))
+            tab.on("pageerror", lambda exc: errors.append(str(exc)))
+            tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            tab.goto(page.url)
+            assert "token=" not in tab.url  # traded for the cookie
+            tab.get_by_role("link", name="mallory").click()
+            tab.wait_for_function("window.MathJax && MathJax.startup && "
+                                  "MathJax.startup.promise", timeout=30_000)
+            tab.evaluate("MathJax.startup.promise")
+            # the hostile answer's math is typeset, its markup is text, nothing ran
+            assert tab.locator("#answer mjx-container").count() >= 1
+            assert "<script>" in tab.inner_text("#answer")
+            assert tab.locator("#answer script, #answer img, #answer a").count() == 0
+            for box in tab.get_by_role("checkbox").all():
+                if box.is_checked():
+                    box.uncheck()
+            tab.get_by_label("Says that").check()  # a click on the label
+            tab.get_by_label("Says it is a direction.").focus()
+            tab.keyboard.press("Space")  # and one by the keyboard
+            assert tab.inner_text("#items-total") == "1"
+            tab.get_by_role("button", name="Well argued.").click()
+            tab.get_by_label("Comment to the student").press("Control+End")
+            tab.keyboard.type(" And $x$ too.")
+            with tab.expect_navigation():
+                tab.get_by_role("button", name="Save", exact=True).click()
+            assert tab.locator("p.saved").inner_text().startswith("Saved: mallory")
+            assert not errors, errors
+            assert all(u.startswith(f"http://127.0.0.1:{page.port}/") for u in requested), [
+                u for u in requested if not u.startswith(f"http://127.0.0.1:{page.port}/")]
+        finally:
+            browser.close()
+    score, needs, comment = gradebook_state(graded, "mallory")
+    assert (score, needs) == (1.0, False)
+    applied, text = read_comment(comment)
+    assert applied == ["w-zero", "direction"]
+    assert text.endswith("Well argued. And $x$ too.")
