@@ -291,6 +291,12 @@ def _similarity(course, args) -> int:
 
 def _mark(course, args) -> int:
     """``autograder mark``: the marking page, or one answer marked from the command line."""
+    from autograder.gradebook.writer import SchemaError, check_schema
+
+    try:  # a person's marks go only into a gradebook as nbgrader makes it
+        check_schema(course.db_url, when="before marking")
+    except SchemaError as exc:
+        raise CourseError(str(exc)) from None
     if args.student is None:
         if args.apply is not None or args.comment or args.score is not None:
             raise CourseError("--apply, --comment and --score mark one answer: give "

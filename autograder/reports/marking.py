@@ -136,7 +136,11 @@ class MarkingServer:
         self.token = secrets.token_urlsafe(32)
         self.csrf = secrets.token_urlsafe(32)
         self.mathjax = mathjax_source()
-        self.httpd = ThreadingHTTPServer((host, port), _handler(self))
+        try:
+            self.httpd = ThreadingHTTPServer((host, port), _handler(self))
+        except OSError as exc:
+            raise CourseError(f"cannot serve the marking page on {host}:{port}: "
+                              f"{exc.strerror or exc} (choose another --port)") from None
         self.httpd.daemon_threads = True
         self.port = self.httpd.server_address[1]
         self.hosts = {f"127.0.0.1:{self.port}", f"localhost:{self.port}"}
