@@ -204,7 +204,9 @@ def test_feedback_and_report_work_offline_in_chromium(week):
             text = page.inner_text("#parts")
             assert "drop_w_without_dividing" in text and "1 of 3" in text
             links = page.eval_on_selector_all("#students a", "els => els.map(e => e.href)")
-            assert len(links) == 3
+            # Per student: their own page in the report, and their feedback page.
+            assert len(links) == 6
+            assert sum("/students/" in link for link in links) == 3
             for link in links:
                 assert Path(link[len("file://"):]).is_file(), link
         finally:

@@ -55,12 +55,15 @@ def cli(course, *args):
 def _class(rng):
     """student -> (scores per part, ps1_to_homogeneous's cause or None, attempt, mistakes)."""
     plan = {}
-    causes = [None] * 6 + list(REASONS) + ["not attempted", "not attempted"]
+    causes = [None] * 6 + list(REASONS) + ["not attempted", "not attempted",
+                                           "grading failed"]
     for number, cause in enumerate(causes):
         to = 0.0 if cause else float(rng.choice([0.5, 1.0, 1.5, 2.0]))
         # from_homogeneous is right or wrong (point-biserial), likelier right for the strong.
         frm = 3.0 if rng.random() < 0.25 + 0.3 * to else 0.0
         written = float(rng.choice([0.0, 1.0]))
+        if cause == "grading failed":  # the whole submission recorded as 0
+            frm = written = 0.0
         mistakes = {FROM: ["drop_w_without_dividing"]} if frm == 0 and number % 2 else {}
         plan[f"s{number:02d}"] = ({TO: to, FROM: frm, WRITTEN: written}, cause,
                                   number % 3, mistakes)
@@ -86,6 +89,10 @@ def report(tmp_path_factory):
                 comments["to_homogeneous_answer"] = "No response."
                 status = (f"{TO}: 0 (the cell that defines to_homogeneous failed: "
                           f"NotImplementedError raised in {TO_CELL})")
+            elif cause == "grading failed":
+                # As Grader._zero words it.
+                status = ("grading failed twice (notebook is not valid JSON); recorded as 0 "
+                          "(`grade --force --student ID` retries)")
             elif cause:
                 status = f"{T.NOTEBOOK}: note; {TO}: 0 ({REASONS[cause]})"
             writer.record(A, student, None, {T.NOTEBOOK: dict(scores)}, {T.NOTEBOOK: comments},
@@ -160,7 +167,9 @@ def test_named_mistakes_and_each_cause_are_counted(report):
     # The not-attempted students' status says NotImplementedError raised: it is counted
     # once, as not attempted.
     assert "exception raised: 1" in table[TO]
-    assert table[FROM].endswith("-") and table[WRITTEN].endswith("- -")
+    # The submission graded as 0 whole: every part, and nothing else in the other parts.
+    assert table[FROM].endswith(" grading failed: 1")
+    assert table[WRITTEN].endswith("- grading failed: 1")
 
 
 def test_zero_cause_reads_the_graders_wording():
@@ -184,6 +193,8 @@ def test_every_student_has_a_page_linked_from_the_class_page(report):
             assert rows[part][2][:3] == [f"{score:g}", "of", f"{POINTS[part]:g}"]
         if cause:
             assert " ".join(rows[TO][3]).startswith(cause + ":")
+        if cause == "grading failed":
+            assert " ".join(rows[FROM][3]).startswith("grading failed: grading failed twice")
         if mistakes:
             assert rows[FROM][4] == ["drop_w_without_dividing"]
         assert 'id="lateness">no due date<' in page
