@@ -218,12 +218,18 @@ def _cases_symbolic(rng):
     return gen.subs_cases(rng, RANGES)
 
 
+# K is unique (K[2, 2] = 1): rtol 1e-6 allows at most 0.08 px on the focal lengths (up to
+# 8.5e4 px) and 3e-3 px on the principal point (< 3000 px); the smallest mistake, W/2 for
+# (W - 1) / 2, moves it by 0.5 px. Measured on 4000 cases: no mistake accepted on any.
 NOTEBOOK.part("ps5_sensor_calibration", "calibration_from_sensor", _cases_sensor, Allclose())
-# K' is unique once K[2, 2] = 1 is kept; entries are up to about 10^4 px, rtol 1e-6 is 0.01 px
-# at most, far below the half-pixel shift of the smallest mistake ((a - 1) / 2 >= 0.05 px).
+# K' is unique once K[2, 2] = 1 is kept. The principal point's entries are at most 1.5e4 px
+# (2.5 x 6000), so rtol 1e-6 allows 0.015 px there, 0.03 px on the focal lengths (3e4 px); the
+# smallest mistake, the half pixel, moves the principal point by |a - 1| / 2 >= 0.05 px (every
+# factor is 10 % away from 1). Measured on 4000 cases: no mistake accepted on any.
 NOTEBOOK.part("ps5_resized_calibration", "resized_calibration", _cases_resize, Allclose())
-# Degrees; the smallest mistake's effect (the principal point taken at the centre) is above
-# 0.05 deg on these cases, rtol 1e-6 of 30-110 deg is at most 1.1e-4 deg.
+# Degrees: rtol 1e-6 of at most 90 deg allows 9e-5 deg; the smallest mistake, the principal
+# point taken at the centre, is off by at least 0.043 deg on these cases (the off-centre shift
+# of 8-20 % enters to second order). Measured on 4000 cases: no mistake accepted on any.
 NOTEBOOK.part("ps5_field_of_view", "field_of_view", _cases_fov, Allclose())
 NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose())
 # The task asks for K normalised (K[2, 2] = 1, positive diagonal): compared entry by entry.
