@@ -41,8 +41,9 @@ NAMED_IN = sorted(
         if pid.startswith(SETS) and function in part.uses and name in part.mistakes
     }
 )
-#: Seeds of the hidden cases here (test_exercises_alternatives scores 20).
-SEEDS = (0, 1, 2)
+#: Seeds of the hidden cases here: one, since tests/test_exercises_alternatives.py scores every
+#: mistake on 20 (ps7's and ps8's property checks make each seed cost seconds).
+SEEDS = (0,)
 
 
 def wrong(name, function):
@@ -66,10 +67,19 @@ def test_at_least_fifteen_new_mistakes_reach_the_five_sets():
     assert new <= {name for name, _ in NAMED_IN}
 
 
+#: Named only in the graded feedback: the public scenes are noiseless, and there the plain
+#: eight-point algorithm is exact (test_exercises_selfcheck.ONLY_NOISE_REVEALS).
+ONLY_NOISE_REVEALS = {"eight_point_not_normalised"}
+
+
 @pytest.mark.parametrize("name, pid", NAMED_IN)
 def test_named_in_the_self_check_and_in_the_feedback(name, pid, capsys):
     part = PARTS[pid]
     data = data_of(part.assignment)
+    if name in ONLY_NOISE_REVEALS:
+        selfcheck.self_check(pid, part.mistakes[name], data)  # passes: the known gap
+        assert "public cases pass" in capsys.readouterr().out
+        return _named_in_the_feedback(name, pid)
     assert any(name in case["mistakes"] for case in data["parts"][pid]["cases"]), (
         "the shipped selfcheck.json is stale: python exercises/build_source.py"
     )
@@ -77,6 +87,11 @@ def test_named_in_the_self_check_and_in_the_feedback(name, pid, capsys):
         selfcheck.self_check(pid, part.mistakes[name], data)
     flat = " ".join(str(info.value).split())
     assert f"({name})" in flat and MISTAKES[name].description.rstrip(".") in flat
+    _named_in_the_feedback(name, pid)
+
+
+def _named_in_the_feedback(name, pid):
+    part = PARTS[pid]
     for seed in SEEDS:
         cases = scoring.cases_for(pid, seed)
         result = scoring.score_cases(pid, cases, kernel.evaluate(part.mistakes[name], cases))
@@ -469,3 +484,42 @@ def test_the_wrong_diagnoses_are_the_other_causes():
     ):
         assert wrong(name, "diagnosis")() == sp.Symbol(cause)
         assert PARTS["ps8_diagnosis"].reference != sp.Symbol(cause)
+
+
+def test_the_plain_eight_point_algorithm_is_exact_without_noise():
+    rng = np.random.default_rng(11)
+    P1 = pc.projection_matrix(np.diag([500.0, 500.0, 1.0]), np.eye(3), np.zeros(3))
+    P2 = pc.projection_matrix(np.diag([500.0, 500.0, 1.0]), pc.rotation_y(0.3), [1.0, 0, 0])
+    X = rng.uniform(-1.0, 1.0, (12, 3)) + [0.0, 0.0, 6.0]
+    x1, x2 = pc.project(P1, X), pc.project(P2, X)
+    plain = wrong("eight_point_not_normalised", "eight_point")
+    assert pc.projectively_equal(
+        plain(x1, x2), right("ps8_two_views", "eight_point")(x1, x2), rtol=1e-6
+    )
+    noisy = [x + rng.normal(0.0, 0.5, x.shape) for x in (x1, x2)]
+    assert not pc.projectively_equal(
+        plain(*noisy), right("ps8_two_views", "eight_point")(*noisy), rtol=1e-3
+    )
+
+
+def test_a_pose_from_E_with_det_minus_1_factors_is_a_reflection():
+    from coursecheck import public
+
+    reference = right("ps8_two_views", "pose_from_essential")
+    variant = wrong("pose_reflection_not_fixed", "pose_from_essential")
+    reflections = 0
+    for case in public.public_cases("ps8_pose_from_essential"):
+        args = [np.asarray(a, dtype=float) for a in case["args"]]
+        assert np.isclose(np.linalg.det(reference(*args)[:, :3]), 1.0)
+        U, _, Vt = np.linalg.svd(args[0])
+        R = variant(*args)[:, :3]
+        # U W V^T has det U det V: a reflection exactly when numpy's factors disagree in sign
+        assert np.isclose(np.linalg.det(R), np.linalg.det(U) * np.linalg.det(Vt))
+        reflections += np.linalg.det(R) < 0
+    assert reflections > 0
+
+
+def test_the_swapped_epipolar_constraint_changes_sign():
+    # for this rig (R = I, t along x) F^T = -F: x1^T F x2 = -x2^T F x1
+    swapped = wrong("views_swapped", "epipolar_constraint")()
+    assert sp.simplify(swapped + PARTS["ps8_epipolar_symbolic"].reference) == sp.zeros(1, 1)

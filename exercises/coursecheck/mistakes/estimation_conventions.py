@@ -34,8 +34,9 @@ ps8_fundamental_from_pose   R [t]x / K2^-1 for K2^-T                F_R_t_order,
                             E itself, the K's left out              essential_without_K (here)
                             F^T, x1^T F x2 = 0                      views_swapped
 ps8_epipolar_symbolic       K^-1 for K^-T                           F_left_K_not_transposed
-                            x1^T F x2 for x2^T F x1                 not named: for this rig
-                                                                    F^T = -F, the same equation
+                            x1^T F x2 for x2^T F x1                 views_swapped (for this rig
+                                                                    F^T = -F: t = (+b, 0, 0)
+                                                                    gives the same expression)
 ps8_fundamental_from_cameras views swapped                          views_swapped
                             a column of V^T for C1                  svd_vectors_transposed
 ps8_epipoles                views swapped                           views_swapped
@@ -48,9 +49,11 @@ ps8_eight_point             the rank-2 mistakes above; swapped      (through enf
                             F~ not denormalised                     F_not_denormalised (here)
                             T2^-1 F~ T1, undone like a camera       F_denormalised_like_P
                             a column of V^T for a row               svd_vectors_transposed
-                            no normalisation                        not named: on 20 noisy pairs
-                                                                    it fits within the margin
+                            no normalisation                        eight_point_not_normalised
+                                                                    (noisy hidden scenes only:
+                                                                    exact on the public ones)
 ps8_pose_from_essential     no cheirality test                      no_cheirality_test
+                            det U, det V not fixed: R a reflection  pose_reflection_not_fixed
 ps8_absolute_conic          omega* = K K^T                          omega_dual_confused
                             (K^T K)^-1, the product's order         omega_product_order (here)
 ps8_calibration_from_van..  omega* for omega                        omega_dual_confused
@@ -427,3 +430,66 @@ def diagnosis_too_few():
 @blames_distortion.replaces("diagnosis")
 def diagnosis_distortion():
     return sp.Symbol("distortion")
+
+
+eight_point_not_normalised = Mistake(
+    "eight_point_not_normalised",
+    "solves the eight-point system on the raw pixels, without Hartley's normalisation (centroid "
+    "at 0, mean distance sqrt(2) in each image): with pixels in the hundreds the entries of A "
+    "span five orders of magnitude, and noise throws the smallest singular vector off",
+)
+pose_reflection_not_fixed = Mistake(
+    "pose_reflection_not_fixed",
+    "takes R = U W V^T without making det R = +1: the U and V numpy's SVD gives may have "
+    "det -1, and then U W V^T is a reflection; multiply U and V by their determinants first",
+)
+
+
+@eight_point_not_normalised.replaces("eight_point")
+def eight_point_raw_pixels(x1, x2):
+    x1, x2 = np.asarray(x1, dtype=float), np.asarray(x2, dtype=float)
+    a = np.hstack([x1, np.ones((len(x1), 1))])
+    b = np.hstack([x2, np.ones((len(x2), 1))])
+    A = (b[:, :, None] * a[:, None, :]).reshape(len(a), 9)  # no T1, T2
+    U, s, Vt = np.linalg.svd(np.linalg.svd(A)[2][-1].reshape(3, 3))
+    return U @ np.diag([s[0], s[1], 0.0]) @ Vt
+
+
+@pose_reflection_not_fixed.replaces("pose_from_essential")
+def pose_from_essential_det_not_fixed(E, K1, K2, x1, x2):
+    K1, K2, x1, x2 = (np.asarray(a, dtype=float) for a in (K1, K2, x1, x2))
+    U, _, Vt = np.linalg.svd(np.asarray(E, dtype=float))  # det U, det V never checked
+    W = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    q1 = np.linalg.solve(K1, np.hstack([x1, np.ones((len(x1), 1))]).T).T
+    q2 = np.linalg.solve(K2, np.hstack([x2, np.ones((len(x2), 1))]).T).T
+    P1 = np.hstack([np.eye(3), np.zeros((3, 1))])
+    best, pose = -1, None
+    for R in (U @ W @ Vt, U @ W.T @ Vt):
+        for t in (U[:, 2], -U[:, 2]):
+            P2 = np.column_stack([R, t])
+            in_front = 0
+            for a, b in zip(q1, q2, strict=True):
+                A = np.array(
+                    [
+                        a[0] * P1[2] - a[2] * P1[0],
+                        a[1] * P1[2] - a[2] * P1[1],
+                        b[0] * P2[2] - b[2] * P2[0],
+                        b[1] * P2[2] - b[2] * P2[1],
+                    ]
+                )
+                X = np.linalg.svd(A)[2][-1]
+                X = X / X[3]
+                in_front += int(X[2] > 0 and (P2 @ X)[2] > 0)
+            if in_front > best:
+                best, pose = in_front, P2
+    return pose
+
+
+@views_swapped.replaces("epipolar_constraint")
+def epipolar_constraint_swapped():
+    f, b = sp.symbols("f b", positive=True)
+    x1, y1, x2, y2, p_x, p_y = sp.symbols("x1 y1 x2 y2 p_x p_y", real=True)
+    K = sp.Matrix([[f, 0, p_x], [0, f, p_y], [0, 0, 1]])
+    t_cross = sp.Matrix([[0, 0, 0], [0, 0, b], [0, -b, 0]])
+    F = K.inv().T * t_cross * K.inv()
+    return sp.Matrix([[x1, y1, 1]]) * F * sp.Matrix([x2, y2, 1])  # image 1 on the left
