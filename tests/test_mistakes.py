@@ -72,6 +72,12 @@ def generic_arguments(function, rng):
     if function == "pixels_in_rotated_view":  # det M1 det M2 < 0, where the w > 0 rule errs
         P1, P2, pixels = hidden_case_arguments(function, rng)
         return P1, -np.sign(np.linalg.det(P1[:, :3]) * np.linalg.det(P2[:, :3])) * P2, pixels
+    if function == "pose_from_essential":  # det U det V = -1, where U W V^T is a reflection
+        while True:
+            args = hidden_case_arguments(function, rng)
+            U, _, Vt = np.linalg.svd(args[0])
+            if np.linalg.det(U) * np.linalg.det(Vt) < 0:
+                return args
     return hidden_case_arguments(function, rng)
 
 
