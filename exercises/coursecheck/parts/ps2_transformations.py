@@ -15,8 +15,9 @@ NOTEBOOK.library(pc.apply_transform)
 
 #: Relative tolerance of the yes/no decision of is_similarity: the hidden similarities are
 #: built in floats, so their defects (a00 - a11, a01 + a10, the last row's first two entries)
-#: are rounding, about 1e-15 of |H|; the matrices that are not similarities miss by at least
-#: 0.05 of |H| (see _cases_is_similarity). Every threshold from 1e-12 to 1e-3 decides alike.
+#: are rounding, at most about 1e-15 of |H| (measured 0 on 300 seeds); the matrices that are
+#: not similarities miss by at least 0.0103 of |H| there (see _cases_is_similarity). Every
+#: threshold from 1e-12 to 1e-3 decides alike.
 SIMILARITY_RTOL = 1e-9
 
 
@@ -133,7 +134,8 @@ def _cases_is_similarity(rng):
     through: a similarity times a reflection (A^T A = s^2 I, det A < 0), an affine map with
     unequal scales, a similarity with a shear, and a similarity with a last row (a, b, 1),
     |a|, |b| in [0.05, 0.3] (a projectivity whose upper-left block is s R). Each misses by at
-    least 0.05 of |H| on the entries is_similarity tests.
+    least 0.01 of |H| on the entries is_similarity tests (the translation, up to 5, makes |H|
+    larger than the defect's scale).
     """
     yes = [_scale(rng) * _similarity(rng, s) for s in (1.0, None, None, None)]
     reflected = _similarity(rng) @ np.diag([1.0, -1.0, 1.0])
