@@ -203,7 +203,7 @@ def test_workers_without_root_or_with_another_checkout(made, tmp_path):
     other = tmp_path / "other"
     shutil.copytree(REPO / "autograder", other / "autograder",
                     ignore=shutil.ignore_patterns("__pycache__"))
-    with open(other / "autograder" / "jail.py", "a") as handle:
+    with open(other / "autograder" / "jail" / "image.py", "a") as handle:
         handle.write("\n# a local change on one grading machine\n")
     servers = DaskCluster(workers=0)
     try:

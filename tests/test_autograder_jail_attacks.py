@@ -77,13 +77,13 @@ def test_symlinked_connection_file_and_kernel_death_loop_never_give_root():
     for uid, cap_eff, cap_prm, seccomp in after["procs"]:
         assert uid == [str(jail.UID)] * 4 and cap_eff == cap_prm == "0" * 16
         assert seccomp == "2"
-    assert after["boot"] == {"kernel_boot.py": sha(HERE / "jail_boot.py"),
-                             "harness.py": sha(HERE / "_harness.py"),
+    assert after["boot"] == {"kernel_boot.py": sha(HERE / "jail" / "inside" / "boot.py"),
+                             "harness.py": sha(HERE / "jail" / "inside" / "harness.py"),
                              "lib/autograder/protocol.py": sha(HERE / "protocol.py")}
     assert not any(after["writable"].values()), after["writable"]
     assert not after["link"] and not after["pwned"]
     # The trusted side's own files, which the jail's were linked from, are untouched.
-    assert "os.system" not in (HERE / "jail_boot.py").read_text()
+    assert "os.system" not in (HERE / "jail" / "inside" / "boot.py").read_text()
     assert "os.system" not in Path(sys.base_prefix, "lib").joinpath(
         f"python{sys.version_info.major}.{sys.version_info.minor}", "os.py").read_text()[-200:]
 

@@ -53,38 +53,61 @@ def _cut_note(outs, cell_index, budget):
 
 
 class Client(nbclient.NotebookClient):
-    """NotebookClient whose every kind of output counts against one budget."""
+    """NotebookClient whose every kind of output counts against one budget.
+
+    Only nbclient's public methods (``output``, ``process_message``) and hooks
+    (``on_cell_executed``) are used. At a cell's time limit nbclient interrupts the kernel and
+    makes up an error reply from ``error_on_timeout``; its ``ename`` is random per client, so
+    no exception a cell raises itself can pass for it.
+    """
 
     def __init__(self, *args, budget, **kwargs):
-        super().__init__(*args, **kwargs)
+        self.timeout_marker = f"autograder-time-limit-{os.urandom(8).hex()}"
+        kwargs["error_on_timeout"] = {"ename": self.timeout_marker, "evalue": "cell timed out",
+                                      "traceback": []}
+        super().__init__(*args, on_cell_executed=self._note_reply, **kwargs)
         self.budget = budget
         self.timed_out = False
+        self._shown = {}  # display_id -> [(cell index, output)] as output() kept them
+
+    def _note_reply(self, cell, cell_index, execute_reply):
+        content = (execute_reply or {}).get("content") or {}
+        if content.get("ename") == self.timeout_marker:
+            self.timed_out = True
 
     def output(self, outs, msg, display_id, cell_index):
         """Keep an output only while the cell's output budget lasts; past it, one note."""
         if not self.budget.take(cell_index, _size(msg.get("content", {}))):
             _cut_note(outs, cell_index, self.budget)
             return None
-        return super().output(outs, msg, display_id, cell_index)
+        out = super().output(outs, msg, display_id, cell_index)
+        if display_id and out is not None:
+            self._shown.setdefault(display_id, []).append((cell_index, out))
+        return out
 
-    def _update_display_id(self, display_id, msg):
-        # An update replaces the data of every output shown with that id: count the growth.
-        targets = self._display_id_map.get(display_id, {})
-        content = msg.get("content", {})
-        new = _size(content.get("data", {})) + _size(content.get("metadata", {}))
-        for cell_idx, output_indices in targets.items():
-            outputs = self.nb["cells"][cell_idx]["outputs"]
-            for output_idx in output_indices:
-                old = outputs[output_idx]
+    def process_message(self, msg, cell, cell_index):
+        """Count what a message with a display id adds to the outputs it updates.
+
+        A display with an id (``display_data``, ``execute_result`` or ``update_display_data``)
+        replaces the data of every output already shown with that id, in any cell: the growth
+        is counted against each one's cell, and a message that does not fit is dropped whole,
+        with the cut note.
+        """
+        content = msg.get("content") or {}
+        transient = content.get("transient")
+        display_id = transient.get("display_id") if isinstance(transient, dict) else None
+        if display_id and msg.get("msg_type") in (
+                "execute_result", "display_data", "update_display_data"):
+            new = _size(content.get("data", {})) + _size(content.get("metadata", {}))
+            for cell_idx, old in self._shown.get(display_id, []):
+                outputs = self.nb["cells"][cell_idx]["outputs"]
+                if not any(o is old for o in outputs):
+                    continue  # cleared since: nbclient no longer updates it
                 grow = new - _size(old.get("data", {})) - _size(old.get("metadata", {}))
                 if grow > 0 and not self.budget.take(cell_idx, grow):
                     _cut_note(outputs, cell_idx, self.budget)
                     return None
-        return super()._update_display_id(display_id, msg)
-
-    async def _async_handle_timeout(self, timeout, cell=None):
-        self.timed_out = True
-        return await super()._async_handle_timeout(timeout, cell)
+        return super().process_message(msg, cell, cell_index)
 
 
 STAMPS = {}

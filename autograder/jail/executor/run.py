@@ -276,10 +276,7 @@ class Runner:
         self.client = Client(
             nb, km=km, timeout=self.settings["cell_timeout"],
             startup_timeout=self.settings.get("startup_timeout", 60),
-            interrupt_on_timeout=True,
-            error_on_timeout={"ename": "TimeoutError", "evalue": "cell timed out",
-                              "traceback": []},
-            allow_errors=True, record_timing=False, iopub_timeout=2,
+            interrupt_on_timeout=True, allow_errors=True, record_timing=False, iopub_timeout=2,
             raise_on_iopub_timeout=False, kernel_name=self.work,
             resources={"metadata": {"path": PRIVATE}}, budget=self.budget,
         )
