@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from traitlets import Bool, Float, Int, Unicode
+from traitlets import Bool, Float, Int, List, Unicode
 from traitlets.config import Configurable
 
 #: The jails' default limits, written once: the options below and the jail's own settings
@@ -40,6 +40,12 @@ class Autograder(Configurable):
                  "the files the kernel may see); see autograder.course.checker.Checker.",
     ).tag(config=True)
     jobs = Int(0, help="Submissions graded at once (0: one per CPU core).").tag(config=True)
+    jail_packages = List(
+        Unicode(), default_value=["ipykernel", "numpy", "scipy", "sympy", "matplotlib"],
+        help="Distributions student code may import in a jail, with everything they require "
+             "(ipykernel runs the notebook); nothing else of the environment's site-packages "
+             "is in the jail image. The checker's preimport modules are added.",
+    ).tag(config=True)
     cell_timeout = Float(LIMITS["cell_timeout"],
                          help="Seconds of wall time one cell may run.").tag(config=True)
     notebook_timeout = Float(LIMITS["notebook_timeout"],

@@ -2,6 +2,8 @@
 
 import os
 
+import pytest
+
 from autograder.jail import image as jail
 
 
@@ -62,3 +64,24 @@ def test_the_self_test_caps_its_report():
     found = self_test.leaks(many, [], top="/nonexistent-folder")
     assert len(found) == self_test.MAX_REPORTED + 1
     assert found[-1] == f"... and {60 - self_test.MAX_REPORTED} more"
+
+
+def test_the_runtime_image_holds_what_student_code_may_import_and_what_it_requires():
+    from autograder.config import Autograder
+
+    roots = Autograder().jail_packages
+    found = jail.runtime_distributions(roots)
+    # Each root, and what it requires (ipykernel -> jupyter_client -> pyzmq...), is in.
+    assert {"ipykernel", "numpy", "scipy", "sympy", "matplotlib", "jupyter-client", "pyzmq",
+            "traitlets", "mpmath", "pillow"} <= set(found)
+    # The development and instructor's environment is not: tests, the book, the grader.
+    for absent in ("pytest", "hypothesis", "sphinx", "jupyter-book", "nbgrader", "nbconvert",
+                   "sqlalchemy", "dask", "ruff", "opencv-python-headless", "pytransform3d"):
+        assert absent not in found, absent
+    entries = jail.runtime_entries(roots)
+    assert {"numpy", "numpy.libs", "scipy", "zmq", "IPython", "mpl_toolkits"} <= entries
+    assert not {"pytest", "_pytest", "hypothesis", "sphinx", "nbgrader", "cv2"} & entries
+    # An import name stands for its distribution; an unknown name is a clear error.
+    assert "pyzmq" in jail.runtime_distributions(["zmq"])
+    with pytest.raises(jail.ImageError, match="'no_such_distribution_here' .* not installed"):
+        jail.runtime_distributions(["no_such_distribution_here"])

@@ -9,6 +9,7 @@ import nbformat
 import pytest
 from coursecheck.grading import CHECKER
 
+from autograder.config import Autograder
 from autograder.jail.pool import SandboxPool, SandboxSettings
 from autograder.protocol import Malformed, parse_line
 
@@ -23,8 +24,10 @@ def kernel_files():
 
 
 def settings_for(**overrides):
+    # The image a grading run builds: what student code may import and what it requires.
     values = {"kernel_files": kernel_files(), "evaluator": "coursecheck.kernel:evaluate",
-              "preimport": ["numpy"], "forbidden_modules": FORBIDDEN, "cell_timeout": 10}
+              "preimport": ["numpy"], "forbidden_modules": FORBIDDEN, "cell_timeout": 10,
+              "packages": [*Autograder().jail_packages, "numpy"]}
     values.update(overrides)
     return SandboxSettings(**values)
 
@@ -77,6 +80,20 @@ def listener():
     thread.start()
     yield server.getsockname()[1], hits
     server.close()
+
+
+def test_kernel_imports_what_student_code_may_and_nothing_of_the_development_environment():
+    cell = probe("{name: __import__('importlib').util.find_spec(name) is not None for name in "
+                 "['numpy', 'scipy', 'sympy', 'matplotlib', 'ipykernel', 'pytest', "
+                 "'hypothesis', 'sphinx', 'cv2', 'pytransform3d', 'ruff', 'nbgrader']}")
+    response, outputs = run_cells("import matplotlib\nmatplotlib.use('Agg')\n"
+                                  "import matplotlib.pyplot as plt, scipy.linalg, sympy\n"
+                                  "plt.plot([0, 1]); print(scipy.linalg.rq([[1.0]])[0])", cell)
+    assert response["statuses"] == ["ok", "ok"], outputs
+    assert probed(outputs) == {"numpy": True, "scipy": True, "sympy": True, "matplotlib": True,
+                               "ipykernel": True, "pytest": False, "hypothesis": False,
+                               "sphinx": False, "cv2": False, "pytransform3d": False,
+                               "ruff": False, "nbgrader": False}
 
 
 def test_kernel_has_no_network(listener):

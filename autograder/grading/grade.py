@@ -181,6 +181,7 @@ def sandbox_settings(checker, options) -> SandboxSettings:
               "preimport": list(checker.preimport), "limits": limits}
     return SandboxSettings(kernel_files=kernel_files(checker), evaluator=checker.evaluator,
                            forbidden_modules=list(checker.trusted_modules),
+                           packages=[*options.jail_packages, *checker.preimport],
                            require_cgroups=not getattr(options, "allow_missing_cgroups", False),
                            **common)
 

@@ -29,12 +29,16 @@ import errno
 import hashlib
 import os
 import platform
+import re
 import shutil
 import stat
 import sys
 import sysconfig
 import uuid
+from importlib import metadata
 from pathlib import Path
+
+from packaging.requirements import InvalidRequirement, Requirement
 
 from autograder.jail import seccomp as _seccomp
 
@@ -92,6 +96,78 @@ class ImageError(RuntimeError):
     """The jail image or boot folder could not be built safely."""
 
 
+def _normal(name: str) -> str:
+    """Return a distribution's name as the packaging standards compare them (PEP 503)."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def runtime_distributions(roots) -> dict:
+    """Return the installed distributions a jail needs: ``roots`` and all they require.
+
+    Parameters
+    ----------
+    roots : iterable of str
+        Distribution names (``ipykernel``, ``numpy``...) or, where no distribution has the
+        name, import names, mapped to their distribution (``yaml`` -> ``PyYAML``).
+
+    Returns
+    -------
+    dict
+        Normalised name -> :class:`importlib.metadata.Distribution`, the requirement closure
+        (markers evaluated for this interpreter; requirements of extras left out).
+
+    Raises
+    ------
+    ImageError
+        If a root is installed under neither name.
+
+    """
+    by_import = metadata.packages_distributions()
+    found, todo = {}, []
+    for root in roots:
+        try:
+            todo.append(metadata.distribution(root))
+        except metadata.PackageNotFoundError:
+            names = by_import.get(root.split(".")[0])
+            if not names:
+                raise ImageError(f"{root!r} is to be in the jail but is not installed "
+                                 "(neither as a distribution nor as an import name)") from None
+            todo.extend(metadata.distribution(n) for n in names)
+    while todo:
+        dist = todo.pop()
+        key = _normal(dist.metadata["Name"])
+        if key in found:
+            continue
+        found[key] = dist
+        for text in dist.requires or []:
+            try:
+                requirement = Requirement(text)
+            except InvalidRequirement:
+                continue
+            if requirement.marker and not requirement.marker.evaluate({"extra": ""}):
+                continue
+            try:
+                todo.append(metadata.distribution(requirement.name))
+            except metadata.PackageNotFoundError:
+                continue  # an optional dependency that is not installed: nothing to copy
+    return found
+
+
+def runtime_entries(roots) -> set:
+    """Return the top-level names in site-packages of :func:`runtime_distributions`.
+
+    Each distribution's RECORD says what it installed: its import packages and modules,
+    compiled extensions, bundled libraries (``numpy.libs``) and its own ``.dist-info``.
+    """
+    entries = set()
+    for dist in runtime_distributions(roots).values():
+        for path in dist.files or []:
+            parts = Path(path).parts
+            if parts and parts[0] not in ("..", "/"):
+                entries.add(parts[0])
+    return entries
+
+
 def _secure_dir(path: Path, mode=0o700):
     """Create ``path`` (root-owned, ``mode``) or check an existing one is exactly that."""
     try:
@@ -131,9 +207,16 @@ def _sources():
     return version, stdlib, executable, libs, site
 
 
-def _skip_site_entry(entry: Path, hidden: list[str], forbidden_tops: set) -> bool:
-    """Whether a top-level entry of site-packages stays out of the image."""
+def _skip_site_entry(entry: Path, hidden: list[str], forbidden_tops: set,
+                     allowed: set | None = None) -> bool:
+    """Whether a top-level entry of site-packages stays out of the image.
+
+    ``allowed`` (from :func:`runtime_entries`): only these entries may go in; the rules
+    below then still apply to them.
+    """
     name = entry.name
+    if allowed is not None and name not in allowed:
+        return True
     if name.startswith("__editable__") or name.endswith(".egg-link"):
         return True
     top = name.split(".")[0].split("-")[0]
@@ -182,7 +265,7 @@ def _place(source: str, target: str, info):
             os.chmod(target, stat.S_IMODE(info.st_mode) & 0o755 | 0o444)
 
 
-def build_image(forbidden_modules=(), hidden=()) -> Path:
+def build_image(forbidden_modules=(), hidden=(), packages=None) -> Path:
     """Return the jail image for this environment, building it if needed.
 
     Parameters
@@ -192,22 +275,28 @@ def build_image(forbidden_modules=(), hidden=()) -> Path:
         virtualenv's site-packages (the run's self-test proves none imports).
     hidden : iterable of str
         Extra paths no file of the image may name (besides the checkout).
+    packages : iterable of str, optional
+        The distributions student code may import (with everything they require): nothing
+        else of site-packages goes in. ``None``: all of it but the forbidden and the
+        instructor's packages.
 
     """
     _state_dirs()
     version, stdlib, executable, libs, site = _sources()
     hidden = hidden_roots(hidden)
+    allowed = None if packages is None else runtime_entries(packages)
     tops = {m.split(".")[0] for m in forbidden_modules} | {"autograder"} | _NOT_IN_JAIL
     # A course module that is *only* forbidden in part (a course's scoring module) still has its
     # top level in kernel_files; leaving the installed one out keeps the rest out too.
-    digest = hashlib.sha256(f"{LAYOUT}\0{version}\0{sorted(tops)}\0{hidden}".encode())
+    digest = hashlib.sha256(f"{LAYOUT}\0{version}\0{sorted(tops)}\0{hidden}\0"
+                            f"{sorted(allowed) if allowed is not None else None}".encode())
     listings = {}
 
     def skip_stdlib(path):
         return path.name in _STDLIB_SKIP
 
     def skip_site(path):
-        return _skip_site_entry(path, hidden, tops)
+        return _skip_site_entry(path, hidden, tops, allowed)
 
     for key, root, skip in (("stdlib", stdlib, skip_stdlib), ("site", site, skip_site)):
         entries = list(_walk(root, skip))

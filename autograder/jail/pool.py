@@ -82,6 +82,10 @@ class SandboxSettings:
         Bytes of phase-2 result lines read per notebook.
     response_limit : int
         Largest response line accepted from a jail.
+    packages : list of str, optional
+        The distributions student code may import (``c.Autograder.jail_packages`` and the
+        checker's preimport): the image holds them and what they require, nothing else of
+        site-packages. ``None``: everything but the forbidden and the instructor's packages.
 
     """
 
@@ -100,6 +104,7 @@ class SandboxSettings:
     startup_timeout: float = 60.0
     uid_base: int | None = None  # default: a block of uids of this run's own (see below)
     hidden_paths: list = field(default_factory=list)  # more paths no jail may name
+    packages: list | None = None  # what student code may import (None: all but the forbidden)
     require_cgroups: bool = True  # False: the run opted out of the jails' cgroup limits
 
 
@@ -594,7 +599,8 @@ class SandboxPool:
         self.log_dir = Path(tempfile.mkdtemp(prefix=f"autograder-logs-{os.getpid()}-"))
         self.zygote = zygote or Zygote(self.log_dir / "zygote.log")
         jail.remove_stale_runs()
-        self.image = jail.build_image(settings.forbidden_modules, settings.hidden_paths)
+        self.image = jail.build_image(settings.forbidden_modules, settings.hidden_paths,
+                                      settings.packages)
         self.boot = jail.make_boot(_boot_files(settings))
         count = 2 * warm + 6
         # Concurrent runs (two courses graded at once) must not share uids either.
