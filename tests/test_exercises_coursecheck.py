@@ -348,15 +348,15 @@ def test_partial_and_malformed_results():
 
 
 def test_feedback_says_what_was_called_and_expected():
-    pid = "ps5_calibration_matrix"
+    pid = "ps5_sensor_calibration"
     seed = 5
     cases = scoring.cases_for(pid, seed)
-    res = kernel.evaluate(MISTAKES["swapped_principal_point"].variants["calibration_matrix"],
-                          cases)
+    res = kernel.evaluate(
+        MISTAKES["swapped_principal_point"].variants["calibration_from_sensor"], cases)
     text = scoring.format_feedback(scoring.score(pid, seed, res), 2)
     assert text.startswith(f"{pid}: 0 of {len(cases)} hidden test cases passed.")
-    assert "calibration_matrix(f=" in text and "p_x=" in text
-    assert "returned [[" in text and "expected [[" not in text and "up to scale" in text
+    assert "calibration_from_sensor(f_mm=" in text and "width=" in text
+    assert "returned [[" in text and "expected [[" not in text and "entry by entry" in text
     assert "swapped_principal_point" in text
     assert "Points: 0 of 2." in text
 

@@ -248,17 +248,17 @@ def test_grading_twice_gives_the_same(graded_course):
 def test_different_students_see_different_hidden_inputs(graded_course):
     course, _ = graded_course
     a = _test_outputs(course, "ps5_camera", "mistake-swapped_principal_point")
-    b = _test_outputs(course, "ps5_camera", "mistake-skew_wrong_entry")
-    call_a = a["ps5_calibration_matrix"].split(" returned ")[0]
-    call_b = b["ps5_calibration_matrix"].split(" returned ")[0]
-    assert "calibration_matrix(f=" in call_a and call_a != call_b
+    b = _test_outputs(course, "ps5_camera", "mistake-centre_W_over_2")
+    call_a = a["ps5_sensor_calibration"].split(" returned ")[0]
+    call_b = b["ps5_sensor_calibration"].split(" returned ")[0]
+    assert "calibration_from_sensor(f_mm=" in call_a and call_a != call_b
 
 
 def test_feedback_html_names_the_mistake(graded_course):
     course, _ = graded_course
-    html = (course / "feedback" / "mistake-plus_RC" / FEEDBACK_ASSIGNMENT
+    html = (course / "feedback" / "mistake-centre_W_over_2" / FEEDBACK_ASSIGNMENT
             / f"{FEEDBACK_ASSIGNMENT}.html").read_text(encoding="utf-8")
-    assert "plus_RC" in html and "+RC instead of -RC" in html
+    assert "centre_W_over_2" in html and "(W - 1) / 2" in html
 
 
 def test_release_ships_the_self_check_and_no_reference(graded_course):

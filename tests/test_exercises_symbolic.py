@@ -94,12 +94,12 @@ def test_shape_and_undefined_symbols_are_named():
 
 
 def test_a_mistake_of_a_symbolic_part_is_named():
-    pid = "ps5_pixel_formula"
-    wrong = PARTS[pid].mistakes["k_is_e3"]
+    pid = "ps5_zoomed_pixel"
+    wrong = PARTS[pid].mistakes["zoom_backwards"]
     cases = scoring.cases_for(pid, 2)
     result = scoring.score_cases(pid, cases, kernel.evaluate(wrong, cases))
-    assert result.fraction == 0.0 and result.mistakes == ["k_is_e3"]
-    assert "k^T (X - t)" in scoring.format_feedback(result)
+    assert result.fraction == 0.0 and result.mistakes == ["zoom_backwards"]
+    assert "K2 K1^-1 h(xi)" in scoring.format_feedback(result)
 
 
 # --------------------------------------------------------------------------------------------

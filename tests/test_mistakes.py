@@ -44,8 +44,6 @@ def generic_arguments(function, rng):
     X = seeded_points_in_front(rng, R, C, 10)
     if function in ("project",):
         return (pc.projection_matrix(K, R, C), X)
-    if function == "pixels":
-        return (K, R, C, X)
     if function in ("world_to_camera", "camera_to_world"):
         return (R, C)
     if function == "to_camera_coordinates":
@@ -57,10 +55,6 @@ def generic_arguments(function, rng):
         M = pc.compose(pc.translation_matrix(C), pc.homogeneous_from_linear(R))
         M[3, :3] = rng.uniform(-0.05, 0.05, 3)
         return (M, rng.normal(size=(10, 3)))
-    if function == "calibration_matrix":
-        return (2.0, 400.0, 390.0, 310.0, 250.0, 1.5)
-    if function == "projection_matrix":
-        return (K, R, C)
     if function == "canonical_coordinates":
         return (K, rng.uniform(0, 1000, (10, 2)))
     if function == "normalization_matrix":  # world points: for pixels sqrt(n) is sqrt(2) anyway
@@ -212,8 +206,6 @@ def test_R_transpose_instead_of_R_rotates_the_wrong_way_by_hand():
     E = wrong["world_to_camera"](R, C)
     np.testing.assert_allclose(E[:3, :3], [[0, 1, 0], [-1, 0, 0], [0, 0, 1]])
     np.testing.assert_allclose(E[:3, 3], [0.0, 1.0, 0.0])  # the right -RC is [0, -1, 0]
-    P = wrong["projection_matrix"](np.eye(3), R, C)
-    np.testing.assert_allclose(P, [[0, 1, 0, 0], [-1, 0, 0, 1], [0, 0, 1, 0]])
 
 
 def test_specific_wrong_values_by_hand():
@@ -224,21 +216,14 @@ def test_specific_wrong_values_by_hand():
     np.testing.assert_allclose(
         MISTAKES["translate_then_rotate_wrong_order"].variants["world_to_camera"](R, C)[:3, 3],
         -C)
-    K = MISTAKES["swapped_principal_point"].variants["calibration_matrix"](
-        1.0, 100.0, 100.0, 10.0, 20.0, 0.0)
-    assert (K[0, 2], K[1, 2]) == (20.0, 10.0)
-    K = MISTAKES["skew_wrong_entry"].variants["calibration_matrix"](
-        1.0, 100.0, 100.0, 10.0, 20.0, 3.0)
-    assert (K[0, 1], K[1, 0]) == (0.0, 3.0)
+    K = MISTAKES["swapped_principal_point"].variants["calibration_from_sensor"](
+        1.0, 10.0, 10.0, 41, 21)
+    assert (K[0, 2], K[1, 2]) == (10.0, 20.0)  # the centre of 41 x 21 pixels is (20, 10)
     np.testing.assert_array_equal(MISTAKES["axes_as_columns"].variants["rotation_from_axes"](*R),
                                   R.T)
     np.testing.assert_array_equal(
         MISTAKES["drop_w_without_dividing"].variants["from_homogeneous"]([[2.0, 4.0, 2.0]]),
         [[2.0, 4.0]])
-    P = pc.projection_matrix(np.eye(3), np.eye(3), C)
-    np.testing.assert_allclose(MISTAKES["plus_RC"].variants["projection_matrix"](
-        np.eye(3), np.eye(3), C)[:, 3], C)
-    np.testing.assert_allclose(P[:, 3], -C)
 
 
 def test_no_perspective_divide_returns_undivided_coordinates():
@@ -246,8 +231,6 @@ def test_no_perspective_divide_returns_undivided_coordinates():
     X = np.array([[2.0, 4.0, 2.0]])
     wrong = MISTAKES["no_perspective_divide"].variants
     np.testing.assert_array_equal(wrong["project"](P, X), [[2.0, 4.0]])
-    np.testing.assert_array_equal(wrong["pixels"](np.eye(3), np.eye(3), np.zeros(3), X),
-                                  [[2.0, 4.0]])
     np.testing.assert_array_equal(pc.project(P, X), [[1.0, 2.0]])
 
 
@@ -261,12 +244,15 @@ def test_row_vs_column_uses_the_transpose():
 
 
 def test_skew_mistake_is_invisible_without_skew():
-    # Documented: it only shows when s != 0, so checkers must use skewed cases for it.
-    args = (2.0, 400.0, 390.0, 310.0, 250.0, 0.0)
-    np.testing.assert_array_equal(
-        MISTAKES["skew_wrong_entry"].variants["calibration_matrix"](*args),
-        pc.calibration_matrix(*args)
-    )
+    # Documented: it only shows when s != 0, so ps5's zoom samples skews of either sign.
+    wrong = MISTAKES["skew_wrong_entry"].variants["zoomed_pixel"]()
+    right = PARTS["ps5_zoomed_pixel"].reference
+    no_skew = {s: 0 for s in wrong.free_symbols if s.name in ("s1", "s2")}
+    no_skew_right = {s: 0 for s in right.free_symbols if s.name in ("s1", "s2")}
+    names = {s.name: s for s in right.free_symbols}
+    same = {s: names[s.name] for s in wrong.free_symbols}
+    difference = wrong.subs(no_skew).xreplace(same) - right.subs(no_skew_right)
+    assert difference.applyfunc(lambda e: e.simplify()) == difference.zeros(2, 1)
 
 
 def test_a_mistake_reaches_every_part_that_uses_its_function():
