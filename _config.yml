@@ -100,9 +100,16 @@ sphinx:
       - course_links
       - plotly_offline  # serves plotly.js from _static on the pages with an interactive figure
       - page_loading  # text first, then math: head scripts deferred, MathJax and icons late
-    # MathJax 3 is served from _static/mathjax (copied there by sphinx-mathjax-offline);
-    # set explicitly so that the path does not depend on extension order.
-    mathjax_path: mathjax/tex-chtml.js
+    # MathJax 3 is served from _static/mathjax (copied there by sphinx-mathjax-offline, whose
+    # setup() overwrites mathjax_path with mathjax/tex-chtml.js: page_loading sets it from
+    # course_mathjax_path). The -full bundle has every TeX extension built in: ten chapters use
+    # \boldsymbol, which tex-chtml.js fetches in the middle of typesetting (the theme's late
+    # scripts then run in that gap); noerrors, which only the full bundle turns on, is turned
+    # off again (a TeX error stays a visible error).
+    course_mathjax_path: mathjax/tex-chtml-full.js
+    mathjax3_config:
+      tex:
+        packages: {"[-]": [noerrors]}
     html_theme_options:
       # Replaces the options Jupyter Book would generate: no launch, repository or
       # download-source buttons, nothing that reaches out of the site.

@@ -96,8 +96,8 @@ def test_no_script_holds_the_parser(rel):
         names = {s["data-src"].split("?")[0].rsplit("/", 1)[-1] for s in late}
         assert {"fontawesome.js", "bootstrap.js", "pydata-sphinx-theme.js"} <= names, names
     if 'class="math' in html:
-        assert "tex-chtml.js" in {s["data-src"].rsplit("/", 1)[-1] for s in late}, rel
-        assert re.search(r'<link rel="preload" as="script" href="[^"]*tex-chtml\.js"',
+        assert any(re.search(r"/tex-chtml[\w-]*\.js$", s["data-src"]) for s in late), rel
+        assert re.search(r'<link rel="preload" as="script" href="[^"]*tex-chtml[\w-]*\.js"',
                          _head(html)), f"{rel}: MathJax is not preloaded"
     search = {"searchtools.js", "language_data.js", "searchindex.js"}
     present = {s["src"].split("?")[0].rsplit("/", 1)[-1] for s in _scripts(html) if "src" in s}
@@ -132,7 +132,7 @@ def test_text_first_then_math(browser, server, rel):  # noqa: F811
             """() => {
                 const nav = performance.getEntriesByType('navigation')[0];
                 const res = performance.getEntriesByType('resource');
-                const mathjax = res.find(e => e.name.split('?')[0].endsWith('/tex-chtml.js'));
+                const mathjax = res.find(e => /\\/tex-chtml[\\w-]*\\.js$/.test(e.name.split('?')[0]));
                 return {ready: nav.domContentLoadedEventEnd, math: window.__lastMath,
                         mathjax: mathjax ? mathjax.startTime : null,
                         blocking: res.filter(e => e.renderBlockingStatus === 'blocking'

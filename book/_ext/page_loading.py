@@ -5,7 +5,7 @@ that is neither ``async`` nor added later: synchronous ``<script src>`` tags in 
 the parser (nothing below them is parsed or shown until they are fetched and run), and
 ``defer`` scripts run after parsing but *before* ``DOMContentLoaded``. The theme and Sphinx
 put a dozen synchronous scripts in every head, and two big deferred ones: MathJax
-(``tex-chtml.js``, 1.2 MB) and Font Awesome's icon kit (``fontawesome.js``, 1.5 MB), whose
+(``tex-chtml-full.js``, 1.3 MB) and Font Awesome's icon kit (``fontawesome.js``, 1.5 MB), whose
 compilation and start-up ran before ``DOMContentLoaded`` on every page.
 
 So, on every page:
@@ -85,7 +85,18 @@ def reorder_scripts(app, pagename, templatename, context, doctree):
     context["script_files"] = out
 
 
+def _mathjax_path(app, config):
+    if config.course_mathjax_path:
+        config.mathjax_path = config.course_mathjax_path
+
+
 def setup(app):
-    """Run after every other handler of ``html-page-context`` that adds a script."""
+    """Run after every other handler of ``html-page-context`` that adds a script.
+
+    ``course_mathjax_path`` (default: none) sets ``mathjax_path`` once every extension is set
+    up: sphinx-mathjax-offline's ``setup()`` overwrites the configured ``mathjax_path``.
+    """
+    app.add_config_value("course_mathjax_path", None, "html", types=[str])
+    app.connect("config-inited", _mathjax_path, priority=900)
     app.connect("html-page-context", reorder_scripts, priority=900)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
