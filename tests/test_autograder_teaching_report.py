@@ -231,3 +231,56 @@ def test_hostile_names_are_escaped(report):
     # What a browser shows is the name as typed, ampersands and all.
     heading = page.split("<h1>", 1)[1].split("</h1>", 1)[0]
     assert html.unescape(heading) == f"{A}: s00 ({HOSTILE} O'Neil)"
+
+
+# A class graded for real, in jails (the submissions of test_autograder_causes): each cause
+# as the grader records it, counted by the report. What each student did is known, so the
+# expected cause is written down per student here, not derived by the report's own rules.
+REAL_CAUSES = {"syntax-error": "syntax error", "timeout": "time limit",
+               "infinite-loop": "time limit", "ignores-interrupt": "time limit",
+               "memory": "memory limit or kernel died", "raises-first": "exception raised"}
+
+
+@pytest.fixture(scope="module")
+def real(tmp_path_factory):
+    import nbformat
+    from test_autograder_causes import CELL_TIMEOUT, CLASS, MEMORY_MIB
+
+    root = tmp_path_factory.mktemp("teaching-real")
+    course = T.make_course(root / "course")
+    assert cli(course, "release", A).returncode == 0
+    release_nb = nbformat.read(course / "release" / A / f"{T.NOTEBOOK}.ipynb", 4)
+    for student, (a_cell, _, _) in CLASS.items():
+        nb = T.student_notebook(release_nb, {"to_homogeneous_answer": a_cell,
+                                             "from_homogeneous_answer": T.CORRECT[
+                                                 "from_homogeneous_answer"]})
+        T.write_submission(root / "inbox", student, nb)
+    assert cli(course, "collect", A, str(root / "inbox")).returncode == 0
+    graded = cli(course, "grade", A, "--jobs", "2", "--cell-timeout", str(CELL_TIMEOUT),
+                 "--max-restarts", "0", "--memory-limit", str(MEMORY_MIB * 2**20),
+                 "--output-limit", "200000")
+    assert graded.returncode == 0, graded.stdout + graded.stderr
+    made = cli(course, "report", A)
+    assert made.returncode == 0, made.stderr
+    return course, list(CLASS)
+
+
+def test_a_really_graded_class_has_each_cause_counted(real):
+    course, students = real
+    page = (course / "reports" / A / "index.html").read_text(encoding="utf-8")
+    table = {" ".join(row[2]): " ".join(sum(row[8:9], [])) for row in _cells(page, "parts")}
+    expected = {}
+    for cause in REAL_CAUSES.values():
+        expected[cause] = expected.get(cause, 0) + 1
+    said = dict(re.findall(r"([a-z ]+): (\d+)", table[TO].replace("<br>", " ")))
+    assert {k.strip(): int(v) for k, v in said.items()} == expected, table[TO]
+    assert table[FROM] == "-"  # B is judged on its own: every student's B scored
+    # Nobody touched the written answer: nbgrader's "No response." on every one.
+    assert table[WRITTEN] == f"not attempted: {len(students)}"
+    assert "1 with output cut at the output limit" in " ".join(page.split())
+    for student in students:
+        own = (course / "reports" / A / "students" / f"{student}.html").read_text()
+        rows = {" ".join(r[1]): " ".join(r[3]) for r in _cells(own, "parts")}
+        cause = REAL_CAUSES.get(student)
+        assert rows[TO].startswith(f"{cause}:") if cause else rows[TO] == "-", (student,
+                                                                                 rows[TO])
