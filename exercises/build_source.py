@@ -14,6 +14,12 @@ whether the committed notebooks are up to date::
     python exercises/build_source.py --check    # exit 1 if a notebook is stale or invalid
     python exercises/build_source.py ps3_rotations_extrinsics   # just one assignment
     python exercises/build_source.py --stamp-release   # release/*/selfcheck.json: book_url
+    python exercises/build_source.py --generated   # only the copies below, where missing
+
+``selfcheck.py`` and ``nbgrader_config.py`` are the same in every set: one source each
+(``coursecheck/selfcheck.py``, :data:`STUDENT_CONFIG`), copied into each source folder when
+it is built or released (``make release`` runs ``--generated`` first) and never committed
+(``.gitignore``); ``--check`` leaves them out.
 
 ``--stamp-release`` (run by ``make release`` after ``nbgrader generate_assignment``) writes the
 book's address as configured now (``$COURSE_BOOK_URL`` or ``c.Course.book_url``) into the
@@ -31,6 +37,7 @@ from __future__ import annotations
 import argparse
 import ast
 import json
+import os
 import re
 import sys
 from pathlib import Path
@@ -181,6 +188,75 @@ def check_calls(source: str) -> list[tuple[str, float]]:
     return calls
 
 
+def _check_cell_metadata(meta: dict, assignment: str, seen: set) -> None:
+    """Raise :class:`AuthoringError` if one cell's nbgrader metadata is malformed.
+
+    Parameters
+    ----------
+    meta : dict
+        The cell's ``nbgrader`` metadata.
+    assignment : str
+        Its assignment id, for the message.
+    seen : set
+        The grade ids of the cells before it; this cell's is added.
+    """
+    missing = REQUIRED_KEYS - set(meta)
+    if missing:
+        raise AuthoringError(f"{assignment}: cell {meta} lacks {sorted(missing)}")
+    if meta["schema_version"] != 3:
+        raise AuthoringError(f"{assignment}: {meta['grade_id']} is not schema_version 3")
+    if meta["grade_id"] in seen:
+        raise AuthoringError(f"{assignment}: duplicate grade_id {meta['grade_id']}")
+    seen.add(meta["grade_id"])
+    if meta["grade"] and "points" not in meta:
+        raise AuthoringError(f"{assignment}: {meta['grade_id']} has no points")
+
+
+def _check_test_cell(cell, meta: dict, calls: list, registered: dict, assignment: str) -> str:
+    """Raise :class:`AuthoringError` unless a test cell makes the one right ``check()`` call.
+
+    Parameters
+    ----------
+    cell : nbformat.NotebookNode
+        A graded code cell that is not a solution.
+    meta : dict
+        Its ``nbgrader`` metadata.
+    calls : list of (str, object)
+        Its ``check()`` calls, as :func:`check_calls` finds them.
+    registered : dict
+        The assignment's parts, by id.
+    assignment : str
+        Its assignment id, for the message.
+
+    Returns
+    -------
+    part_id : str
+        The part the cell tests.
+    """
+    if len(calls) != 1:
+        raise AuthoringError(f"{assignment}: test cell {meta['grade_id']} must make "
+                             f"exactly one check() call, found {len(calls)}")
+    part_id, points = calls[0]
+    if part_id != meta["grade_id"]:
+        raise AuthoringError(f"{assignment}: check({part_id!r}) in the cell whose "
+                             f"grade_id is {meta['grade_id']!r}")
+    if part_id not in registered:
+        raise AuthoringError(f"{assignment}: part {part_id} is not in PARTS")
+    # The hardened grader calls the answer by its name in a fresh interpreter, so a
+    # lambda or an expression here would pass stock nbgrader and score 0 there.
+    answer = check_answer(cell.source)[1]
+    if answer != registered[part_id].call:
+        raise AuthoringError(f"{assignment}: check({part_id!r}, {answer}) must pass "
+                             f"the answer by its name, {registered[part_id].call!r}")
+    if points is None or float(points) != float(meta["points"]):
+        raise AuthoringError(f"{assignment}: {part_id} says points={points} but the "
+                             f"cell has {meta['points']}")
+    if not cell.source.rstrip().endswith("### END HIDDEN TESTS"):
+        raise AuthoringError(f"{assignment}: {part_id}: the hidden tests must end the "
+                             "cell, so that check() is the cell's last expression")
+    return part_id
+
+
 def validate(nb, assignment: str) -> None:
     """Raise :class:`AuthoringError` if the notebook's nbgrader metadata is inconsistent.
 
@@ -200,40 +276,10 @@ def validate(nb, assignment: str) -> None:
         meta = cell.metadata.get("nbgrader")
         if meta is None:
             continue
-        missing = REQUIRED_KEYS - set(meta)
-        if missing:
-            raise AuthoringError(f"{assignment}: cell {meta} lacks {sorted(missing)}")
-        if meta["schema_version"] != 3:
-            raise AuthoringError(f"{assignment}: {meta['grade_id']} is not schema_version 3")
-        if meta["grade_id"] in seen:
-            raise AuthoringError(f"{assignment}: duplicate grade_id {meta['grade_id']}")
-        seen.add(meta["grade_id"])
-        if meta["grade"] and "points" not in meta:
-            raise AuthoringError(f"{assignment}: {meta['grade_id']} has no points")
+        _check_cell_metadata(meta, assignment, seen)
         calls = check_calls(cell.source) if cell.cell_type == "code" else []
         if meta["grade"] and not meta["solution"] and cell.cell_type == "code":
-            if len(calls) != 1:
-                raise AuthoringError(f"{assignment}: test cell {meta['grade_id']} must make "
-                                     f"exactly one check() call, found {len(calls)}")
-            part_id, points = calls[0]
-            if part_id != meta["grade_id"]:
-                raise AuthoringError(f"{assignment}: check({part_id!r}) in the cell whose "
-                                     f"grade_id is {meta['grade_id']!r}")
-            if part_id not in registered:
-                raise AuthoringError(f"{assignment}: part {part_id} is not in PARTS")
-            # The hardened grader calls the answer by its name in a fresh interpreter, so a
-            # lambda or an expression here would pass stock nbgrader and score 0 there.
-            answer = check_answer(cell.source)[1]
-            if answer != registered[part_id].call:
-                raise AuthoringError(f"{assignment}: check({part_id!r}, {answer}) must pass "
-                                     f"the answer by its name, {registered[part_id].call!r}")
-            if points is None or float(points) != float(meta["points"]):
-                raise AuthoringError(f"{assignment}: {part_id} says points={points} but the "
-                                     f"cell has {meta['points']}")
-            if not cell.source.rstrip().endswith("### END HIDDEN TESTS"):
-                raise AuthoringError(f"{assignment}: {part_id}: the hidden tests must end the "
-                                     "cell, so that check() is the cell's last expression")
-            tested.add(part_id)
+            tested.add(_check_test_cell(cell, meta, calls, registered, assignment))
         elif calls:
             raise AuthoringError(f"{assignment}: check() outside a test cell: {calls}")
     if set(registered) - tested:
@@ -277,6 +323,44 @@ STUDENT_CONFIG = '''"""nbgrader settings: `nbgrader validate` here lists failing
 c = get_config()  # noqa: F821 - nbgrader provides get_config
 c.Validator.validate_all = True
 '''
+
+
+#: The files that are the same in every set: generated into each source folder, not committed.
+GENERATED = ("selfcheck.py", "nbgrader_config.py")
+
+
+def write_generated(names=None) -> list[Path]:
+    """Write :data:`GENERATED` into each source folder where missing or different.
+
+    Each file is written whole under a temporary name and renamed, so that concurrent callers
+    (the test workers at start-up, ``make release``) never see half a file.
+
+    Parameters
+    ----------
+    names : iterable of str, optional
+        The assignments (default: all of them).
+
+    Returns
+    -------
+    written : list of Path
+        The files written.
+    """
+    module = (HERE / "coursecheck" / "selfcheck.py").read_text(encoding="utf-8")
+    texts = {"selfcheck.py": module, "nbgrader_config.py": STUDENT_CONFIG}
+    written = []
+    for assignment in names or assignments():
+        folder = SOURCE / assignment
+        if not folder.is_dir():
+            continue  # not built yet: build() writes the folder and these with it
+        for name, text in texts.items():
+            target = folder / name
+            if target.exists() and target.read_text(encoding="utf-8") == text:
+                continue
+            partial = target.with_name(f".{name}.{os.getpid()}.tmp")
+            partial.write_text(text, encoding="utf-8")
+            os.replace(partial, target)
+            written.append(target)
+    return written
 
 
 def release_files(assignment: str) -> dict[str, str]:
@@ -336,7 +420,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="do not write; fail if a notebook is missing or out of date")
     parser.add_argument("--stamp-release", action="store_true",
                         help="only write the book's address into release/*/selfcheck.json")
+    parser.add_argument("--generated", action="store_true",
+                        help="only write the copies every set shares (selfcheck.py, "
+                             "nbgrader_config.py) where missing or stale")
     args = parser.parse_args(argv)
+    if args.generated:
+        for path in write_generated(args.assignments):
+            print(f"wrote {path.relative_to(HERE)}")
+        return 0
     if args.stamp_release:
         for path in stamp_release():
             print(f"stamped {path.relative_to(HERE)} with the book's address")
@@ -347,6 +438,8 @@ def main(argv: list[str] | None = None) -> int:
         for name, text in files.items():
             target = SOURCE / assignment / name
             if args.check:
+                if name in GENERATED:
+                    continue  # not committed: written at build and release
                 if not target.exists() or target.read_text(encoding="utf-8") != text:
                     stale.append(str(target.relative_to(HERE)))
                 continue
