@@ -161,13 +161,11 @@ def test_the_solution_passes_and_every_mistake_fails_its_self_check_named(pid, c
         assert "Read: http" in text and data["parts"][pid]["book"] in text
 
 
-#: Mistakes that only noisy data reveal: the public self-check scenes of ps7 and ps8 are
-#: noiseless; on noiseless data the plain DLT and the plain eight-point algorithm return the
-#: exact camera and F too, and the errors' mean and RMS are both 0. They are caught and named
-#: in the graded feedback only (a known gap: a noisy public scene needs a property check
-#: shipped with the self-check).
-ONLY_NOISE_REVEALS = {"no_hartley_normalisation", "mean_instead_of_rms",
-                      "eight_point_not_normalised"}
+#: Mistakes that only noisy data reveal: the public self-check scenes of ps7 are noiseless; on
+#: noiseless data the plain DLT returns the exact camera too, and the errors' mean and RMS are
+#: both 0. They are caught and named in the graded feedback only (a known gap: a noisy public
+#: scene needs a property check shipped with the self-check).
+ONLY_NOISE_REVEALS = {"no_hartley_normalisation", "mean_instead_of_rms"}
 
 
 def test_every_mistake_fails_some_self_check():

@@ -67,19 +67,10 @@ def test_at_least_fifteen_new_mistakes_reach_the_five_sets():
     assert new <= {name for name, _ in NAMED_IN}
 
 
-#: Named only in the graded feedback: the public scenes are noiseless, and there the plain
-#: eight-point algorithm is exact (test_exercises_selfcheck.ONLY_NOISE_REVEALS).
-ONLY_NOISE_REVEALS = {"eight_point_not_normalised"}
-
-
 @pytest.mark.parametrize("name, pid", NAMED_IN)
-def test_named_in_the_self_check_and_in_the_feedback(name, pid, capsys):
+def test_named_in_the_self_check_and_in_the_feedback(name, pid):
     part = PARTS[pid]
     data = data_of(part.assignment)
-    if name in ONLY_NOISE_REVEALS:
-        selfcheck.self_check(pid, part.mistakes[name], data)  # passes: the known gap
-        assert "public cases pass" in capsys.readouterr().out
-        return _named_in_the_feedback(name, pid)
     assert any(name in case["mistakes"] for case in data["parts"][pid]["cases"]), (
         "the shipped selfcheck.json is stale: python exercises/build_source.py"
     )
@@ -484,22 +475,6 @@ def test_the_wrong_diagnoses_are_the_other_causes():
     ):
         assert wrong(name, "diagnosis")() == sp.Symbol(cause)
         assert PARTS["ps8_diagnosis"].reference != sp.Symbol(cause)
-
-
-def test_the_plain_eight_point_algorithm_is_exact_without_noise():
-    rng = np.random.default_rng(11)
-    P1 = pc.projection_matrix(np.diag([500.0, 500.0, 1.0]), np.eye(3), np.zeros(3))
-    P2 = pc.projection_matrix(np.diag([500.0, 500.0, 1.0]), pc.rotation_y(0.3), [1.0, 0, 0])
-    X = rng.uniform(-1.0, 1.0, (12, 3)) + [0.0, 0.0, 6.0]
-    x1, x2 = pc.project(P1, X), pc.project(P2, X)
-    plain = wrong("eight_point_not_normalised", "eight_point")
-    assert pc.projectively_equal(
-        plain(x1, x2), right("ps8_two_views", "eight_point")(x1, x2), rtol=1e-6
-    )
-    noisy = [x + rng.normal(0.0, 0.5, x.shape) for x in (x1, x2)]
-    assert not pc.projectively_equal(
-        plain(*noisy), right("ps8_two_views", "eight_point")(*noisy), rtol=1e-3
-    )
 
 
 def test_a_pose_from_E_with_det_minus_1_factors_is_a_reflection():

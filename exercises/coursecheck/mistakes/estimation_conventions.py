@@ -49,9 +49,9 @@ ps8_eight_point             the rank-2 mistakes above; swapped      (through enf
                             F~ not denormalised                     F_not_denormalised (here)
                             T2^-1 F~ T1, undone like a camera       F_denormalised_like_P
                             a column of V^T for a row               svd_vectors_transposed
-                            no normalisation                        eight_point_not_normalised
-                                                                    (noisy hidden scenes only:
-                                                                    exact on the public ones)
+                            no normalisation                        not named: exact on the
+                                                                    public scenes, and on some
+                                                                    hidden ones within the margin
 ps8_pose_from_essential     no cheirality test                      no_cheirality_test
                             det U, det V not fixed: R a reflection  pose_reflection_not_fixed
 ps8_absolute_conic          omega* = K K^T                          omega_dual_confused
@@ -432,27 +432,11 @@ def diagnosis_distortion():
     return sp.Symbol("distortion")
 
 
-eight_point_not_normalised = Mistake(
-    "eight_point_not_normalised",
-    "solves the eight-point system on the raw pixels, without Hartley's normalisation (centroid "
-    "at 0, mean distance sqrt(2) in each image): with pixels in the hundreds the entries of A "
-    "span five orders of magnitude, and noise throws the smallest singular vector off",
-)
 pose_reflection_not_fixed = Mistake(
     "pose_reflection_not_fixed",
     "takes R = U W V^T without making det R = +1: the U and V numpy's SVD gives may have "
     "det -1, and then U W V^T is a reflection; multiply U and V by their determinants first",
 )
-
-
-@eight_point_not_normalised.replaces("eight_point")
-def eight_point_raw_pixels(x1, x2):
-    x1, x2 = np.asarray(x1, dtype=float), np.asarray(x2, dtype=float)
-    a = np.hstack([x1, np.ones((len(x1), 1))])
-    b = np.hstack([x2, np.ones((len(x2), 1))])
-    A = (b[:, :, None] * a[:, None, :]).reshape(len(a), 9)  # no T1, T2
-    U, s, Vt = np.linalg.svd(np.linalg.svd(A)[2][-1].reshape(3, 3))
-    return U @ np.diag([s[0], s[1], 0.0]) @ Vt
 
 
 @pose_reflection_not_fixed.replaces("pose_from_essential")
