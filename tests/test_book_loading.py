@@ -132,7 +132,8 @@ def test_text_first_then_math(browser, server, rel):  # noqa: F811
             """() => {
                 const nav = performance.getEntriesByType('navigation')[0];
                 const res = performance.getEntriesByType('resource');
-                const mathjax = res.find(e => /\\/tex-chtml[\\w-]*\\.js$/.test(e.name.split('?')[0]));
+                const mathjax = res.find(
+                    e => /\\/tex-chtml[\\w-]*\\.js$/.test(e.name.split('?')[0]));
                 return {ready: nav.domContentLoadedEventEnd, math: window.__lastMath,
                         mathjax: mathjax ? mathjax.startTime : null,
                         blocking: res.filter(e => e.renderBlockingStatus === 'blocking'
