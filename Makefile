@@ -42,6 +42,7 @@ ifeq ($(origin PORT),command line)
 release: export COURSE_BOOK_URL := http://127.0.0.1:$(PORT)/
 endif
 release: setup
+	$(BIN)/python exercises/build_source.py --generated
 	cd exercises && for a in $(ASSIGNMENTS); do \
 	  nbgrader generate_assignment "$$a" --force --log-level=WARN || exit 1; done
 	$(BIN)/python exercises/build_source.py --stamp-release

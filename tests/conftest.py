@@ -64,6 +64,12 @@ def tier_of(path: Path) -> str:
 def pytest_configure(config):
     for tier, needs in TIERS.items():
         config.addinivalue_line("markers", f"{tier}: {needs}")
+    # The source folders' shared copies (selfcheck.py, nbgrader_config.py) are not committed:
+    # written here as `make release` writes them, for the tests that read a source folder.
+    sys.path.insert(0, str(ROOT / "exercises"))
+    import build_source
+
+    build_source.write_generated()
 
 
 def _shares_a_file_fixture(item) -> bool:
