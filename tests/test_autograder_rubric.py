@@ -152,6 +152,18 @@ def test_written_parts_come_from_source_and_a_bad_rubric_names_its_cell(tmp_path
         written_parts(Course(course), T.ASSIGNMENT)
 
 
+def test_every_written_part_of_the_course_has_a_rubric_that_adds_up():
+    """The course's own sets: each written part's rubric parses and sums to its points."""
+    course = Course(Path(__file__).resolve().parents[1] / "exercises")
+    found = {a: written_parts(course, a) for a in course.assignments()}
+    assert len(found) >= 8
+    for assignment, parts in found.items():
+        assert parts, f"{assignment} has no written part"
+        for part in parts:
+            assert part.rubric is not None, f"{assignment}: {part.cell} has no rubric"
+            assert len(part.rubric.items) >= 3 and part.rubric.comments, part.cell
+
+
 def test_strip_rubrics_takes_the_mark_scheme_out_of_a_release(graded, tmp_path):
     release = graded / "release" / T.ASSIGNMENT
     copy = tmp_path / "release"
@@ -280,6 +292,7 @@ def test_saving_needs_the_csrf_token_and_writes_the_gradebook(page, graded):
     assert _form(page, "x=y", {**fields, "csrf": page.csrf})[0] == 403  # no session
     assert _form(page, cookie, {**fields, "csrf": page.csrf},
                  {"Origin": "http://evil.example"})[0] == 403
+    assert _form(page, cookie, {**fields, "csrf": page.csrf}, {"Origin": "null"})[0] == 403
     assert request(page, "POST", "/save", json.dumps(fields),
                    {"Cookie": cookie, "Content-Type": "application/json"})[0] == 400
     assert gradebook_state(graded, "mallory") == before  # nothing refused was written
@@ -375,7 +388,9 @@ def test_a_grader_marks_an_answer_in_chromium_with_the_keyboard_and_clicks(page,
             tab.evaluate("MathJax.startup.promise")
             # the hostile answer's math is typeset, its markup is text, nothing ran
             assert tab.locator("#answer mjx-container").count() >= 1
-            assert "<script>" in tab.inner_text("#answer")
+            # (grading already dropped the script element; the rest of the markup shows)
+            assert "<img>" in tab.inner_text("#answer") and "<b>bold</b>" in tab.inner_text(
+                "#answer")
             assert tab.locator("#answer script, #answer img, #answer a").count() == 0
             for box in tab.get_by_role("checkbox").all():
                 if box.is_checked():

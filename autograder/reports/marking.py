@@ -169,6 +169,7 @@ class MarkingServer:
     def _page(self, title: str, body: str) -> str:
         return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
                 f"<title>{_e(title)}</title>"
+                "<link rel=\"icon\" href=\"data:,\">"
                 "<link rel=\"stylesheet\" href=\"/static/mark.css\">"
                 "<script src=\"/static/mathjax-config.js\"></script>"
                 "<script src=\"/static/mathjax/tex-chtml.js\" id=\"MathJax-script\" defer>"
@@ -320,7 +321,9 @@ def _handler(server: MarkingServer):
             self.send_header("Content-Length", str(len(body)))
             self.send_header("Content-Security-Policy", CSP)
             self.send_header("X-Content-Type-Options", "nosniff")
-            self.send_header("Referrer-Policy", "no-referrer")
+            # "same-origin", not "no-referrer": with no referrer a browser sends the form's
+            # Origin as "null", which the POST check refuses.
+            self.send_header("Referrer-Policy", "same-origin")
             self.send_header("Cache-Control", "no-store")
             for name, value in headers:
                 self.send_header(name, value)
