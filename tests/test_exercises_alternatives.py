@@ -206,9 +206,36 @@ def moved_camera(P, G):
     return -0.5 * _a(P) @ inverse                  # up to scale
 
 
-def project(P, X):
+def project(P, X):                                 # for ps7's alternatives below
     P, Xh = _a(P), _h(X)
     return np.column_stack([Xh @ P[0], Xh @ P[1]]) / (Xh @ P[2])[:, None]
+
+
+def point_depth(P, X):
+    # scipy's RQ of M = k K R, its signs fixed so that the triangular factor has a positive
+    # diagonal: the orthogonal factor is then sign(k) R, and its determinant sign(k) undoes that
+    P = _a(P)
+    K, R = scipy.linalg.rq(P[:, :3])
+    D = np.diag(np.sign(np.diag(K)))
+    R = D @ R
+    C = -np.linalg.solve(P[:, :3], P[:, 3])
+    return np.linalg.det(R) * (_a(X) - C) @ R[2]
+
+
+def point_depth_from_null_vector(P, X):
+    # the centre from the null vector; the principal axis as det(M) m3 (any scale and sign),
+    # made a unit vector: the depth is the component of X - C along it
+    P = _a(P)
+    v = np.linalg.svd(P)[2][-1]
+    axis = np.linalg.det(P[:, :3]) * P[2, :3]
+    return (_a(X) - v[:3] / v[3]) @ (axis / np.linalg.norm(axis))
+
+
+def test_ps4_point_depth_from_the_null_vector_earns_full_marks():
+    # a second correct method for the one part whose ALTERNATIVES entry factors P
+    for seed in SEEDS:
+        result = _score("ps4_point_depth", seed, point_depth_from_null_vector)
+        assert result.fraction == 1.0 and not result.mistakes, (seed, result.messages)
 
 
 def camera_center(P):
@@ -570,7 +597,7 @@ ALTERNATIVES = {
     "ps3_to_camera_coordinates": to_camera_coordinates,
     "ps3_opengl_view": opengl_view_matrix,
     "ps3_inverse_symbolic": _g_inverse(),
-    "ps4_project": project,
+    "ps4_point_depth": point_depth,
     "ps4_moved_camera": moved_camera,
     "ps4_camera_center": camera_center,
     "ps4_null_vector": null_vector,

@@ -331,7 +331,7 @@ def test_euclidean_parts_are_not_up_to_scale():
 
 
 def test_partial_and_malformed_results():
-    pid = "ps4_project"
+    pid = "ps4_point_depth"
     cases = scoring.cases_for(pid, 11)
     good = scoring.expected_for(pid, cases)
     mixed = [good[0], {"error": "ValueError: nope"}, {"value": "junk"}, {"unexpected": 1}]
@@ -339,7 +339,7 @@ def test_partial_and_malformed_results():
     assert result.passed == 1 and result.total == len(cases)
     assert result.fraction == pytest.approx(1 / len(cases))
     text = scoring.format_feedback(result, 2)
-    assert "project(P=" in text and ": ValueError: nope." in text
+    assert "point_depth(P=" in text and ": ValueError: nope." in text
     assert text.count("The first failing hidden case:") == 1
     assert scoring.score(pid, 11, []).passed == 0
     assert scoring.score(pid, 11, "not a list").passed == 0

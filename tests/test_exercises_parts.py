@@ -101,7 +101,7 @@ def test_other_attempts_draw_other_cases():
 
 
 def test_score_cases_scores_the_cases_that_were_sent():
-    pid = "ps4_project"
+    pid = "ps4_point_depth"
     cases = scoring.cases_for(pid, 3)[:2]
     expected = scoring.expected_for(pid, cases)
     result = scoring.score_cases(pid, cases, expected)

@@ -42,8 +42,8 @@ def generic_arguments(function, rng):
     """Arguments in general position for each notebook function a mistake replaces."""
     K, R, C = seeded_camera(rng)
     X = seeded_points_in_front(rng, R, C, 10)
-    if function in ("project",):
-        return (pc.projection_matrix(K, R, C), X)
+    if function == "point_depth":  # k = -1.7 and points on both sides: every depth mistake shows
+        return (-1.7 * pc.projection_matrix(K, R, C), np.vstack([X[:5], 2 * C - X[5:]]))
     if function in ("world_to_camera", "camera_to_world"):
         return (R, C)
     if function == "to_camera_coordinates":
@@ -227,11 +227,14 @@ def test_specific_wrong_values_by_hand():
 
 
 def test_no_perspective_divide_returns_undivided_coordinates():
-    P = pc.projection_matrix(np.eye(3), np.eye(3), [0.0, 0.0, 0.0])
-    X = np.array([[2.0, 4.0, 2.0]])
-    wrong = MISTAKES["no_perspective_divide"].variants
-    np.testing.assert_array_equal(wrong["project"](P, X), [[2.0, 4.0]])
-    np.testing.assert_array_equal(pc.project(P, X), [[1.0, 2.0]])
+    # [I | 0] turned into [2 I | 0]: the pixel (1, 2) goes to (2, 4, 2) ~ (1, 2, 1)
+    P1 = pc.projection_matrix(np.eye(3), np.eye(3), [0.0, 0.0, 0.0])
+    P2 = pc.projection_matrix(2.0 * np.eye(3), np.eye(3), [0.0, 0.0, 0.0])
+    pixels = np.array([[1.0, 2.0]])
+    wrong = MISTAKES["no_perspective_divide"].variants["pixels_in_rotated_view"]
+    np.testing.assert_array_equal(wrong(P1, P2, pixels), [[2.0, 4.0]])
+    np.testing.assert_allclose(reference_of("pixels_in_rotated_view")(P1, P2, pixels),
+                               [[1.0, 2.0]])
 
 
 def test_row_vs_column_uses_the_transpose():

@@ -99,7 +99,7 @@ BOOK = {
     "ps3_camera_to_world": "extrinsics.html#inverting-it-camera-to-world",
     "ps3_to_camera_coordinates": "extrinsics.html#subtract-the-centre-then-rotate",
     "ps3_inverse_symbolic": "extrinsics.html#inverting-it-camera-to-world",
-    "ps4_project": "projection_matrix.html#the-division-disappears",
+    "ps4_point_depth": "projection_matrix.html#sec-point-depth",
     "ps4_moved_camera": "extrinsics.html#inverting-it-camera-to-world",
     "ps4_camera_center": "projection_matrix.html#sec-projection-null-space",
     "ps4_null_vector": "projection_matrix.html#sec-projection-null-space",
@@ -204,6 +204,8 @@ EDGE_CASES: dict[str, list] = {
     ],
     "ps3_world_to_camera": [_args(_RZ90, [1.0, 2.0, 3.0])],
     "ps3_camera_to_world": [_args(_RZ90, [1.0, 2.0, 3.0])],
+    "ps4_point_depth": [_args((-3.0 * np.asarray(_P0)).tolist(),           # det M < 0
+                              [[0.0, 0.0, 2.0], [1.0, -1.0, -5.0], [2.0, 1.0, 0.5]])],
     "ps4_vanishing_point": [_args(_P0, [1.0, 0.0, 0.0])],
     "ps4_principal_point": [_args((-3.0 * np.asarray(_P0)).tolist())],   # det M < 0
     "ps4_null_vector": [_args([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],

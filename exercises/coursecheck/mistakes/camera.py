@@ -12,13 +12,6 @@ no_perspective_divide = Mistake(
 )
 
 
-@no_perspective_divide.replaces("project")
-def project_without_divide(P, X):
-    X = np.asarray(X, dtype=float)
-    x = np.hstack([X, np.ones((X.shape[0], 1))]) @ np.asarray(P, dtype=float).T
-    return x[:, :2]
-
-
 first_singular_vector = Mistake(
     "first_singular_vector",
     "takes the first right-singular vector (largest singular value) instead of the last one "

@@ -1,5 +1,5 @@
-"""ps4_projection_matrix: projecting, moving a camera, its centre, vanishing points, the
-principal point and the horizon."""
+"""ps4_projection_matrix: the depth of a point, moving a camera, its centre, vanishing points,
+the principal point and the horizon."""
 
 import numpy as np
 import projective_camera as pc
@@ -14,8 +14,10 @@ NOTEBOOK.library(pc.camera_center)
 
 
 @NOTEBOOK.function
-def project(P, X):
-    return pc.project(P, X)
+def point_depth(P, X):
+    # P = k K R [I | -C] gives w = k r3 . (X - C) and m3 = k r3 (K33 = 1): sign(det M) = sign(k)
+    # and ||m3|| = |k| take k out (H&Z 6.2.3)
+    return pc.point_depth(P, X)
 
 
 @NOTEBOOK.function
@@ -54,23 +56,30 @@ def is_degenerate(P):
     return bool(s[-1] <= 1e-9 * s[0])
 
 
-def _points(rng, R, C, m):
-    return np.round(gen.points_in_front(rng, R, C, m), 3)
-
-
-def _cases_project(rng):
-    cases = []
-    for m in (4, 5, 2, 6):
-        _, R, C, P = gen.camera(rng)
-        cases.append({"args": [P.tolist(), _points(rng, R, C, m).tolist()]})
-    return cases
-
-
 def _scale(rng):
     """A scale of either sign, |k| in [0.3, 0.8] or [1.25, 3]: P and k P are one camera, and
     an answer that depends on k differs on every case."""
     size = rng.uniform(0.3, 0.8) if rng.random() < 0.5 else rng.uniform(1.25, 3.0)
     return float(rng.choice([-1.0, 1.0]) * size)
+
+
+def _cases_point_depth(rng):
+    """Four cameras K R [I | -C] times k, two of each sign of k (|k| != 1, so that neither w
+    alone nor the sign of w alone is the depth), shuffled; each sees five to seven points, some
+    in front (depth 2 to 10) and some mirrored through the centre behind it (depth -10 to -2),
+    so that no answer passes by returning |depth| or a constant sign. The points are rounded
+    to 3 decimals after the camera is drawn, which moves a depth by at most about 1e-3: the
+    reference is computed from the rounded points, and its rounding error (about 1e-15
+    relative) is far inside rtol 1e-6."""
+    cases = []
+    for sign in rng.permutation([1.0, 1.0, -1.0, -1.0]):
+        _, R, C, P = gen.camera(rng, scale=False)
+        m = int(rng.integers(5, 8))
+        front = gen.points_in_front(rng, R, C, m)
+        behind = 2 * C - front                     # mirrored through the centre: depth -z
+        X = np.where((rng.permutation(m) < (m + 1) // 2)[:, None], front, behind)
+        cases.append({"args": [(sign * abs(_scale(rng)) * P).tolist(), gen.rounded(X)]})
+    return cases
 
 
 def _motion(rng):
@@ -162,7 +171,7 @@ def _cases_symbolic(rng):
     return gen.subs_cases(rng, RANGES)
 
 
-NOTEBOOK.part("ps4_project", "project", _cases_project, Allclose())
+NOTEBOOK.part("ps4_point_depth", "point_depth", _cases_point_depth, Allclose())
 NOTEBOOK.part("ps4_moved_camera", "moved_camera", _cases_moved_camera, Projective())
 NOTEBOOK.part("ps4_camera_center", "camera_center", _cases_P, Allclose(rtol=1e-5))
 NOTEBOOK.part("ps4_null_vector", "null_vector", _cases_null_vector,
