@@ -43,6 +43,7 @@ LAUNCH_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking
 BUDGET_READY_MS = 1000.0
 BUDGET_MATH_MS = 3000.0
 BLOCKING_ALLOWED = ("/_static/documentation_options.js",)
+WAIT_MS = 120_000
 
 #: Before the page's scripts: the time of the last typeset formula.
 LAST_MATH = """
@@ -88,14 +89,15 @@ def measure(browser, base: str, rel: str) -> dict:
     context.add_init_script(LAST_MATH)
     page = context.new_page()
     try:
-        page.goto(f"{base}/{rel}", wait_until="load")
+        # up to 2 minutes a step: a page under heavy load is measured, not skipped
+        page.goto(f"{base}/{rel}", wait_until="domcontentloaded", timeout=WAIT_MS)
         if page.evaluate("() => document.querySelectorAll('.math').length > 0"):
             page.wait_for_function("() => window.MathJax && MathJax.startup "
-                                   "&& MathJax.startup.promise", timeout=60000)
+                                   "&& MathJax.startup.promise", timeout=WAIT_MS)
             page.evaluate("() => MathJax.startup.promise")
         if page.evaluate("() => document.querySelector('script[data-plotly]') !== null"):
             page.wait_for_function("() => document.querySelector('.plotly-graph-div canvas')",
-                                   timeout=60000)
+                                   timeout=WAIT_MS)
         return page.evaluate(TIMING)
     finally:
         context.close()
@@ -138,10 +140,14 @@ def main(argv: list[str] | None = None) -> int:
         browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=LAUNCH_ARGS)
         try:
             measure(browser, base, todo[0])  # warm up Chromium and the server, not counted
-            for _ in range(args.repeats):
+            for visit in range(args.repeats):
                 for rel in todo:
                     loads[rel] = os.getloadavg()[0]
                     runs[rel].append(measure(browser, base, rel))
+                    got = runs[rel][-1]
+                    print(f"visit {visit + 1}: {rel} DOMContentLoaded {got['ready']:.0f} ms, "
+                          f"math {got['math'] or 0:.0f} ms, load {loads[rel]:.1f}",
+                          file=sys.stderr, flush=True)
         finally:
             browser.close()
             httpd.shutdown()
