@@ -284,8 +284,11 @@ def _form(server, cookie, fields, extra=None):
 
 def test_saving_needs_the_csrf_token_and_writes_the_gradebook(page, graded):
     cookie = login(page)
+    body = request(page, "GET", "/answer?student=mallory&part=written_answer",
+                   headers={"Cookie": cookie})[2]
+    shown = re.search(r'name="answer" value="([0-9a-f]{64})"', body).group(1)
     fields = {"student": "mallory", "part": "written_answer", "item": ["direction"],
-              "comment": "Say why $w = 0$ means a direction.", "score": ""}
+              "comment": "Say why $w = 0$ means a direction.", "score": "", "answer": shown}
     before = gradebook_state(graded, "mallory")
     assert _form(page, cookie, fields)[0] == 403  # no CSRF token
     assert _form(page, cookie, {**fields, "csrf": "guess"})[0] == 403
@@ -308,6 +311,10 @@ def test_saving_needs_the_csrf_token_and_writes_the_gradebook(page, graded):
                    headers={"Cookie": cookie})[2]
     assert 'value="direction" data-points="0.5" checked>' in body
     assert 'value="w-zero" data-points="0.5">' in body
+    # marks for a text the grader did not see (a regrade since the page was loaded)
+    status, _, text = _form(page, cookie, {**fields, "csrf": page.csrf, "answer": "0" * 64})
+    assert status == 400 and "changed since the page was loaded" in text
+    assert gradebook_state(graded, "mallory")[0] == 0.5
     # an unknown item is refused with the reason
     status, _, text = _form(page, cookie, {**fields, "csrf": page.csrf, "item": ["nope"]})
     assert status == 400 and "unknown rubric item(s) ['nope']" in text
@@ -383,8 +390,9 @@ def test_a_grader_marks_an_answer_in_chromium_with_the_keyboard_and_clicks(page,
             tab.goto(page.url)
             assert "token=" not in tab.url  # traded for the cookie
             tab.get_by_role("link", name="mallory").click()
-            tab.wait_for_function("window.MathJax && MathJax.startup && "
-                                  "MathJax.startup.promise", timeout=30_000)
+            # (a locator's wait, not wait_for_function: polling a predicate needs eval, which
+            # the page's CSP rightly forbids)
+            tab.locator("#answer mjx-container").first.wait_for(timeout=30_000)
             tab.evaluate("MathJax.startup.promise")
             # the hostile answer's math is typeset, its markup is text, nothing ran
             assert tab.locator("#answer mjx-container").count() >= 1

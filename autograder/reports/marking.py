@@ -17,6 +17,7 @@ server's own scripts (no inline script), no frames, no form target elsewhere.
 
 from __future__ import annotations
 
+import hashlib
 import html
 import mimetypes
 import secrets
@@ -96,6 +97,10 @@ textarea { width: 100%; min-height: 8rem; }
 table { border-collapse: collapse; } td, th { padding: .2rem .6rem; text-align: left; }
 .saved { background: #e8f5e9; padding: .5rem; } .error { background: #fdecea; padding: .5rem; }
 """
+
+
+def _digest(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
 
 
 def _e(text) -> str:
@@ -202,7 +207,8 @@ class MarkingServer:
         at = keys.index((student, cell))
         row = rows[at]
         part = row["part"]
-        text = clean_markdown(answer_text(self.course, self.assignment, student, part))
+        raw = answer_text(self.course, self.assignment, student, part)
+        text = clean_markdown(raw)
         nav = []
         for label, other in (("previous", at - 1), ("next", at + 1)):
             if 0 <= other < len(rows):
@@ -222,7 +228,8 @@ class MarkingServer:
                 "<form id=\"marking\" method=\"post\" action=\"/save\">",
                 f"<input type=\"hidden\" name=\"csrf\" value=\"{_e(self.csrf)}\">",
                 f"<input type=\"hidden\" name=\"student\" value=\"{_e(student)}\">",
-                f"<input type=\"hidden\" name=\"part\" value=\"{_e(part.cell)}\">"]
+                f"<input type=\"hidden\" name=\"part\" value=\"{_e(part.cell)}\">",
+                f"<input type=\"hidden\" name=\"answer\" value=\"{_digest(raw)}\">"]
         if part.rubric is not None:
             body.append("<fieldset><legend>Rubric items (check what the answer earns)"
                         "</legend>")
@@ -277,6 +284,13 @@ class MarkingServer:
             score = float(raw) if raw else None
         except ValueError:
             raise CourseError(f"the score must be a number, got {raw[:40]!r}") from None
+        part = next(p for p in self.parts if p.cell == cell)
+        # A regrade between showing the answer and saving may have brought another text:
+        # a person's marks are for the text they read.
+        shown = answer_text(self.course, self.assignment, student, part)
+        if one("answer") != _digest(shown):
+            raise CourseError(f"{student}'s answer to {cell} changed since the page was "
+                              "loaded (a regrade): reload it and mark what it says now")
         with self.lock:
             mark(self.course, self.assignment, student, cell, form.get("item", []),
                  form.get("comment", [""])[0], score)
