@@ -269,6 +269,128 @@ def _balanced_credit(expected: list, ok: list) -> tuple[float, str]:
                     f"{credit:.3g}, is 0 for any answer that does not tell them apart.")
 
 
+def _judge_symbolic(part, case: dict, exp: dict, res: dict, found: list,
+                    details: list) -> bool:
+    """Judge one case of a symbolic part: the expression sent against the reference.
+
+    Parameters
+    ----------
+    part : Part
+        The part (its ``compare`` is a :class:`Symbolic`).
+    case, exp, res : dict
+        The case, its expected result and the cleaned result that came back.
+    found : list of str
+        The named mistakes matched so far; a failing case's are added.
+    details : list of str
+        Empty until the first failing case, which is described in it.
+
+    Returns
+    -------
+    passed : bool
+    """
+    passed, why_not = False, ""
+    if "expr" in res:
+        passed, why_not = part.compare.verdict(res["expr"], exp["expr"],
+                                               seed=_sample_seed(case))
+        if not passed:
+            found += [n for n in _matching_mistakes(part, case, res["expr"], None)
+                      if n not in found]
+    elif "value" in res:
+        res = {"error": "a number came back where an expression was expected"}
+    if not passed and not details:
+        details.append(f"The first failing hidden case: {_describe_call(part, case)}: "
+                       f"{why_not or _error_text(res.get('error', ''))}.")
+    return bool(passed)
+
+
+def _judge_value(part, case: dict, exp: dict, res: dict, boolean: bool, found: list,
+                 details: list) -> bool:
+    """Judge one case of a part whose answer is a value (a number, an array, a boolean).
+
+    Parameters
+    ----------
+    part : Part
+        The part.
+    case, exp, res : dict
+        The case, its expected result and the cleaned result that came back.
+    boolean : bool
+        Whether the part's answer is a boolean (its mistakes are matched on all the cases
+        together, by :func:`_matching_answer_patterns`, and its message names no comparison).
+    found : list of str
+        The named mistakes matched so far; a failing case's are added.
+    details : list of str
+        Empty until the first failing case, which is described in it.
+
+    Returns
+    -------
+    passed : bool
+    """
+    passed = False
+    if "value" in res:
+        try:
+            passed = accepts(part.compare, res["value"], exp["value"], case)
+        except (TypeError, ValueError):
+            passed = False
+    if passed:
+        return True
+    if "value" in res and not boolean:
+        for name in _matching_mistakes(part, case, res["value"], exp["value"]):
+            if name not in found:
+                found.append(name)
+    if details:
+        return False  # only the first failing case is described (never its expected value)
+    call = _describe_call(part, case)
+    if "value" in res:
+        how = "" if boolean else f" (compared {part.compare.describe})"
+        sep = ", " if np.ndim(res["value"]) == 0 else "; "
+        details.append(f"The first failing hidden case: {call} returned "
+                       f"{_fmt(res['value'], boolean)}{sep}"
+                       f"{_where_differs(part, res['value'], exp['value'])}{how}.")
+    else:
+        details.append(f"The first failing hidden case: {call}: "
+                       f"{_error_text(res['error'])}.")
+    return False
+
+
+def _part_messages(part_id: str, results: list, passed: int, total: int, why: str,
+                   details: list, found: list) -> list:
+    """Return the feedback messages of one part, in the order the student reads them.
+
+    Parameters
+    ----------
+    part_id : str
+        The part.
+    results : list of dict
+        The results as received (all ``NotImplementedError``: not answered yet).
+    passed, total : int
+        Cases passed, cases sent.
+    why : str
+        Why the credit is not the fraction passed (balanced credit), or "".
+    details : list of str
+        The first failing case, described.
+    found : list of str
+        The named mistakes matched.
+
+    Returns
+    -------
+    messages : list of str
+    """
+    blank = bool(results) and all("NotImplementedError" in str(_clean(r).get("error", ""))
+                                  for r in results)
+    if blank:
+        messages = [f"{part_id}: not answered yet (NotImplementedError)."]
+    else:
+        messages = [f"{part_id}: {passed} of {total} hidden test cases passed."]
+        messages += [why] if why and passed < total else []
+        messages += details
+    for name in found:
+        text = mistake_description(name).rstrip(".")
+        messages.append(f"This matches a classic mistake ({name}): {text}.")
+    if passed < total:
+        messages.append(f"Read: {book_link(part_id)}")
+    return messages
+
+
 def score_cases(part_id: str, cases: list, results: list) -> PartResult:
     """Score the kernel's results for one part on the cases that were sent.
 
@@ -307,64 +429,17 @@ def score_cases(part_id: str, cases: list, results: list) -> PartResult:
     boolean = _is_boolean(part)
     for i, (case, exp) in enumerate(zip(cases, expected, strict=True)):
         res = _clean(results[i] if i < len(results) else {"error": "no result for this case"})
-        passed, why_not = False, ""
         if isinstance(part.compare, Symbolic):
-            if "expr" in res:
-                passed, why_not = part.compare.verdict(res["expr"], exp["expr"],
-                                                       seed=_sample_seed(case))
-                if not passed:
-                    found += [n for n in _matching_mistakes(part, case, res["expr"], None)
-                              if n not in found]
-            elif "value" in res:
-                res = {"error": "a number came back where an expression was expected"}
-            ok.append(bool(passed))
-            if not passed and not details:
-                details.append(f"The first failing hidden case: {_describe_call(part, case)}: "
-                               f"{why_not or _error_text(res.get('error', ''))}.")
-            continue
-        if "value" in res:
-            try:
-                passed = accepts(part.compare, res["value"], exp["value"], case)
-            except (TypeError, ValueError):
-                passed = False
-        ok.append(bool(passed))
-        if passed:
-            continue
-        if "value" in res and not boolean:
-            for name in _matching_mistakes(part, case, res["value"], exp["value"]):
-                if name not in found:
-                    found.append(name)
-        if details:
-            continue  # only the first failing case is described (never its expected value)
-        call = _describe_call(part, case)
-        if "value" in res:
-            how = "" if boolean else f" (compared {part.compare.describe})"
-            sep = ", " if np.ndim(res["value"]) == 0 else "; "
-            details.append(f"The first failing hidden case: {call} returned "
-                           f"{_fmt(res['value'], boolean)}{sep}"
-                           f"{_where_differs(part, res['value'], exp['value'])}{how}.")
+            ok.append(_judge_symbolic(part, case, exp, res, found, details))
         else:
-            details.append(f"The first failing hidden case: {call}: "
-                           f"{_error_text(res['error'])}.")
+            ok.append(_judge_value(part, case, exp, res, boolean, found, details))
     if boolean and not all(ok):
         found = _matching_answer_patterns(part, cases, results)
     passed, total = sum(ok), len(cases)
     fraction, why = passed / total if total else 0.0, ""
     if part.credit == "balanced" and total:
         fraction, why = _balanced_credit(expected, ok)
-    blank = bool(results) and all("NotImplementedError" in str(_clean(r).get("error", ""))
-                                  for r in results)
-    if blank:
-        messages = [f"{part_id}: not answered yet (NotImplementedError)."]
-    else:
-        messages = [f"{part_id}: {passed} of {total} hidden test cases passed."]
-        messages += [why] if why and passed < total else []
-        messages += details
-    for name in found:
-        text = mistake_description(name).rstrip(".")
-        messages.append(f"This matches a classic mistake ({name}): {text}.")
-    if passed < total:
-        messages.append(f"Read: {book_link(part_id)}")
+    messages = _part_messages(part_id, results, passed, total, why, details, found)
     return PartResult(fraction=fraction, passed=passed, total=total, messages=messages,
                       mistakes=found)
 
