@@ -383,28 +383,34 @@ def _expr_int(value, what: str) -> int:
     return value
 
 
-def _check_node(node, depth: int, budget: list):
-    """Return a clean copy of one node of a symbolic tree, counting nodes against budget[0]."""
-    budget[0] -= 1
-    if budget[0] < 0:
-        raise Malformed(f"expression: more than {MAX_EXPR_NODES} nodes")
-    if depth > MAX_EXPR_DEPTH:
-        raise Malformed(f"expression: nested deeper than {MAX_EXPR_DEPTH}")
-    t = type(node)
-    if t is int:
+def _check_number_node(node):
+    """Return a number leaf of a symbolic tree: an int of at most 40 digits or a finite float."""
+    if type(node) is int:
         return _expr_int(node, "a number")
-    if t is float:
-        if not math.isfinite(node):
-            raise Malformed("expression: non-finite number")
-        return node
-    if t is not list or not node or type(node[0]) is not str:
-        raise Malformed("expression: a node must be a number or a list [name, ...]")
-    name, args = node[0], node[1:]
-    if name not in EXPR_NODES:
-        raise Malformed(f"expression: unknown node {clean_text(name, 40)!r}")
-    arity = EXPR_NODES[name]
-    if arity is not None and len(args) != arity:
-        raise Malformed(f"expression: {name} takes {arity} argument(s), got {len(args)}")
+    if not math.isfinite(node):
+        raise Malformed("expression: non-finite number")
+    return node
+
+
+#: The nodes whose arguments are data (a name, integers, a float), not sub-trees.
+_ATOM_NODES = ("Symbol", "Rational", "Integer", "Float")
+
+
+def _check_atom_node(name: str, args: list) -> list:
+    """Return a clean copy of a ``Symbol``, ``Rational``, ``Integer`` or ``Float`` node.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`_ATOM_NODES`.
+    args : list
+        Its arguments (their number already checked against :data:`EXPR_NODES`).
+
+    Returns
+    -------
+    node : list
+
+    """
     if name == "Symbol":
         if type(args[0]) is not str or not SYMBOL_NAME.fullmatch(args[0]):
             raise Malformed("expression: a symbol's name must be an identifier that does not "
@@ -417,19 +423,60 @@ def _check_node(node, depth: int, budget: list):
         return [name, p, q]
     if name == "Integer":
         return [name, _expr_int(args[0], "an Integer")]
-    if name == "Float":
-        if type(args[0]) is not float or not math.isfinite(args[0]):
-            raise Malformed("expression: a Float must hold a finite float")
-        return [name, args[0]]
+    if type(args[0]) is not float or not math.isfinite(args[0]):
+        raise Malformed("expression: a Float must hold a finite float")
+    return [name, args[0]]
+
+
+def _check_matrix_node(args: list, depth: int, budget: list) -> list:
+    """Return a clean copy of a ``Matrix`` node: rows, columns, then its entries row by row.
+
+    Parameters
+    ----------
+    args : list
+        The node's arguments.
+    depth : int
+        The node's depth (a matrix is only at the top: 0).
+    budget : list of int
+        ``[nodes left]``, shared by the whole tree.
+
+    Returns
+    -------
+    node : list
+
+    """
+    if depth:
+        raise Malformed("expression: a Matrix only at the top")
+    if len(args) < 2:
+        raise Malformed("expression: Matrix needs rows and columns")
+    rows, cols = _expr_int(args[0], "rows"), _expr_int(args[1], "columns")
+    if not 0 < rows <= 64 or not 0 < cols <= 64 or len(args) != 2 + rows * cols:
+        raise Malformed("expression: Matrix needs rows * columns entries (at most 64 x 64)")
+    return ["Matrix", rows, cols, *(_check_node(a, depth + 1, budget) for a in args[2:])]
+
+
+def _check_node(node, depth: int, budget: list):
+    """Return a clean copy of one node of a symbolic tree, counting nodes against budget[0]."""
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise Malformed(f"expression: more than {MAX_EXPR_NODES} nodes")
+    if depth > MAX_EXPR_DEPTH:
+        raise Malformed(f"expression: nested deeper than {MAX_EXPR_DEPTH}")
+    t = type(node)
+    if t is int or t is float:  # type(), not isinstance: a bool is not a number here
+        return _check_number_node(node)
+    if t is not list or not node or type(node[0]) is not str:
+        raise Malformed("expression: a node must be a number or a list [name, ...]")
+    name, args = node[0], node[1:]
+    if name not in EXPR_NODES:
+        raise Malformed(f"expression: unknown node {clean_text(name, 40)!r}")
+    arity = EXPR_NODES[name]
+    if arity is not None and len(args) != arity:
+        raise Malformed(f"expression: {name} takes {arity} argument(s), got {len(args)}")
+    if name in _ATOM_NODES:
+        return _check_atom_node(name, args)
     if name == "Matrix":
-        if depth:
-            raise Malformed("expression: a Matrix only at the top")
-        if len(args) < 2:
-            raise Malformed("expression: Matrix needs rows and columns")
-        rows, cols = _expr_int(args[0], "rows"), _expr_int(args[1], "columns")
-        if not 0 < rows <= 64 or not 0 < cols <= 64 or len(args) != 2 + rows * cols:
-            raise Malformed("expression: Matrix needs rows * columns entries (at most 64 x 64)")
-        return [name, rows, cols, *(_check_node(a, depth + 1, budget) for a in args[2:])]
+        return _check_matrix_node(args, depth, budget)
     if arity is None and len(args) < 2:
         raise Malformed(f"expression: {name} takes at least two arguments")
     return [name, *(_check_node(a, depth + 1, budget) for a in args)]
