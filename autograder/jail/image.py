@@ -34,6 +34,7 @@ import shutil
 import stat
 import sys
 import sysconfig
+import time
 import uuid
 from importlib import metadata
 from pathlib import Path
@@ -290,6 +291,52 @@ def build_image(forbidden_modules=(), hidden=(), packages=None) -> Path:
     # top level in kernel_files; leaving the installed one out keeps the rest out too.
     digest = hashlib.sha256(f"{LAYOUT}\0{version}\0{sorted(tops)}\0{hidden}\0"
                             f"{sorted(allowed) if allowed is not None else None}".encode())
+    listings = _list_sources(digest, stdlib, site, hidden, tops, allowed)
+    for path in [executable, *libs]:
+        info = os.stat(path)
+        digest.update(f"{path}\0{info.st_size}\0{info.st_mtime_ns}\n".encode())
+    image = IMAGES / digest.hexdigest()[:32]
+    _forget_old_images(keep=image)
+    if image.is_dir():
+        os.utime(image)  # in use: the clean-up above goes by this time
+        return image
+    tmp = IMAGES / f".build-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    os.mkdir(tmp, 0o755)
+    try:
+        _place_python(tmp / "python", version, executable, libs, stdlib, listings["stdlib"])
+        _place_venv(tmp / "venv", version, site, listings["site"])
+        _write_etc(tmp / "etc")
+        os.rename(tmp, image)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        # rename(2) onto the folder another run (or worker) built meanwhile fails with
+        # ENOTEMPTY or EEXIST; that image is the same digest, so it is as good as ours.
+        if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST) or not image.is_dir():
+            raise
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return image
+
+
+def _list_sources(digest, stdlib: Path, site: Path, hidden, tops: set, allowed) -> dict:
+    """List the standard library's and site-packages' entries that go in, into the digest.
+
+    Parameters
+    ----------
+    digest : hashlib._Hash
+        The image's digest; each entry's path, mode, size, time and inode are added.
+    stdlib, site : Path
+        The standard library's and the virtualenv's site-packages folders.
+    hidden, tops, allowed
+        What :func:`_skip_site_entry` leaves out of site-packages.
+
+    Returns
+    -------
+    listings : dict
+        ``{"stdlib": [(rel, stat)], "site": [(rel, stat)]}``.
+
+    """
     listings = {}
 
     def skip_stdlib(path):
@@ -304,68 +351,89 @@ def build_image(forbidden_modules=(), hidden=(), packages=None) -> Path:
         for rel, info in entries:
             digest.update(f"{key}\0{rel}\0{info.st_mode}\0{info.st_size}\0"
                           f"{info.st_mtime_ns}\0{info.st_ino}\n".encode())
-    for path in [executable, *libs]:
-        info = os.stat(path)
-        digest.update(f"{path}\0{info.st_size}\0{info.st_mtime_ns}\n".encode())
-    image = IMAGES / digest.hexdigest()[:32]
-    _forget_old_images(keep=image)
-    if image.is_dir():
-        os.utime(image)  # in use: the clean-up above goes by this time
-        return image
-    tmp = IMAGES / f".build-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    os.mkdir(tmp, 0o755)
-    try:
-        py = tmp / "python"
-        os.makedirs(py / "bin", 0o755, exist_ok=True)
-        os.makedirs(py / "lib" / version, 0o755, exist_ok=True)
-        _place(str(executable), str(py / "bin" / version), os.stat(executable))
-        os.symlink(version, py / "bin" / "python3")
-        os.symlink(version, py / "bin" / "python")
-        for lib in libs:
-            _place(str(lib), str(py / "lib" / lib.name), os.lstat(lib))
-        for rel, info in listings["stdlib"]:
-            _place(str(stdlib / rel), str(py / "lib" / version / rel), info)
-        venv = tmp / "venv"
-        target = venv / "lib" / version / "site-packages"
-        os.makedirs(target, 0o755)
-        os.makedirs(venv / "bin", 0o755)
-        os.symlink(f"{PY}/bin/{version}", venv / "bin" / "python")
-        os.symlink(f"{PY}/bin/{version}", venv / "bin" / "python3")
-        (venv / "pyvenv.cfg").write_text(
-            f"home = {PY}/bin\ninclude-system-site-packages = false\n"
-            f"version = {sys.version.split()[0]}\n")
-        for rel, info in listings["site"]:
-            if rel.endswith("direct_url.json"):
-                continue  # names where a package was installed from
-            _place(str(site / rel), str(target / rel), info)
-        etc = tmp / "etc"
-        os.mkdir(etc, 0o755)
-        for name, text in (("passwd", PASSWD), ("group", GROUP), ("hosts", HOSTS),
-                           ("nsswitch.conf", NSSWITCH)):
-            (etc / name).write_text(text)
-        for name in ("ld.so.cache", "localtime"):
-            source = Path("/etc") / name
-            if source.exists():
-                (etc / name).write_bytes(source.read_bytes())
-        for path in (etc, *etc.iterdir()):
-            os.chmod(path, 0o755 if path.is_dir() else 0o644)
-        os.rename(tmp, image)
-    except OSError as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
-        # rename(2) onto the folder another run (or worker) built meanwhile fails with
-        # ENOTEMPTY or EEXIST; that image is the same digest, so it is as good as ours.
-        if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST) or not image.is_dir():
-            raise
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return image
+    return listings
+
+
+def _place_python(py: Path, version: str, executable, libs, stdlib: Path, entries) -> None:
+    """Put the interpreter, its shared libraries and the standard library under ``py``.
+
+    Parameters
+    ----------
+    py : Path
+        The image's ``python`` folder (``/opt/python`` in the jail).
+    version : str
+        ``pythonX.Y``.
+    executable, libs
+        The interpreter and the shared libraries it needs.
+    stdlib : Path
+        The standard library's folder.
+    entries : list of (str, os.stat_result)
+        The standard library's entries that go in.
+
+    """
+    os.makedirs(py / "bin", 0o755, exist_ok=True)
+    os.makedirs(py / "lib" / version, 0o755, exist_ok=True)
+    _place(str(executable), str(py / "bin" / version), os.stat(executable))
+    os.symlink(version, py / "bin" / "python3")
+    os.symlink(version, py / "bin" / "python")
+    for lib in libs:
+        _place(str(lib), str(py / "lib" / lib.name), os.lstat(lib))
+    for rel, info in entries:
+        _place(str(stdlib / rel), str(py / "lib" / version / rel), info)
+
+
+def _place_venv(venv: Path, version: str, site: Path, entries) -> None:
+    """Make the image's virtualenv: its interpreter links, pyvenv.cfg and site-packages.
+
+    Parameters
+    ----------
+    venv : Path
+        The image's ``venv`` folder.
+    version : str
+        ``pythonX.Y``.
+    site : Path
+        The grader's site-packages.
+    entries : list of (str, os.stat_result)
+        Its entries that go in.
+
+    """
+    target = venv / "lib" / version / "site-packages"
+    os.makedirs(target, 0o755)
+    os.makedirs(venv / "bin", 0o755)
+    os.symlink(f"{PY}/bin/{version}", venv / "bin" / "python")
+    os.symlink(f"{PY}/bin/{version}", venv / "bin" / "python3")
+    (venv / "pyvenv.cfg").write_text(
+        f"home = {PY}/bin\ninclude-system-site-packages = false\n"
+        f"version = {sys.version.split()[0]}\n")
+    for rel, info in entries:
+        if rel.endswith("direct_url.json"):
+            continue  # names where a package was installed from
+        _place(str(site / rel), str(target / rel), info)
+
+
+def _write_etc(etc: Path) -> None:
+    """Write the image's ``/etc``: its own passwd, group, hosts, nsswitch; the host's ld cache.
+
+    Parameters
+    ----------
+    etc : Path
+        The image's ``etc`` folder (made here).
+
+    """
+    os.mkdir(etc, 0o755)
+    for name, text in (("passwd", PASSWD), ("group", GROUP), ("hosts", HOSTS),
+                       ("nsswitch.conf", NSSWITCH)):
+        (etc / name).write_text(text)
+    for name in ("ld.so.cache", "localtime"):
+        source = Path("/etc") / name
+        if source.exists():
+            (etc / name).write_bytes(source.read_bytes())
+    for path in (etc, *etc.iterdir()):
+        os.chmod(path, 0o755 if path.is_dir() else 0o644)
 
 
 def _forget_old_images(keep: Path, days: float = 7.0):
     """Remove jail images no run has used for ``days`` (each environment change makes one)."""
-    import time
-
     cutoff = time.time() - days * 86400
     for path in IMAGES.iterdir():
         if path != keep and not path.name.startswith(".") and path.stat().st_mtime < cutoff:
