@@ -142,6 +142,145 @@ def _stop(pid, channel, grace):
         return None
 
 
+def _tampered(event, where):
+    """Tell that the child's code wrote into the private channel, ``where``."""
+    event(f"something in the notebook's code wrote into the grader's private channel "
+          f"({where}); nothing is graded")
+
+
+def _follow_cells(job, pid, channel, deadline, event):
+    """Follow the child through the notebook's cells, each within its time limit.
+
+    Parameters
+    ----------
+    job : dict
+        The job (``cells``, ``cell_timeout``, ``notebook_timeout``).
+    pid : int
+        The child's pid (to stop it at a cell's time limit).
+    channel : Channel
+        The private channel to the child.
+    deadline : float
+        The notebook's deadline, on ``time.monotonic``.
+    event : callable
+        Writes an event line.
+
+    Returns
+    -------
+    dropped : list of int or None
+        The cells (counted from 1) magics and shell escapes were left out of; None when the
+        run ends here (a time limit, tampering), the event already written.
+
+    """
+    cell_timeout = job["cell_timeout"]
+    dropped = []
+    # Cells are named as the student counts them: from 1, every cell of the notebook.
+    # The child's messages must come exactly in this order; anything else is tampering,
+    # and nothing but the expected message moves a time limit.
+    for index, _ in job["cells"]:
+        start = channel.receive(max(0.0, min(deadline - time.monotonic(), cell_timeout)))
+        if start != {"cell": index, "start": True}:
+            if start is None:
+                event(f"the notebook's time limit of {job['notebook_timeout']:g} s was "
+                      f"reached before cell {index + 1}")
+            else:
+                _tampered(event, f"before cell {index + 1}")
+            return None
+        cell_deadline = min(time.monotonic() + cell_timeout, deadline)
+        message = channel.receive(max(0.0, cell_deadline - time.monotonic()))
+        if message is None:
+            message = _stop(pid, channel, 2)
+            if message is None:
+                event(f"cell {index + 1} did not stop at its time limit of "
+                      f"{cell_timeout:g} s; nothing is graded")
+                return None
+        if message.get("cell") != index or message.get("status") not in (
+                "ok", "error", "timeout"):
+            _tampered(event, f"in cell {index + 1}")
+            return None
+        if message.get("dropped"):
+            dropped.append(index + 1)
+    if channel.receive(max(0.0, min(deadline - time.monotonic(), 5))) != {
+            "cells_done": True}:
+        _tampered(event, "after the last cell")
+        return None
+    return dropped
+
+
+def _call_answer(part, spec, cell_timeout, pid, channel, deadline, out, protocol, emit,
+                 event):
+    """Have the child call one part's answer on its cases; write its result line if valid.
+
+    Parameters
+    ----------
+    part : str
+        The part.
+    spec : dict
+        Its ``answer`` (the name to call) and ``cases``.
+    cell_timeout : float
+        The time limit of one call, in seconds.
+    pid : int
+        The child's pid (to stop it at the time limit).
+    channel : Channel
+        The private channel to the child.
+    deadline : float
+        The notebook's deadline, on ``time.monotonic``.
+    out : binary file
+        Where the result line goes.
+    protocol : module
+        ``autograder.protocol``: the results' validation and their line.
+    emit, event : callable
+        Write a document, an event line.
+
+    Returns
+    -------
+    go_on : bool
+        Whether the remaining parts are called (False: the child is not to be trusted any
+        more, or did not stop; the event already written).
+
+    """
+    left = deadline - time.monotonic()
+    if left <= 0:
+        event(f"{part}: no time left to call {spec['answer']}")
+        return True
+    # A fresh nonce per call: a line some other code of the child wrote into the pipe
+    # (a thread, an atexit handler) does not carry it, and ends the calls.
+    nonce = os.urandom(16).hex()
+    channel.send({"part": part, "answer": spec["answer"], "cases": spec["cases"],
+                  "nonce": nonce})
+    reply = channel.receive(min(left, cell_timeout))
+    interrupted = reply is None
+    if interrupted:
+        reply = _stop(pid, channel, 2)
+        if reply is None:
+            event(f"{part}: calling {spec['answer']} did not end in time")
+            return False
+    if reply.get("part") != part or reply.get("nonce") != nonce:
+        event(f"{part}: an answer that is not the reply to the call of "
+              f"{spec['answer']}; this and the remaining parts are not graded")
+        return False
+    if reply.get("missing"):
+        emit({"event": f"{part}: {spec['answer']} is not defined after running the "
+              "notebook", "missing": part})
+        return True
+    if "failed" in reply:
+        # Our own interrupt at the time limit arrives as a KeyboardInterrupt.
+        event(f"{part}: calling {spec['answer']} reached the time limit of "
+              f"{min(left, cell_timeout):.3g} s" if interrupted
+              else f"{part}: the evaluator failed ({reply['failed']})")
+        return True
+    try:
+        results = protocol.check_results(reply.get("results"))
+        if len(results) != len(spec["cases"]):
+            raise protocol.Malformed("not one result per case")
+        line = protocol.result_line(part, results)
+    except (protocol.Malformed, protocol.Rejected, TypeError, ValueError) as exc:
+        event(f"{part}: results refused ({exc})")
+        return True
+    out.write((line + "\n").encode())
+    out.flush()
+    return True
+
+
 def parent(job, pid, channel, out, protocol):
     """Drive the child, validate its answers and write the result lines."""
     def emit(document):
@@ -153,87 +292,17 @@ def parent(job, pid, channel, out, protocol):
 
     cell_timeout = job["cell_timeout"]
     deadline = time.monotonic() + job["notebook_timeout"]
-    dropped = []
-    # Cells are named as the student counts them: from 1, every cell of the notebook.
-
-    def tampered(where):
-        event(f"something in the notebook's code wrote into the grader's private channel "
-              f"({where}); nothing is graded")
-
     try:
-        # The child's messages must come exactly in this order; anything else is tampering,
-        # and nothing but the expected message moves a time limit.
-        for index, _ in job["cells"]:
-            start = channel.receive(max(0.0, min(deadline - time.monotonic(), cell_timeout)))
-            if start != {"cell": index, "start": True}:
-                if start is None:
-                    event(f"the notebook's time limit of {job['notebook_timeout']:g} s was "
-                          f"reached before cell {index + 1}")
-                else:
-                    tampered(f"before cell {index + 1}")
-                return
-            cell_deadline = min(time.monotonic() + cell_timeout, deadline)
-            message = channel.receive(max(0.0, cell_deadline - time.monotonic()))
-            if message is None:
-                message = _stop(pid, channel, 2)
-                if message is None:
-                    event(f"cell {index + 1} did not stop at its time limit of "
-                          f"{cell_timeout:g} s; nothing is graded")
-                    return
-            if message.get("cell") != index or message.get("status") not in (
-                    "ok", "error", "timeout"):
-                tampered(f"in cell {index + 1}")
-                return
-            if message.get("dropped"):
-                dropped.append(index + 1)
-        if channel.receive(max(0.0, min(deadline - time.monotonic(), 5))) != {
-                "cells_done": True}:
-            tampered("after the last cell")
+        dropped = _follow_cells(job, pid, channel, deadline, event)
+        if dropped is None:
             return
         emit({"stage": "cells"})  # for the executor's timing stamps only
         if dropped:
             event(f"IPython magics and shell escapes were left out of cell(s) {dropped}")
         for part, spec in job["answers"].items():
-            left = deadline - time.monotonic()
-            if left <= 0:
-                event(f"{part}: no time left to call {spec['answer']}")
-                continue
-            # A fresh nonce per call: a line some other code of the child wrote into the pipe
-            # (a thread, an atexit handler) does not carry it, and ends the calls.
-            nonce = os.urandom(16).hex()
-            channel.send({"part": part, "answer": spec["answer"], "cases": spec["cases"],
-                          "nonce": nonce})
-            reply = channel.receive(min(left, cell_timeout))
-            interrupted = reply is None
-            if interrupted:
-                reply = _stop(pid, channel, 2)
-                if reply is None:
-                    event(f"{part}: calling {spec['answer']} did not end in time")
-                    return
-            if reply.get("part") != part or reply.get("nonce") != nonce:
-                event(f"{part}: an answer that is not the reply to the call of "
-                      f"{spec['answer']}; this and the remaining parts are not graded")
+            if not _call_answer(part, spec, cell_timeout, pid, channel, deadline, out,
+                                protocol, emit, event):
                 return
-            if reply.get("missing"):
-                emit({"event": f"{part}: {spec['answer']} is not defined after running the "
-                      "notebook", "missing": part})
-                continue
-            if "failed" in reply:
-                # Our own interrupt at the time limit arrives as a KeyboardInterrupt.
-                event(f"{part}: calling {spec['answer']} reached the time limit of "
-                      f"{min(left, cell_timeout):.3g} s" if interrupted
-                      else f"{part}: the evaluator failed ({reply['failed']})")
-                continue
-            try:
-                results = protocol.check_results(reply.get("results"))
-                if len(results) != len(spec["cases"]):
-                    raise protocol.Malformed("not one result per case")
-                line = protocol.result_line(part, results)
-            except (protocol.Malformed, protocol.Rejected, TypeError, ValueError) as exc:
-                event(f"{part}: results refused ({exc})")
-                continue
-            out.write((line + "\n").encode())
-            out.flush()
     except EOFError:
         event("the notebook's code ended the interpreter before every part was called")
     finally:
@@ -302,7 +371,7 @@ def main():
     """Boot (limits, imports), wait for the job, then fork and drive the child."""
     settings = json.loads(sys.argv[1])
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import kernel_boot
+    import kernel_boot  # the boot folder's file next to this one, on sys.path only now
 
     out = os.fdopen(os.dup(1), "wb")
     kernel_boot.apply_limits(settings["limits"])
