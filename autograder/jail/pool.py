@@ -31,6 +31,8 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import nbformat
+
 from autograder.config import LIMITS
 from autograder.jail import image as jail
 from autograder.jail.inside import self_test
@@ -723,8 +725,6 @@ class SandboxPool:
             Naming each module that imports and each place that names a hidden path.
 
         """
-        import nbformat
-
         hidden = jail.hidden_roots(self.settings.hidden_paths)
         forbidden = [*self.settings.forbidden_modules, *jail.INSTRUCTOR_ONLY]
         # The module runs as the kernel's one cell, as text: nothing of the grader is
