@@ -31,6 +31,9 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
+import nbformat
+from tqdm import tqdm
+
 from autograder.course.directory import (
     Course,
     CourseError,
@@ -38,11 +41,12 @@ from autograder.course.directory import (
     grade_id_of,
     valid_student_id,
 )
+from autograder.gradebook.writer import GradebookWriter, SchemaError, check_schema
 from autograder.grading.notebooks import MAX_NOTEBOOK_BYTES, BadNotebook, read_student_notebook
 from autograder.intake.lateness import rules_from_config
 from autograder.intake.layouts import place
 from autograder.intake.roster import load_roster
-from autograder.intake.stamps import read_attempt, stamp_path
+from autograder.intake.stamps import _parse_stamp, read_attempt, stamp_path
 from autograder.protocol import clean_text
 
 __all__ = ["collect", "Report", "stamp_path", "collection_time", "superseded"]
@@ -205,13 +209,9 @@ def collect(course: Course, assignment: str, source, progress: bool = True,
         raise CourseError(f"{source} does not exist")
     expected = {}
     for nb_path in sorted(course.step("source", None, assignment).glob("*.ipynb")):
-        import nbformat
-
         nb = nbformat.read(nb_path, as_version=4)
         expected[nb_path.stem] = {grade_id_of(c) for c in nb.cells} - {None}
     with course.lock("collect"):
-        from autograder.gradebook.writer import SchemaError, check_schema
-
         try:
             check_schema(course.db_url)
         except SchemaError as exc:
@@ -290,8 +290,6 @@ def _collect(course, assignment, source, progress, stamps, expected, rules):
             _finish(course, assignment, student, students[student], expected, report,
                     staging_root, stamps)
         if report.accepted:
-            from autograder.gradebook.writer import GradebookWriter
-
             writer = GradebookWriter(course)
             try:
                 for student in report.accepted:
@@ -339,14 +337,28 @@ def _latest(student, candidates_by_name, report):
     return found, earlier, notes
 
 
-def _finish(course, assignment, student, entry, expected, report, staging_root, stamps):
-    """Take the latest files, match names, then move the notebooks into submitted/."""
-    latest = _latest(student, entry["notebooks"], report)
-    if latest is None:
-        return
-    found, earlier, choices = latest
-    candidates = {c.where: c for c in found.values()}
-    found = {name: (c.where, c.data, c.nb) for name, c in found.items()}
+def _match_names(found: dict, expected: dict, assignment: str, report) -> tuple:
+    """Sort a student's notebooks into those of the assignment and the extra ones.
+
+    Parameters
+    ----------
+    found : dict
+        ``{name: (where, data, nb)}``: the latest file of each notebook name.
+    expected : dict
+        ``{name: set of grade ids}``: the assignment's notebooks.
+    assignment : str
+        The assignment id, for the report.
+    report : Report
+        Where a renamed or rejected notebook is told.
+
+    Returns
+    -------
+    accepted : dict
+        ``{expected name: (where, data, nb)}``.
+    missing : list of str
+        The expected names no notebook was taken for.
+
+    """
     accepted = {}
     unknown = []
     for name, item in found.items():
@@ -357,6 +369,8 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
     missing = [n for n in expected if n not in accepted]
     for _name, (where, data, nb) in unknown:
         ids = {grade_id_of(c) for c in nb.cells} - {None}
+        # Only one notebook missing and one extra whose cells match it is taken as a
+        # renamed copy; with more of either, which is which would be a guess.
         if len(missing) == 1 and len(unknown) == 1 and ids & expected[missing[0]]:
             report.add(where, "renamed", f"taken as {missing[0]}.ipynb (its cells match)")
             accepted[missing[0]] = (where, data, nb)
@@ -364,6 +378,93 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
         else:
             report.add(where, "rejected", "extra notebook, not part of "
                        f"{assignment} (expected: {', '.join(n + '.ipynb' for n in expected)})")
+    return accepted, missing
+
+
+def _submission_time(chosen: list, stamps, student: str, assignment: str, path: Path,
+                     unchanged: bool) -> tuple:
+    """Decide a submission's time, where it comes from, and the LMS's late flag.
+
+    Parameters
+    ----------
+    chosen : list
+        The candidates imported (not a rejected extra notebook).
+    stamps : callable
+        ``stamps(student, assignment)``: the time an LMS's metadata gives, or None.
+    student, assignment : str
+        Whose submission.
+    path : Path
+        The stamp file of an earlier collection.
+    unchanged : bool
+        Whether the same notebooks were collected before.
+
+    Returns
+    -------
+    stamp : str
+        The time, as the stamp file and ``timestamp.txt`` write it.
+    source : str
+        Where the time comes from, in words.
+    lms_late : bool or None
+        The LMS's own late verdict, None if it gave none.
+
+    """
+    lms_times = [c.lms_time for c in chosen if c.lms_time is not None]
+    lms_time = max(lms_times).replace(tzinfo=None) if lms_times else None
+    verdicts = [c.placed.lms_late for c in chosen if c.placed.lms_late is not None]
+    lms_late = any(verdicts) if verdicts else None
+    given = stamps(student, assignment)
+    # The time of collection of the same notebooks again is not a new submission time.
+    old = _old_time(path) if unchanged and stamps is collection_time else None
+    when = lms_time or old or given or collection_time(student, assignment)
+    source = (f"{chosen[0].placed.note.split(',')[0]} download's time" if lms_time
+              else "time of collection" if not given or stamps is collection_time
+              else getattr(stamps, "__name__", "the LMS"))
+    return when.strftime("%Y-%m-%d %H:%M:%S.%f UTC"), source, lms_late
+
+
+def _accepted_note(entry: dict, missing: list, choices: list, unchanged: bool,
+                   attempt: int) -> str:
+    """Return the report's note for an accepted submission.
+
+    Parameters
+    ----------
+    entry : dict
+        The student's entry in the download (its ``notes``).
+    missing : list of str
+        The expected notebooks not found.
+    choices : list of str
+        How the latest of several files for one notebook was chosen.
+    unchanged : bool
+        Whether the same notebooks were collected before.
+    attempt : int
+        The attempt number given.
+
+    Returns
+    -------
+    note : str
+
+    """
+    note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
+    if entry.get("notes"):
+        note += f" ({', '.join(sorted(entry['notes']))})"
+    for choice in choices:
+        note += f"; {choice}"
+    if unchanged:
+        note += f"; the same notebooks as collected before (attempt {attempt} kept)"
+    elif attempt:
+        note += f"; resubmission: attempt {attempt}"
+    return note
+
+
+def _finish(course, assignment, student, entry, expected, report, staging_root, stamps):
+    """Take the latest files, match names, then move the notebooks into submitted/."""
+    latest = _latest(student, entry["notebooks"], report)
+    if latest is None:
+        return
+    found, earlier, choices = latest
+    candidates = {c.where: c for c in found.values()}
+    found = {name: (c.where, c.data, c.nb) for name, c in found.items()}
+    accepted, missing = _match_names(found, expected, assignment, report)
     if not accepted:
         report.add(student, "rejected", "no usable notebook; nothing imported")
         return
@@ -381,18 +482,8 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
         attempt += 0 if unchanged else 1
     # What the LMS recorded of the files imported (not of a rejected extra notebook).
     chosen = [candidates[where] for where, _, _ in accepted.values()]
-    lms_times = [c.lms_time for c in chosen if c.lms_time is not None]
-    lms_time = max(lms_times).replace(tzinfo=None) if lms_times else None
-    verdicts = [c.placed.lms_late for c in chosen if c.placed.lms_late is not None]
-    lms_late = any(verdicts) if verdicts else None
-    given = stamps(student, assignment)
-    # The time of collection of the same notebooks again is not a new submission time.
-    old = _old_time(path) if unchanged and stamps is collection_time else None
-    when = lms_time or old or given or collection_time(student, assignment)
-    source = (f"{chosen[0].placed.note.split(',')[0]} download's time" if lms_time
-              else "time of collection" if not given or stamps is collection_time
-              else getattr(stamps, "__name__", "the LMS"))
-    stamp = when.strftime("%Y-%m-%d %H:%M:%S.%f UTC")
+    stamp, source, lms_late = _submission_time(chosen, stamps, student, assignment, path,
+                                               unchanged)
     # nbgrader's own tools read timestamp.txt; the autograder reads only the stamp file below,
     # which lives in the course's state, where no upload can put anything.
     (staging / "timestamp.txt").write_text(stamp + "\n", encoding="utf-8")
@@ -415,22 +506,11 @@ def _finish(course, assignment, student, entry, expected, report, staging_root, 
     os.replace(tmp, path)
     if earlier:
         _keep_superseded(course, assignment, student, earlier, now)
-    note = "ok" if not missing else f"missing {', '.join(m + '.ipynb' for m in missing)}"
-    if entry.get("notes"):
-        note += f" ({', '.join(sorted(entry['notes']))})"
-    for choice in choices:
-        note += f"; {choice}"
-    if unchanged:
-        note += f"; the same notebooks as collected before (attempt {attempt} kept)"
-    elif attempt:
-        note += f"; resubmission: attempt {attempt}"
-    report.add(student, "accepted", note)
+    report.add(student, "accepted", _accepted_note(entry, missing, choices, unchanged, attempt))
 
 
 def _old_time(path: Path):
     """Return the time of the stamp already collected (None if it cannot be read)."""
-    from autograder.intake.stamps import _parse_stamp
-
     try:
         return _parse_stamp(json.loads(path.read_text(encoding="utf-8"))["timestamp"])
     except (OSError, ValueError, KeyError, TypeError):
@@ -514,6 +594,4 @@ def _log(course, assignment, report):
 def _progress(iterable, enabled):
     if not enabled:
         return iterable
-    from tqdm import tqdm
-
     return tqdm(iterable, unit="file", desc="collecting", leave=False)
