@@ -7,6 +7,7 @@ notebook.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import re
@@ -17,6 +18,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import nbformat
+from traitlets.config import Config
+from traitlets.config.loader import ConfigFileNotFound, PyFileConfigLoader
+
+from autograder.config import load
 
 #: Bumped when a change to the grader could change a score: forces a regrade.
 GRADER_VERSION = "2"
@@ -53,7 +58,7 @@ def nbgrader_env(course=None):
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     if course is not None and course.overrides_nbgrader_db:
-        from sqlalchemy.engine import make_url
+        from sqlalchemy.engine import make_url  # SQLAlchemy: not at the CLI's start-up
 
         password = make_url(course.db_url).password
         if password:
@@ -72,6 +77,58 @@ def run_nbgrader(course, *args, check=True):
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
         raise CourseError(f"nbgrader {args[0]} failed:\n{tail}")
     return proc
+
+
+def describe(url: str) -> str:
+    """Return ``url`` safe to print (password hidden)."""
+    from sqlalchemy.engine import make_url  # SQLAlchemy: not at the CLI's start-up
+
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001 - not a URL at all: say what came, cut
+        return repr(str(url)[:80])
+
+
+def check_url(url: str) -> str:
+    """Return ``url`` if it names a SQLite file or a PostgreSQL database, else raise.
+
+    ``postgresql://`` comes back as ``postgresql+psycopg2://``: SQLAlchemy 2.1 reads a bare
+    ``postgresql://`` as psycopg 3, and the course installs psycopg2.
+
+    Raises
+    ------
+    CourseError
+        One line naming what was expected and what came.
+
+    Examples
+    --------
+    >>> check_url("postgresql://grader@db.example.org/course")
+    'postgresql+psycopg2://grader@db.example.org/course'
+    >>> check_url("mysql://x/y")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    autograder.course.directory.CourseError: the gradebook URL must be sqlite:///FILE or ...
+
+    """
+    from sqlalchemy.engine import make_url  # SQLAlchemy: not at the CLI's start-up
+
+    hint = ("(set --db, c.Autograder.db_url or c.CourseDirectory.db_url)")
+    try:
+        parsed = make_url(url)
+    except Exception:  # noqa: BLE001 - whatever SQLAlchemy says, the fix is the same
+        parsed = None
+    backend = parsed.get_backend_name() if parsed is not None else None
+    drivername = parsed.drivername if parsed is not None else None
+    ok = (backend == "sqlite" and parsed.database) or (
+        drivername in ("postgresql", "postgresql+psycopg2") and parsed.database)
+    if not ok:
+        raise CourseError("the gradebook URL must be sqlite:///FILE or "
+                          "postgresql://USER@HOST[:PORT]/DATABASE, not "
+                          f"{describe(url)} {hint}")
+    if drivername == "postgresql":
+        return parsed.set(drivername="postgresql+psycopg2").render_as_string(
+            hide_password=False)
+    return url
 
 
 def nb_meta(cell) -> dict:
@@ -166,8 +223,6 @@ class Course:
             Command-line overrides.
 
         """
-        from autograder.config import load
-
         return load(self.config(), args)
 
     def lock(self, command: str):
@@ -184,9 +239,6 @@ class Course:
     def _config(self):
         """Return the CourseDirectory section of nbgrader_config.py (loaded as nbgrader does)."""
         if not hasattr(self, "_course_config"):
-            from traitlets.config import Config
-            from traitlets.config.loader import ConfigFileNotFound, PyFileConfigLoader
-
             try:
                 config = PyFileConfigLoader("nbgrader_config.py",
                                             path=str(self.root)).load_config()
@@ -212,8 +264,6 @@ class Course:
         ``c.CourseDirectory.db_url``, else ``sqlite:///<course>/gradebook.db``.
         """
         self._config()
-        from autograder.gradebook.database import check_url
-
         url = (self._db_url or self._full_config.Autograder.get("db_url")
                or self._config().get("db_url"))
         return check_url(str(url)) if url else f"sqlite:///{self.root / 'gradebook.db'}"
@@ -248,7 +298,7 @@ class Course:
         """
         if not self.overrides_nbgrader_db:
             return []
-        from sqlalchemy.engine import URL, make_url
+        from sqlalchemy.engine import URL, make_url  # SQLAlchemy: not at the CLI's start-up
 
         url = make_url(self.db_url)
         if url.password:
@@ -357,8 +407,6 @@ class _CourseLock:
         self.path, self.command, self.handle = path, command, None
 
     def __enter__(self):
-        import fcntl
-
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.handle = open(self.path, "a+")  # noqa: SIM115 - held until __exit__
         try:

@@ -23,15 +23,16 @@ import re
 import uuid
 from pathlib import Path
 
+import nbgrader
 from nbgrader import api
 from sqlalchemy import Column, Float, Integer, MetaData, Table, Text, create_engine, inspect, text
 from sqlalchemy import exc as sa_exc
 from sqlalchemy.engine import make_url
 
-from autograder.course.directory import CourseError
+from autograder.course.directory import CourseError, check_url, describe
 
-#: The autograder's own tables, as SQLAlchemy tables (for copying; their DDL is in
-#: gradebook.py, whose exact SQLite text the schema check compares).
+#: The autograder's own tables, as SQLAlchemy tables (for copying; their DDL is below,
+#: JOURNAL_DDL..., whose exact SQLite text the schema check compares).
 OWN = MetaData()
 JOURNAL = Table(
     "autograder_journal", OWN,
@@ -56,52 +57,74 @@ ALEMBIC = Table("alembic_version", OWN, Column("version_num", Text, primary_key=
 CONNECT_TIMEOUT = 10
 
 
-def describe(url: str) -> str:
-    """Return ``url`` safe to print (password hidden)."""
-    try:
-        return make_url(url).render_as_string(hide_password=True)
-    except Exception:  # noqa: BLE001 - not a URL at all: say what came, cut
-        return repr(str(url)[:80])
+JOURNAL_DDL = """
+CREATE TABLE IF NOT EXISTS autograder_journal (
+    assignment TEXT NOT NULL,
+    student TEXT NOT NULL,
+    digest TEXT NOT NULL,
+    run_id TEXT NOT NULL,
+    score REAL NOT NULL,
+    max_score REAL NOT NULL,
+    status TEXT NOT NULL,
+    seeds TEXT NOT NULL,
+    graded_at TEXT NOT NULL,
+    PRIMARY KEY (assignment, student)
+)
+"""
+
+#: One row per graded attempt (the journal holds the latest): which attempt of a submission
+#: was graded, with which seeds and score, and the named mistakes per part (JSON part ->
+#: [mistake names], from the checker's Score.mistakes; the class report counts them). A table
+#: of its own, so that a gradebook journaled before attempts existed keeps its journal's
+#: schema.
+ATTEMPTS_DDL = """
+CREATE TABLE IF NOT EXISTS autograder_attempts (
+    assignment TEXT NOT NULL,
+    student TEXT NOT NULL,
+    attempt INTEGER NOT NULL,
+    digest TEXT NOT NULL,
+    score REAL NOT NULL,
+    max_score REAL NOT NULL,
+    seeds TEXT NOT NULL,
+    mistakes TEXT NOT NULL,
+    graded_at TEXT NOT NULL,
+    PRIMARY KEY (assignment, student, attempt)
+)
+"""
+
+#: One row per answer cell of a graded submission: the SHA-256 of the cell's source when it
+#: was last graded, so that a regrade keeps a person's score and comment on an answer whose
+#: text did not change (nbgrader's SaveAutoGrades flags every manual grade for review again).
+#: ``superseded`` is JSON: the manual work set aside, oldest first, when the text changed
+#: (``[{"source_sha256", "manual_score", "extra_credit", "manual_comment"}, ...]``), so a
+#: person's work is never silently lost.
+ANSWERS_DDL = """
+CREATE TABLE IF NOT EXISTS autograder_answers (
+    assignment TEXT NOT NULL,
+    student TEXT NOT NULL,
+    notebook TEXT NOT NULL,
+    cell TEXT NOT NULL,
+    source_sha256 TEXT NOT NULL,
+    superseded TEXT NOT NULL,
+    PRIMARY KEY (assignment, student, notebook, cell)
+)
+"""
 
 
-def check_url(url: str) -> str:
-    """Return ``url`` if it names a SQLite file or a PostgreSQL database, else raise.
+def own_ddl(dialect: str) -> list:
+    """Return the autograder's ``CREATE TABLE`` statements for a database of kind ``dialect``.
 
-    ``postgresql://`` comes back as ``postgresql+psycopg2://``: SQLAlchemy 2.1 reads a bare
-    ``postgresql://`` as psycopg 3, and the course installs psycopg2.
-
-    Raises
-    ------
-    CourseError
-        One line naming what was expected and what came.
-
-    Examples
-    --------
-    >>> check_url("postgresql://grader@db.example.org/course")
-    'postgresql+psycopg2://grader@db.example.org/course'
-    >>> check_url("mysql://x/y")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    autograder.course.directory.CourseError: the gradebook URL must be sqlite:///FILE or ...
-
+    PostgreSQL's ``REAL`` is a 4-byte float; scores get 8 bytes there, as SQLite's ``REAL``
+    has (SQLite's text stays as it was, which its schema check compares verbatim).
     """
-    hint = ("(set --db, c.Autograder.db_url or c.CourseDirectory.db_url)")
-    try:
-        parsed = make_url(url)
-    except Exception:  # noqa: BLE001 - whatever SQLAlchemy says, the fix is the same
-        parsed = None
-    backend = parsed.get_backend_name() if parsed is not None else None
-    drivername = parsed.drivername if parsed is not None else None
-    ok = (backend == "sqlite" and parsed.database) or (
-        drivername in ("postgresql", "postgresql+psycopg2") and parsed.database)
-    if not ok:
-        raise CourseError("the gradebook URL must be sqlite:///FILE or "
-                          "postgresql://USER@HOST[:PORT]/DATABASE, not "
-                          f"{describe(url)} {hint}")
-    if drivername == "postgresql":
-        return parsed.set(drivername="postgresql+psycopg2").render_as_string(
-            hide_password=False)
-    return url
+    ddl = [JOURNAL_DDL, ATTEMPTS_DDL, ANSWERS_DDL]
+    if dialect == "sqlite":
+        return ddl
+    return [d.replace(" REAL ", " DOUBLE PRECISION ") for d in ddl]
+
+
+#: copy_gradebook's default (its parameter has the same name).
+_OWN_DDL = own_ddl
 
 
 def is_sqlite(url: str) -> bool:
@@ -171,8 +194,6 @@ def revision_problem(con) -> str | None:
     head = alembic_head()
     if not found or found == [head]:
         return None
-    import nbgrader
-
     return (f"alembic revision {', '.join(map(str, found))}, while the installed nbgrader "
             f"{nbgrader.__version__} writes {head} (another nbgrader made this gradebook: "
             "`nbgrader db upgrade` if it is older, else install the nbgrader that made it)")
@@ -323,7 +344,7 @@ def copy_gradebook(source_url: str, target_url: str, replace: bool = False,
         refused.
     own_ddl : callable, optional
         ``own_ddl(dialect_name)`` -> the autograder's ``CREATE TABLE`` statements (default:
-        :func:`autograder.gradebook.writer.own_ddl`).
+        :func:`own_ddl`).
 
     Returns
     -------
@@ -338,7 +359,7 @@ def copy_gradebook(source_url: str, target_url: str, replace: bool = False,
 
     """
     if own_ddl is None:
-        from autograder.gradebook.writer import own_ddl
+        own_ddl = _OWN_DDL
     source, target = connect(source_url), connect(target_url)
     try:
         tables = _tables(source)

@@ -12,86 +12,23 @@ submission is either graded and journaled, or neither.
 from __future__ import annotations
 
 import datetime as dt
+import fcntl
 import json
 import sqlite3
+import tempfile
 from pathlib import Path
 
 from nbgrader import api
+from sqlalchemy import create_engine, text
 from sqlalchemy import exc as sa_exc
-from sqlalchemy import text
 
 from autograder.course.directory import CourseError
 from autograder.gradebook import database
-
-JOURNAL_DDL = """
-CREATE TABLE IF NOT EXISTS autograder_journal (
-    assignment TEXT NOT NULL,
-    student TEXT NOT NULL,
-    digest TEXT NOT NULL,
-    run_id TEXT NOT NULL,
-    score REAL NOT NULL,
-    max_score REAL NOT NULL,
-    status TEXT NOT NULL,
-    seeds TEXT NOT NULL,
-    graded_at TEXT NOT NULL,
-    PRIMARY KEY (assignment, student)
-)
-"""
-
-#: One row per graded attempt (the journal holds the latest): which attempt of a submission
-#: was graded, with which seeds and score, and the named mistakes per part (JSON part ->
-#: [mistake names], from the checker's Score.mistakes; the class report counts them). A table
-#: of its own, so that a gradebook journaled before attempts existed keeps its journal's
-#: schema.
-ATTEMPTS_DDL = """
-CREATE TABLE IF NOT EXISTS autograder_attempts (
-    assignment TEXT NOT NULL,
-    student TEXT NOT NULL,
-    attempt INTEGER NOT NULL,
-    digest TEXT NOT NULL,
-    score REAL NOT NULL,
-    max_score REAL NOT NULL,
-    seeds TEXT NOT NULL,
-    mistakes TEXT NOT NULL,
-    graded_at TEXT NOT NULL,
-    PRIMARY KEY (assignment, student, attempt)
-)
-"""
-
-#: One row per answer cell of a graded submission: the SHA-256 of the cell's source when it
-#: was last graded, so that a regrade keeps a person's score and comment on an answer whose
-#: text did not change (nbgrader's SaveAutoGrades flags every manual grade for review again).
-#: ``superseded`` is JSON: the manual work set aside, oldest first, when the text changed
-#: (``[{"source_sha256", "manual_score", "extra_credit", "manual_comment"}, ...]``), so a
-#: person's work is never silently lost.
-ANSWERS_DDL = """
-CREATE TABLE IF NOT EXISTS autograder_answers (
-    assignment TEXT NOT NULL,
-    student TEXT NOT NULL,
-    notebook TEXT NOT NULL,
-    cell TEXT NOT NULL,
-    source_sha256 TEXT NOT NULL,
-    superseded TEXT NOT NULL,
-    PRIMARY KEY (assignment, student, notebook, cell)
-)
-"""
-
+from autograder.gradebook.database import ANSWERS_DDL, ATTEMPTS_DDL, JOURNAL_DDL, own_ddl
 
 #: The PostgreSQL advisory lock that serialises creating the autograder's tables (any fixed
 #: signed 64-bit number, made from the bytes of "autograd").
 DDL_LOCK_KEY = int.from_bytes(b"autograd", "big") - 2**63
-
-
-def own_ddl(dialect: str) -> list:
-    """Return the autograder's ``CREATE TABLE`` statements for a database of kind ``dialect``.
-
-    PostgreSQL's ``REAL`` is a 4-byte float; scores get 8 bytes there, as SQLite's ``REAL``
-    has (SQLite's text stays as it was, which its schema check compares verbatim).
-    """
-    ddl = [JOURNAL_DDL, ATTEMPTS_DDL, ANSWERS_DDL]
-    if dialect == "sqlite":
-        return ddl
-    return [d.replace(" REAL ", " DOUBLE PRECISION ") for d in ddl]
 
 
 #: As nbgrader.api.Gradebook creates it in a new gradebook.
@@ -118,15 +55,11 @@ def expected_schema() -> dict:
     Built at run time, with the installed nbgrader, in a fresh temporary gradebook, so it
     follows whatever version of nbgrader is installed.
     """
-    import tempfile
-
     with tempfile.TemporaryDirectory(prefix="autograder-schema-") as tmp:
         path = Path(tmp) / "gradebook.db"
         # What api.Gradebook.__init__ does to a new database, without the `alembic heads`
         # subprocess it runs only to fill in the version number (2.5 s; the number is not
         # part of the schema).
-        from sqlalchemy import create_engine
-
         engine = create_engine(f"sqlite:///{path}", future=True)
         try:
             api.Base.metadata.create_all(bind=engine)
@@ -293,8 +226,6 @@ class _SharedLock:
         self.assignment, self.handles = assignment, []
 
     def __enter__(self):
-        import fcntl
-
         for path, mode in zip(self.paths, (fcntl.LOCK_SH, fcntl.LOCK_EX), strict=True):
             path.parent.mkdir(parents=True, exist_ok=True)
             handle = open(path, "a+")  # noqa: SIM115 - held until __exit__

@@ -55,7 +55,15 @@ import re
 from dataclasses import dataclass, field
 from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
+from nbgrader import api
+from nbgrader.plugins import LateSubmissionPlugin
+from traitlets import import_item
+from traitlets.config import Config
+
 from autograder.course.directory import CourseError
+from autograder.gradebook.writer import course_id_of
+from autograder.intake.roster import load_roster
+from autograder.intake.stamps import _read, read_stamp
 
 __all__ = ["POLICIES", "LateRules", "Lateness", "late_penalty", "lateness", "parse_deadline",
            "parse_duration", "rules_from_config", "course_rules", "submission_lateness",
@@ -260,10 +268,6 @@ def late_penalty(rules: LateRules, late: Lateness, raw_score: float, max_score: 
 
 
 def _nbgrader_plugin(config):
-    from nbgrader.plugins import LateSubmissionPlugin
-    from traitlets import import_item
-    from traitlets.config import Config
-
     config = config if config is not None else Config()
     plugin_class = config.AssignLatePenalties.get("plugin_class", LateSubmissionPlugin)
     if isinstance(plugin_class, str):
@@ -357,11 +361,6 @@ def rules_from_config(config, assignments=None, students=None) -> LateRules:
 
 def course_rules(course) -> LateRules:
     """Return ``course``'s :class:`LateRules`, checked against its assignments and students."""
-    from nbgrader import api
-
-    from autograder.gradebook.writer import course_id_of
-    from autograder.intake.roster import load_roster
-
     students = {row["id"] for row in load_roster(course).rows}
     submitted = course.root / "submitted"
     if submitted.is_dir():
@@ -375,8 +374,6 @@ def course_rules(course) -> LateRules:
 def submission_lateness(course, rules: LateRules, assignment: str, student: str,
                         fallback_due: dt.datetime | None = None) -> Lateness:
     """Return the lateness of ``student``'s collected submission, from the collector's stamp."""
-    from autograder.intake.stamps import _read, read_stamp
-
     folder = course.step("submitted", student, assignment)
     if not folder.is_dir():
         return Lateness(rules.deadline(assignment, student, fallback_due), None)
@@ -394,10 +391,6 @@ def describe_lateness(course, assignment: str) -> dict:
 
     What ``autograder status`` and the grade table show; the penalty itself is the export's.
     """
-    from nbgrader import api
-
-    from autograder.gradebook.writer import course_id_of
-
     rules = course_rules(course)
     fallback = None
     if course.db_path is None or course.db_path.exists():

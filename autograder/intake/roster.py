@@ -19,6 +19,8 @@ import json
 import re
 from pathlib import Path
 
+from nbgrader import api
+
 from autograder.course.directory import CourseError, atomic_write, valid_student_id
 from autograder.protocol import clean_text
 
@@ -95,8 +97,6 @@ def import_roster(course, path) -> int:
         rows = parse_roster(Path(path).read_bytes())
     except OSError as exc:
         raise CourseError(f"cannot read the roster {path}: {exc.strerror}") from None
-    from nbgrader import api
-
     with course.lock("roster"):
         gb = api.Gradebook(course.db_url, course_id=course.course_id)
         try:
