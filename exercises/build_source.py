@@ -382,6 +382,8 @@ def selfcheck_json(data: dict) -> str:
 def stamp_release(release: Path = HERE / "release") -> list[Path]:
     """Write the book's address into every released ``selfcheck.json`` under ``release``.
 
+    Also takes the instructor's cell metadata (the rubrics) out of the released notebooks.
+
     Parameters
     ----------
     release : Path, optional
@@ -395,6 +397,13 @@ def stamp_release(release: Path = HERE / "release") -> list[Path]:
     sys.path.insert(0, str(HERE))
     from coursecheck.public import book_url
 
+    # make release runs nbgrader itself: the rubrics (the mark scheme) leave here as they
+    # leave `autograder release`.
+    sys.path.insert(0, str(HERE.parent))
+    from autograder.course.release import strip_private_metadata
+
+    for folder in sorted(p for p in release.iterdir() if p.is_dir()) if release.is_dir() else []:
+        strip_private_metadata(folder)
     url, changed = book_url(), []
     for path in sorted(release.glob("*/selfcheck.json")):
         data = json.loads(path.read_text(encoding="utf-8"))

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import threading
 import urllib.parse
+import zipfile
 from pathlib import Path
 
 import nbformat
@@ -22,12 +23,12 @@ import tiny_course as T
 from nbgrader import api
 
 from autograder.course.directory import Course
+from autograder.course.release import strip_private_metadata
 from autograder.gradebook.rubric import (
     RubricError,
     compose_comment,
     parse_rubric,
     read_comment,
-    strip_rubrics,
     written_parts,
 )
 from autograder.reports.marking import MarkingServer
@@ -164,14 +165,20 @@ def test_every_written_part_of_the_course_has_a_rubric_that_adds_up():
             assert len(part.rubric.items) >= 3 and part.rubric.comments, part.cell
 
 
-def test_strip_rubrics_takes_the_mark_scheme_out_of_a_release(graded, tmp_path):
-    release = graded / "release" / T.ASSIGNMENT
+def test_a_release_holds_no_rubric(graded, tmp_path):
+    """The rubric is the mark scheme: in source/, never in what students get."""
+    source = graded / "source" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb"
+    assert '"rubric"' in source.read_text(encoding="utf-8")
+    released = graded / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb"
+    assert '"rubric"' not in released.read_text(encoding="utf-8")
+    with zipfile.ZipFile(graded / "handout" / f"{T.ASSIGNMENT}.zip") as handout:
+        assert not any(b'"rubric"' in handout.read(n) for n in handout.namelist())
     copy = tmp_path / "release"
     copy.mkdir()
-    (copy / f"{T.NOTEBOOK}.ipynb").write_bytes((release / f"{T.NOTEBOOK}.ipynb").read_bytes())
-    assert strip_rubrics(copy) == 1
-    assert "rubric" not in (copy / f"{T.NOTEBOOK}.ipynb").read_text(encoding="utf-8")
-    assert strip_rubrics(copy) == 0
+    (copy / f"{T.NOTEBOOK}.ipynb").write_bytes(source.read_bytes())
+    assert strip_private_metadata(copy) == 1
+    assert '"rubric"' not in (copy / f"{T.NOTEBOOK}.ipynb").read_text(encoding="utf-8")
+    assert strip_private_metadata(copy) == 0
 
 
 # -- marking from the command line --------------------------------------------------------

@@ -91,3 +91,20 @@ def test_validate_fails_on_a_lone_notebook_and_passes_in_the_unzipped_folder(tmp
     result = _validate(folder / f"{ASSIGNMENT}.ipynb", dict(tool_env))
     assert "Success!" in result.stdout, result.stdout + result.stderr
     shutil.rmtree(tmp_path / "unzipped")
+
+
+def test_nothing_released_holds_a_rubric():
+    """A written part's rubric is its mark scheme: the source has it, the release and every
+    zip the site offers do not (``make release`` takes it out as ``autograder release`` does)."""
+    sources = sorted((EXERCISES / "source").glob("*/*.ipynb"))
+    assert any('"rubric"' in p.read_text(encoding="utf-8") for p in sources)
+    released = sorted((EXERCISES / "release").glob("*/*.ipynb"))
+    assert len(released) == len(sources), "release the sets first with `make release`"
+    for path in released:
+        assert '"rubric"' not in path.read_text(encoding="utf-8"), path
+    zips = sorted(SITE.glob("_downloads/*/*.zip"))
+    assert zips, "build the book first with `make book`"
+    for path in zips:
+        with zipfile.ZipFile(path) as archive:
+            for name in archive.namelist():
+                assert b'"rubric"' not in archive.read(name), f"{path.name}: {name}"

@@ -206,7 +206,9 @@ def main(argv=None) -> int:
         course = Course(args.course or _default_course(), db_url=args.db)
         if args.command == "release":
             from autograder.course.release import release
+            from autograder.gradebook.rubric import written_parts
 
+            written_parts(course, args.assignment)  # a malformed rubric stops the release
             print(f"released {args.assignment}: {release(course, args.assignment, args.output)}")
         elif args.command == "collect":
             from autograder.intake.collect import collect

@@ -21,6 +21,7 @@ import importlib
 import math
 import multiprocessing
 import os
+import resource
 import signal
 import threading
 from dataclasses import dataclass, field
@@ -315,8 +316,6 @@ def _score_worker(connection, checker, budget: ScoringBudget, call: tuple) -> No
     checker raised, as text: the class's exception types need not unpickle in the grader).
     """
     global _WORKER_BUDGET
-    import resource
-
     # A group of its own: the grader kills whatever the scoring started with it, and a Ctrl-C
     # at the terminal reaches the grader only, which ends its workers itself.
     os.setpgid(0, 0)

@@ -9,7 +9,8 @@ metadata, a rubric::
 The items' points add up to the cell's points; ``comments`` is the comment bank a grader
 picks from. Rubrics are read from ``source/`` in the trusted process only (the release, and a
 student's notebook, are never asked what a part is worth or how it is marked:
-:func:`strip_rubrics` takes them out of a release, since the items are the mark scheme).
+:func:`autograder.course.release.strip_private_metadata` takes them out of a release, since
+the items are the mark scheme).
 
 Marking an answer (:func:`mark`) writes what stock nbgrader reads: ``Grade.manual_score`` (the
 sum of the items applied, or an explicit score within ``[0, points]``) and
@@ -26,7 +27,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import nbformat
 from nbgrader import api
@@ -41,7 +41,7 @@ from autograder.gradebook.writer import course_id_of
 
 __all__ = ["Item", "Rubric", "RubricError", "WrittenPart", "parse_rubric", "written_parts",
            "compose_comment", "read_comment", "mark", "answer_text", "answer_state",
-           "strip_rubrics", "EARNED", "MISSED"]
+           "EARNED", "MISSED"]
 
 #: The marks of an item earned and one not earned, in the comment block.
 EARNED, MISSED = "\u2713", "\u2717"
@@ -203,25 +203,6 @@ def written_parts(course: Course, assignment: str) -> list:
     for path in sorted(course.step("source", None, assignment).glob("*.ipynb")):
         parts += _cells_of(nbformat.read(path, as_version=4), path.stem, assignment)
     return parts
-
-
-def strip_rubrics(folder: Path) -> int:
-    """Remove the ``rubric`` metadata from the notebooks in ``folder`` (a release).
-
-    nbgrader's ``generate_assignment`` keeps a cell's other metadata, so a release would
-    hand the students the rubric, which is the mark scheme nbgrader's ``ClearMarkScheme``
-    takes out of the text. Returns how many cells lost one.
-    """
-    count = 0
-    for path in sorted(Path(folder).glob("*.ipynb")):
-        nb = nbformat.read(path, as_version=4)
-        found = [cell for cell in nb.cells if "rubric" in cell.get("metadata", {})]
-        for cell in found:
-            del cell.metadata["rubric"]
-        if found:
-            nbformat.write(nb, path)
-            count += len(found)
-    return count
 
 
 # -- the comment block ------------------------------------------------------------------------

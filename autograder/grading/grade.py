@@ -41,6 +41,7 @@ from pathlib import Path
 
 import nbformat
 from nbgrader import utils as nbutils
+from tqdm import tqdm
 
 from autograder import protocol
 from autograder.course.checker import (
@@ -81,6 +82,7 @@ from autograder.grading.results import (
 )
 from autograder.intake.stamps import read_attempt, read_stamp, stamp_bytes, submission_digest
 from autograder.jail.pool import (
+    Limits,
     SandboxError,
     SandboxPool,
     SandboxSettings,
@@ -171,8 +173,6 @@ def kernel_files(checker) -> dict:
 
 def sandbox_settings(checker, options) -> SandboxSettings:
     """Build the run's :class:`SandboxSettings` from the checker and the options."""
-    from autograder.jail.pool import Limits
-
     limits = Limits(cpu_seconds=options.cpu_limit, memory_bytes=options.memory_limit,
                     processes=options.process_limit)
     common = {"cell_timeout": options.cell_timeout,
@@ -245,23 +245,51 @@ class Grader:
 
     def _grade_notebook(self, pool, structure, student, folder, result):
         name = structure.name
-        path = folder / f"{name}.ipynb"
-        student_nb, why = None, None
-        if not path.is_file():
-            why = f"{name}.ipynb was not submitted"
-        else:
-            try:
-                student_nb = nbs.read_student_notebook(path.read_bytes())
-            except nbs.BadNotebook as exc:
-                why = f"{name}.ipynb: {exc}"
-            except OSError as exc:
-                why = f"{name}.ipynb unreadable: {exc.strerror}"
+        student_nb, why = _read_submitted(folder, name)
         if why:
             result.status.append(why)
         nb, test_cells, notes = nbs.rebuild(
             structure, student_nb, {part: spec.answer for part, spec in self.parts.items()})
         result.status.extend(f"{name}: {note}" for note in notes)
+        seeds, cases, answers, broken = self._draw_cases(structure, student, result.attempt)
+        result.seeds.update(seeds)
+        run = _JailRun()
+        if student_nb is not None:
+            run = self._run_in_jail(pool, nb, test_cells, answers, result, name)
+            nb = run.nb
+        problems = {}
+        for part, extra in broken.items():
+            problems.setdefault(part, []).extend(extra)
+        grades = self._score_parts(structure, nb, test_cells, run, why, seeds, cases, answers,
+                                   problems, result)
+        comments, sources = _other_graded_cells(nb, grades)
+        result.max_score += structure.max_score
+        result.grades[name] = grades
+        result.comments[name] = comments
+        result.sources[name] = sources
+        result.notebooks[name] = nb
 
+    def _draw_cases(self, structure, student, attempt):
+        """Draw each tested part's hidden cases through the checker.
+
+        Parameters
+        ----------
+        structure : Structure
+            The notebook's release structure (its ``tests``: part -> points).
+        student : str
+            Whose cases.
+        attempt : int
+            The submission's attempt (a resubmission draws new cases).
+
+        Returns
+        -------
+        seeds, cases, answers : dict
+            By part: the seed drawn, the cases, and what phase 2 calls (``answer``, ``kind``,
+            ``cases``).
+        broken : dict
+            By part the checker does not know: why it cannot be scored.
+
+        """
         seeds, cases, answers, broken = {}, {}, {}, {}
         for part in structure.tests:
             spec = self.parts.get(part)
@@ -270,41 +298,93 @@ class Grader:
                                 "be scored"]
                 continue
             seeds[part], cases[part] = self.scorer.cases(student, self.assignment, part,
-                                                         result.attempt)
+                                                         attempt)
             answers[part] = {"answer": spec.answer, "kind": spec.kind,
                              "cases": list(cases[part])}
-        result.seeds.update(seeds)
+        return seeds, cases, answers, broken
 
-        statuses, raw, problems, events, failures = None, {}, {}, [], {}
-        phase2, missing_lines = [], {}
-        if student_nb is not None:
-            response = pool.run(nb, sorted(test_cells.values()), answers, self.files)
-            raw = response.get("results")
-            raw = raw if isinstance(raw, dict) else {}
-            statuses = list(response["statuses"])
-            events = [protocol.clean_text(e, 500) for e in response.get("events", [])]
-            phase2 = [protocol.clean_text(e, 500) for e in _strings(response, "phase2_events")]
-            # The parts phase 2 found undefined, with the status line that said so.
-            said = response.get("missing") if isinstance(response.get("missing"), dict) else {}
-            missing_lines = {part: f"{name}: phase 2: {protocol.clean_text(text, 500)}"
-                             for part, text in said.items()
-                             if isinstance(part, str) and isinstance(text, str)}
-            executed = response.get("notebook") or {}
-            failures, notes = self._say_what_failed(nb, executed, statuses, result, name)
-            result.status.extend(f"{name}: {event}" for event in events)
-            result.status.extend(f"{name}: phase 2: {event}" for event in phase2)
-            raw, statuses = self._retry_without_fatal_cells(nb, test_cells, answers, statuses,
-                                                            bool(phase2), raw, result, name)
-            nb = self._take_outputs(nb, executed, result, name)
-            for index, note in notes.items():
-                # Shown under the cell's own output (a KeyboardInterrupt is our time limit).
-                nb.cells[index].outputs.append(nbformat.v4.new_output(
-                    "stream", name="stderr", text=f"[autograder: {note}; cells are counted "
-                    "from the top of the notebook, from 1]\n"))
-        for part, extra in broken.items():
-            problems.setdefault(part, []).extend(extra)
+    def _run_in_jail(self, pool, nb, test_cells, answers, result, name):
+        """Run the rebuilt notebook and its answers in a jail; tell what failed.
 
-        grades, comments, sources = {}, {}, {}
+        Parameters
+        ----------
+        pool : engine
+            Where the jail runs (``pool.run``).
+        nb : nbformat.NotebookNode
+            The rebuilt notebook.
+        test_cells : dict
+            Part -> the index of its test cell.
+        answers : dict
+            What phase 2 calls, by part.
+        result : Result
+            The submission's result; the jail's events are added to its status.
+        name : str
+            The notebook's name.
+
+        Returns
+        -------
+        run : _JailRun
+            The statuses, results and events of the run, the notebook with its outputs.
+
+        """
+        response = pool.run(nb, sorted(test_cells.values()), answers, self.files)
+        raw = response.get("results")
+        raw = raw if isinstance(raw, dict) else {}
+        statuses = list(response["statuses"])
+        events = [protocol.clean_text(e, 500) for e in response.get("events", [])]
+        phase2 = [protocol.clean_text(e, 500) for e in _strings(response, "phase2_events")]
+        # The parts phase 2 found undefined, with the status line that said so.
+        said = response.get("missing") if isinstance(response.get("missing"), dict) else {}
+        missing_lines = {part: f"{name}: phase 2: {protocol.clean_text(text, 500)}"
+                         for part, text in said.items()
+                         if isinstance(part, str) and isinstance(text, str)}
+        executed = response.get("notebook") or {}
+        failures, notes = self._say_what_failed(nb, executed, statuses, result, name)
+        result.status.extend(f"{name}: {event}" for event in events)
+        result.status.extend(f"{name}: phase 2: {event}" for event in phase2)
+        raw, statuses = self._retry_without_fatal_cells(nb, test_cells, answers, statuses,
+                                                        bool(phase2), raw, result, name)
+        nb = self._take_outputs(nb, executed, result, name)
+        for index, note in notes.items():
+            # Shown under the cell's own output (a KeyboardInterrupt is our time limit).
+            nb.cells[index].outputs.append(nbformat.v4.new_output(
+                "stream", name="stderr", text=f"[autograder: {note}; cells are counted "
+                "from the top of the notebook, from 1]\n"))
+        return _JailRun(nb=nb, statuses=statuses, raw=raw, events=events, phase2=phase2,
+                        missing_lines=missing_lines, failures=failures)
+
+    def _score_parts(self, structure, nb, test_cells, run, why, seeds, cases, answers,
+                     problems, result):
+        """Score each tested part through the checker and put its feedback in its test cell.
+
+        Parameters
+        ----------
+        structure : Structure
+            The notebook's release structure.
+        nb : nbformat.NotebookNode
+            The notebook (its test cells are replaced by their feedback cells).
+        test_cells : dict
+            Part -> the index of its test cell.
+        run : _JailRun
+            What the jail said (empty if the notebook was not run).
+        why : str or None
+            Why the notebook could not be read (every part is 0 for it).
+        seeds, cases, answers : dict
+            By part, as :meth:`_draw_cases` drew them.
+        problems : dict
+            By part, what already makes it 0.
+        result : Result
+            The submission's result: score, mistakes and status are added.
+
+        Returns
+        -------
+        grades : dict
+            Part -> its score.
+
+        """
+        grades = {}
+        statuses, raw, phase2, missing_lines = (run.statuses, run.raw, run.phase2,
+                                                run.missing_lines)
         release_by_id = {grade_id_of(c): c for c in structure.release.cells if grade_id_of(c)}
         for part, points in structure.tests.items():
             index = test_cells[part]
@@ -313,8 +393,8 @@ class Grader:
             # Each part on its own: what failed in its answer's cell or its test cell.
             answer = answers.get(part, {}).get("answer")
             missing, why_zero, explained = zero_reasons(
-                part, answer, status, failures, nb.cells, test_cells,
-                events + [f"phase 2: {e}" for e in phase2], set(missing_lines))
+                part, answer, status, run.failures, nb.cells, test_cells,
+                run.events + [f"phase 2: {e}" for e in phase2], set(missing_lines))
             if explained and missing_lines.get(part) in result.status:
                 # Phase 2's "is not defined" said only half of it, which this now says whole.
                 result.status.remove(missing_lines[part])
@@ -335,25 +415,7 @@ class Grader:
                 result.status.append(f"{part}: 0 ({'; '.join(outcome.problems)})")
             nb.cells[index] = nbs.feedback_cell(nb.cells[index], outcome.feedback,
                                                 release_by_id[part])
-        for cell in nb.cells:
-            gid = grade_id_of(cell)
-            if gid is None or is_test(cell):
-                continue
-            meta = nb_meta(cell)
-            if meta.get("grade") or meta.get("task"):
-                grades[gid] = (nbutils.determine_grade(cell)[0]
-                               if meta.get("grade") and is_solution(cell) else None)
-            if is_solution(cell) or meta.get("task"):
-                same = meta.get("checksum") == nbutils.compute_checksum(cell)
-                comments[gid] = "No response." if same and not meta.get("task") else None
-            if is_solution(cell):
-                # A person's grade and comment stay with this text (gradebook.record).
-                sources[gid] = hashlib.sha256(cell.source.encode("utf-8")).hexdigest()
-        result.max_score += structure.max_score
-        result.grades[name] = grades
-        result.comments[name] = comments
-        result.sources[name] = sources
-        result.notebooks[name] = nb
+        return grades
 
     def _say_what_failed(self, nb, executed, statuses, result, name):
         """Return :func:`~autograder.grading.results.cell_failures` and a note per cell to show.
@@ -767,6 +829,84 @@ def _number(value):
     return number
 
 
+@dataclass
+class _JailRun:
+    """What a jail's run of one notebook said; empty when the notebook was not run."""
+
+    nb: object = None
+    statuses: list | None = None
+    raw: dict = field(default_factory=dict)
+    events: list = field(default_factory=list)
+    phase2: list = field(default_factory=list)
+    missing_lines: dict = field(default_factory=dict)
+    failures: dict = field(default_factory=dict)
+
+
+def _read_submitted(folder: Path, name: str):
+    """Read a student's notebook strictly.
+
+    Parameters
+    ----------
+    folder : Path
+        The submission's folder.
+    name : str
+        The notebook's name (without ``.ipynb``).
+
+    Returns
+    -------
+    student_nb : nbformat.NotebookNode or None
+        The notebook, None if it is missing or unreadable.
+    why : str or None
+        Why it is None.
+
+    """
+    path = folder / f"{name}.ipynb"
+    if not path.is_file():
+        return None, f"{name}.ipynb was not submitted"
+    try:
+        return nbs.read_student_notebook(path.read_bytes()), None
+    except nbs.BadNotebook as exc:
+        return None, f"{name}.ipynb: {exc}"
+    except OSError as exc:
+        return None, f"{name}.ipynb unreadable: {exc.strerror}"
+
+
+def _other_graded_cells(nb, grades: dict):
+    """Grade the notebook's graded cells that are not test cells, as nbgrader does.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The graded notebook.
+    grades : dict
+        Grade id -> score; the manually graded and task cells are added (None: to grade).
+
+    Returns
+    -------
+    comments : dict
+        Grade id -> "No response." for an answer left as released, else None.
+    sources : dict
+        Grade id -> SHA-256 of an answer cell's text.
+
+    """
+    comments, sources = {}, {}
+    for cell in nb.cells:
+        gid = grade_id_of(cell)
+        if gid is None or is_test(cell):
+            continue
+        meta = nb_meta(cell)
+        if meta.get("grade") or meta.get("task"):
+            grades[gid] = (nbutils.determine_grade(cell)[0]
+                           if meta.get("grade") and is_solution(cell) else None)
+        if is_solution(cell) or meta.get("task"):
+            same = meta.get("checksum") == nbutils.compute_checksum(cell)
+            comments[gid] = "No response." if same and not meta.get("task") else None
+        if is_solution(cell):
+            # A person's grade and comment stay with this text (gradebook.record).
+            sources[gid] = hashlib.sha256(cell.source.encode("utf-8")).hexdigest()
+    return comments, sources
+
+
 class _NoBar:
     def update(self, n):
         pass
@@ -778,8 +918,6 @@ class _NoBar:
 def _progress(total, enabled):
     if not enabled:
         return _NoBar()
-    from tqdm import tqdm
-
     return tqdm(total=total, unit="submission", desc="grading", file=sys.stderr,
                 dynamic_ncols=True)
 

@@ -18,6 +18,7 @@ import keyword
 import re
 
 import nbformat
+import nh3
 
 from autograder.course.directory import (
     NotebookStructure,
@@ -344,8 +345,6 @@ def clean_html(text: str) -> str:
     '<img alt="t">'
 
     """
-    import nh3
-
     return nh3.clean(clean_text(text), url_schemes={"http", "https", "mailto", "data",
                                                     "attachment"},
                      attribute_filter=_attribute_filter, link_rel="noopener noreferrer")

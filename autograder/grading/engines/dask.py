@@ -29,8 +29,10 @@ import platform
 import socket
 import threading
 import uuid
+import warnings
 from importlib import metadata
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from autograder.course.directory import CourseError
 from autograder.jail.pool import (
@@ -131,6 +133,7 @@ class DaskPool:
 
     def _start_self_tests(self) -> dict:
         """Submit one self-test per worker now: each builds its pool meanwhile."""
+        # dask_worker imports distributed at its top: only a --cluster run pays for it.
         from autograder.grading.engines.dask_worker import self_test_on_worker
 
         client = self.engine.client
@@ -144,7 +147,7 @@ class DaskPool:
         if self.closed:
             raise SandboxError("the run was stopped")
         client = self.engine.client
-        from autograder.grading.engines.dask_worker import run_on_worker
+        from autograder.grading.engines.dask_worker import run_on_worker  # distributed
 
         future = client.submit(run_on_worker, self.name, notebook, test_cells, answers,
                                files, pure=False,
@@ -223,8 +226,7 @@ class DaskEngine:
     """
 
     def __init__(self, address: str, settings, jobs: int | None = None, retries: int = 2):
-        import warnings
-
+        # distributed is heavy: imported by a --cluster run only, not by every grade.
         from distributed import Client
         from distributed.versions import VersionMismatchWarning
 
@@ -263,7 +265,7 @@ class DaskEngine:
         self._early = self._make_pool()  # workers start building their jails now
 
     def _make_pool(self):
-        from autograder.grading.engines.dask_worker import SandboxPlugin
+        from autograder.grading.engines.dask_worker import SandboxPlugin  # distributed
 
         name = f"autograder-sandbox-{uuid.uuid4().hex[:12]}"
         self.client.register_plugin(SandboxPlugin(self.settings), name=name)
@@ -321,7 +323,7 @@ def _missing_tls_settings(address: str) -> list:
     """Return the TLS settings a ``tls://`` address needs and Dask's config lacks."""
     if not address.startswith("tls://"):
         return []
-    import dask
+    import dask  # heavy: only a --cluster run with tls:// imports it
 
     return [key for key in TLS_SETTINGS if not dask.config.get(key, None)]
 
@@ -332,8 +334,6 @@ def _probe(address: str):
     Dask would retry a refused connection until its timeout; nobody listening is said at
     once (a TLS scheduler listens on TCP too).
     """
-    from urllib.parse import urlsplit
-
     parts = urlsplit(address if "://" in address else f"tcp://{address}")
     if parts.scheme not in ("tcp", "tls") or not parts.hostname or not parts.port:
         return  # ws://, ucx://... : Dask's own connection says what is wrong

@@ -6,6 +6,7 @@ Imported on the workers, and by the client only when a cluster is named (it impo
 
 from __future__ import annotations
 
+import asyncio
 import threading
 
 from distributed import WorkerPlugin, get_worker
@@ -53,8 +54,6 @@ class SandboxPlugin(WorkerPlugin):
 
     async def teardown(self, worker):
         """Kill the worker's jails (in a thread: closing takes a second or two)."""
-        import asyncio
-
         pool, self.pool = self.pool, None
         if pool is not None:
             await asyncio.to_thread(pool.close)
