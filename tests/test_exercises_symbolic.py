@@ -51,8 +51,14 @@ def test_reference_in_another_form_scores_full_marks(pid):
     """Numerator and denominator multiplied out by 1 + s^2: another form of the same answer."""
     part = PARTS[pid]
     s = sorted(part.reference.free_symbols, key=str)[0]
-    other = part.reference.applyfunc(
-        lambda e: sp.expand(sp.numer(e) * (1 + s**2)) / sp.expand(sp.denom(e) * (1 + s**2)))
+
+    def another_form(e):
+        return sp.expand(sp.numer(e) * (1 + s**2)) / sp.expand(sp.denom(e) * (1 + s**2))
+
+    # A part's answer is a Matrix or, like ps4's horizon height, a scalar expression.
+    reference = part.reference
+    other = (reference.applyfunc(another_form) if isinstance(reference, sp.MatrixBase)
+             else another_form(reference))
     assert other != part.reference
     cases = scoring.cases_for(pid, 5)
     result = scoring.score_cases(pid, cases, kernel.evaluate(other, cases))
@@ -63,7 +69,9 @@ def test_reference_in_another_form_scores_full_marks(pid):
 def test_a_tiny_perturbation_fails_although_it_agrees_at_every_sample(pid):
     part = PARTS[pid]
     some_symbol = sorted(part.reference.free_symbols, key=str)[0]
-    wrong = part.reference + sp.ones(*part.reference.shape) * some_symbol / 10**30
+    reference = part.reference
+    ones = sp.ones(*reference.shape) if isinstance(reference, sp.MatrixBase) else 1
+    wrong = reference + ones * some_symbol / 10**30
     cases = scoring.cases_for(pid, 5)
     result = scoring.score_cases(pid, cases, kernel.evaluate(wrong, cases))
     assert result.fraction == 0.0
