@@ -102,8 +102,8 @@ def _run(course: Path, env: dict) -> dict:
     _nbgrader(course, "autograde", assignment, "--student", student, "--force", log=log, env=env)
     outputs_after = _test_outputs(course, assignment, student)
     _nbgrader(course, "export", "--to", str(course / "grades.csv"), log=log, env=env)
-    _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--student", "mistake-centre_W_over_2",
-              "--force", log=log, env=env)
+    _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--student",
+              "mistake-centre_W_over_2", "--force", log=log, env=env)
     state = {
         "expected": expected,
         "scores": first,
