@@ -21,14 +21,14 @@ import numpy as np
 
 from . import Mistake
 
-prepends_one = Mistake("prepends_one", "puts the coordinate 1 first instead of last (the "
-                       "homogeneous coordinate comes last)")
+appends_two = Mistake("appends_two", "appends 2 instead of 1 (h(x) = [x, 1]: the point at "
+                      "w = 2 is x / 2)")
 
 
-@prepends_one.replaces("to_homogeneous")
-def to_homogeneous_prepends_one(points):
+@appends_two.replaces("to_homogeneous")
+def to_homogeneous_appends_two(points):
     points = np.asarray(points, dtype=float)
-    return np.hstack([np.ones((points.shape[0], 1)), points])
+    return np.hstack([points, np.full((points.shape[0], 1), 2.0)])
 '''
 
 TOY_PARTS = '''
@@ -140,15 +140,15 @@ assert scoring.score("ps9_line_through", seed, scoring.expected_for("ps9_line_th
 
 # the toy mistake: catalogued, reaches the part that uses to_homogeneous, named in feedback,
 # and a student of the synthetic class makes it
-assert "prepends_one" in MISTAKES
+assert "appends_two" in MISTAKES
 pid = "ps1_to_homogeneous"
-assert "prepends_one" in PARTS[pid].mistakes
+assert "appends_two" in PARTS[pid].mistakes
 seed = seeding.seed_for("someone", "ps1_homogeneous", pid)
-wrong = MISTAKES["prepends_one"].variants["to_homogeneous"]
+wrong = MISTAKES["appends_two"].variants["to_homogeneous"]
 result = scoring.score(pid, seed, kernel.evaluate(wrong, scoring.cases_for(pid, seed)))
-assert result.fraction == 0 and result.mistakes == ["prepends_one"], result
-assert "the homogeneous coordinate comes last" in scoring.format_feedback(result)
-cell = MISTAKE_VARIANTS["ps1_homogeneous"]["prepends_one"]["to_homogeneous"]
+assert result.fraction == 0 and result.mistakes == ["appends_two"], result
+assert "the point at w = 2 is x / 2" in scoring.format_feedback(result)
+cell = MISTAKE_VARIANTS["ps1_homogeneous"]["appends_two"]["to_homogeneous"]
 assert cell.startswith("def to_homogeneous(points):"), cell
 print("toy ok")
 """
@@ -190,7 +190,7 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
     # the registry's own tests take both in, unchanged (the toy mistake's "own test" is theirs)
     out = run(sys.executable, "-m", "pytest", "-v", "-p", "no:cacheprovider",
               "tests/test_mistakes.py", "tests/test_exercises_parts.py")
-    assert "[prepends_one-to_homogeneous] PASSED" in out, out
+    assert "[appends_two-to_homogeneous] PASSED" in out, out
     assert "[ps9_line_through] PASSED" in out and "[ps9_toy] PASSED" in out, out
     listed = run("make", "-s", "--no-print-directory", "--eval",
                  "show: ; @echo $(ASSIGNMENTS)", "show").split()
