@@ -121,7 +121,7 @@ def test_mounts_are_the_expected_read_only_binds(seen):
     etc = {f"/etc/{name}" for name in view["etc"]}
     devices = {f"/dev/{d}" for d in ("null", "zero", "full", "random", "urandom", "tty")}
     # No connection file is bound: the boot gets it on its stdin after phase 2.
-    expected_ro = ({"/", "/dev", jail.PY, jail.VENV, jail.BOOT, "/run/io"} | etc
+    expected_ro = ({"/", "/dev", jail.PY, jail.VENV, jail.BOOT} | etc
                    | {p for p in jail.USR_BINDS if os.path.isdir(p)})
     expected_rw = {"/proc", "/dev/pts", "/dev/shm", "/tmp", jail.HOME, jail.WORK} | devices
     assert set(view["mounts"]) == expected_ro | expected_rw
@@ -131,7 +131,7 @@ def test_mounts_are_the_expected_read_only_binds(seen):
     copied = {name for name in ("ld.so.cache", "localtime") if os.path.exists(f"/etc/{name}")}
     assert set(view["etc"]) == generated | copied
     assert view["top"] == sorted(["bin", "dev", "etc", "home", "lib", "lib64", "opt", "proc",
-                                  "run", "sbin", "tmp", "usr"])
+                                  "sbin", "tmp", "usr"])
 
 
 def test_no_path_names_the_checkout(seen):

@@ -116,7 +116,10 @@ def from_homogeneous_w_first(points):
 @arctan_of_ratio.replaces("direction_angle")
 def direction_angle_arctan(points):
     points = np.asarray(points, dtype=float)
-    return np.degrees(np.arctan(points[:, 1] / points[:, 0]))
+    # A vertical direction (a = 0) gives b / 0 = inf and arctan(inf) = 90: right by luck; the
+    # warning numpy prints for it is not part of the mistake.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.degrees(np.arctan(points[:, 1] / points[:, 0]))
 
 
 @degrees_radians_mixed.replaces("direction_angle")
