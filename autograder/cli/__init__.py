@@ -196,90 +196,125 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _release(course, args, progress) -> int:
+    """``autograder release``: check the rubric, then write the student version."""
+    from autograder.course.release import release
+    from autograder.gradebook.rubric import written_parts
+
+    written_parts(course, args.assignment)  # a malformed rubric stops the release
+    print(f"released {args.assignment}: {release(course, args.assignment, args.output)}")
+    return 0
+
+
+def _collect(course, args, progress) -> int:
+    """``autograder collect``: import an LMS download; 1 if a file was rejected."""
+    from autograder.intake.collect import collect
+
+    report = collect(course, args.assignment, args.path, progress=progress)
+    print(report.table())
+    print(f"\n{len(report.accepted)} submission(s) imported, "
+          f"{len(report.rejected)} file(s) rejected")
+    if not report.accepted:
+        print("autograder: error: nothing was imported", file=sys.stderr)
+    return 0 if report.ok else 1
+
+
+def _roster(course, args, progress) -> int:
+    """``autograder roster``: import the class list into the gradebook."""
+    from autograder.intake.roster import import_roster
+
+    count = import_roster(course, args.path)
+    print(f"roster: {count} student(s) imported into the gradebook")
+    return 0
+
+
+def _formgrader(course, args, progress) -> int:
+    """``autograder formgrader``: nbgrader's formgrader on this course."""
+    from autograder.reports.formgrader import run
+
+    return run(course, [a for a in args.jupyter_args if a != "--"])
+
+
+def _status(course, args, progress) -> int:
+    """``autograder status``: who is collected, graded, late, waiting for a person."""
+    from autograder.gradebook.manual import format_status, formgrader_hint, status_rows
+
+    rows = status_rows(course, args.assignment)
+    print(format_status(rows))
+    _say_lateness_and_earlier(course, args.assignment)
+    hint = formgrader_hint(course, sum(1 for r in rows if r["waiting"]))
+    if hint:
+        print(hint)
+    return 0
+
+
+def _feedback(course, args, progress) -> int:
+    """``autograder feedback``: one HTML page per student."""
+    from autograder.reports.feedback import feedback
+
+    pages = feedback(course, args.assignment, progress=progress, final=args.final)
+    print(f"{len(pages)} feedback page(s) in {course.root / 'feedback'}")
+    _say_waiting(course, args.assignment, args.final,
+                 "feedback says 'not graded yet' for them")
+    return 0
+
+
+def _handback(course, args, progress) -> int:
+    """``autograder handback``: feedback and grades in the LMS's upload format."""
+    from autograder.reports.handback import handback
+
+    plan, written = handback(course, args.assignment, args.lms, args.download,
+                             args.output, args.dry_run, args.final)
+    print(plan)
+    print("dry run: nothing written" if args.dry_run else
+          "\n".join(f"written: {path}" for path in written))
+    return 0
+
+
+def _export(course, args, progress) -> int:
+    """``autograder export``: the grades CSV and the class report."""
+    from autograder.reports.class_report import class_report
+    from autograder.reports.export import export_csv
+
+    path, _ = export_csv(course, args.assignment, args.output, args.fmt, args.final)
+    print(f"grades: {path}")
+    print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
+    _say_waiting(course, args.assignment, args.final,
+                 "their cells are empty in the CSV and left out of the report's pass rates")
+    return 0
+
+
+def _report(course, args, progress) -> int:
+    """``autograder report``: the class report alone."""
+    from autograder.reports.class_report import class_report
+
+    print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
+    return 0
+
+
 def main(argv=None) -> int:
     """Run the command line; return the exit status."""
     args = build_parser().parse_args(argv)
     progress = not args.no_progress and sys.stderr.isatty()
+    # Each command's module is imported by its own function: `autograder status` should not
+    # pay for jinja2, nbclient and the jail's modules.
+    commands = {"release": _release, "collect": _collect, "roster": _roster,
+                "grade": _grade, "formgrader": _formgrader,
+                "mark": _mark,
+                "status": _status, "feedback": _feedback, "handback": _handback,
+                "export": _export, "report": _report,
+                "similarity": _similarity}
     try:
         if args.command == "db":
             return _db(args)
         course = Course(args.course or _default_course(), db_url=args.db)
-        if args.command == "release":
-            from autograder.course.release import release
-            from autograder.gradebook.rubric import written_parts
-
-            written_parts(course, args.assignment)  # a malformed rubric stops the release
-            print(f"released {args.assignment}: {release(course, args.assignment, args.output)}")
-        elif args.command == "collect":
-            from autograder.intake.collect import collect
-
-            report = collect(course, args.assignment, args.path, progress=progress)
-            print(report.table())
-            print(f"\n{len(report.accepted)} submission(s) imported, "
-                  f"{len(report.rejected)} file(s) rejected")
-            if not report.accepted:
-                print("autograder: error: nothing was imported", file=sys.stderr)
-            return 0 if report.ok else 1
-        elif args.command == "roster":
-            from autograder.intake.roster import import_roster
-
-            count = import_roster(course, args.path)
-            print(f"roster: {count} student(s) imported into the gradebook")
-        elif args.command == "grade":
-            return _grade(course, args, progress)
-        elif args.command == "formgrader":
-            from autograder.reports.formgrader import run
-
-            extra = [a for a in args.jupyter_args if a != "--"]
-            return run(course, extra)
-        elif args.command == "mark":
-            return _mark(course, args)
-        elif args.command == "status":
-            from autograder.gradebook.manual import format_status, formgrader_hint, status_rows
-
-            rows = status_rows(course, args.assignment)
-            print(format_status(rows))
-            _say_lateness_and_earlier(course, args.assignment)
-            hint = formgrader_hint(course, sum(1 for r in rows if r["waiting"]))
-            if hint:
-                print(hint)
-        elif args.command == "feedback":
-            from autograder.reports.feedback import feedback
-
-            pages = feedback(course, args.assignment, progress=progress, final=args.final)
-            print(f"{len(pages)} feedback page(s) in {course.root / 'feedback'}")
-            _say_waiting(course, args.assignment, args.final, "feedback says "
-                         "'not graded yet' for them")
-        elif args.command == "handback":
-            from autograder.reports.handback import handback
-
-            plan, written = handback(course, args.assignment, args.lms, args.download,
-                                     args.output, args.dry_run, args.final)
-            print(plan)
-            print("dry run: nothing written" if args.dry_run else
-                  "\n".join(f"written: {path}" for path in written))
-        elif args.command == "export":
-            from autograder.reports.class_report import class_report
-            from autograder.reports.export import export_csv
-
-            path, _ = export_csv(course, args.assignment, args.output, args.fmt, args.final)
-            print(f"grades: {path}")
-            print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
-            _say_waiting(course, args.assignment, args.final, "their cells are empty in the "
-                         "CSV and left out of the report's pass rates")
-        elif args.command == "report":
-            from autograder.reports.class_report import class_report
-
-            print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
-        elif args.command == "similarity":
-            return _similarity(course, args)
+        return commands[args.command](course, args, progress)
     except CourseError as exc:
         print(f"autograder: error: {exc}", file=sys.stderr)
         return 2
-    return 0
 
 
-def _similarity(course, args) -> int:
+def _similarity(course, args, progress) -> int:
     """``autograder similarity``: write the page, list the pairs it shows."""
     from autograder.reports.similarity import similarity_report
 
@@ -291,7 +326,7 @@ def _similarity(course, args) -> int:
     return 0
 
 
-def _mark(course, args) -> int:
+def _mark(course, args, progress) -> int:
     """``autograder mark``: the marking page, or one answer marked from the command line."""
     from autograder.gradebook.writer import SchemaError, check_schema
 

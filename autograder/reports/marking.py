@@ -320,140 +320,151 @@ class MarkingServer:
         return target.read_bytes(), kind
 
 
-def _handler(server: MarkingServer):
-    class Handler(BaseHTTPRequestHandler):
-        server_version = "autograder-mark"
-        sys_version = ""
+class _Refused(Exception):
+    """A request the marking page answers with an error status and a one-line reason."""
 
-        def log_message(self, format, *args):  # noqa: A002 - the base class's name
-            pass  # the grader's terminal shows only what this command prints
+    def __init__(self, status: HTTPStatus, why: str):
+        super().__init__(why)
+        self.status = status
 
-        def _send(self, status, body: bytes = b"", kind="text/html; charset=utf-8",
-                  headers=()):
-            self.send_response(status)
-            self.send_header("Content-Type", kind)
-            self.send_header("Content-Length", str(len(body)))
-            self.send_header("Content-Security-Policy", CSP)
-            self.send_header("X-Content-Type-Options", "nosniff")
-            # "same-origin", not "no-referrer": with no referrer a browser sends the form's
-            # Origin as "null", which the POST check refuses.
-            self.send_header("Referrer-Policy", "same-origin")
-            self.send_header("Cache-Control", "no-store")
-            for name, value in headers:
-                self.send_header(name, value)
-            self.end_headers()
-            if self.command != "HEAD":
-                self.wfile.write(body)
 
-        def _refuse(self, status, why):
-            self._send(status, f"{status.value} {status.phrase}: {why}\n".encode(),
-                       "text/plain; charset=utf-8")
+class _MarkingHandler(BaseHTTPRequestHandler):
+    """The marking page's requests; :func:`_handler` binds it to one :class:`MarkingServer`."""
 
-        def _cookie_token(self):
-            for part in self.headers.get("Cookie", "").split(";"):
-                name, _, value = part.strip().partition("=")
-                if name == _COOKIE:
-                    return value
-            return None
+    server_version = "autograder-mark"
+    sys_version = ""
+    marking: MarkingServer  # set by _handler
 
-        def _allowed(self, query) -> bool:
-            if self.headers.get("Host") not in server.hosts:
-                self._refuse(HTTPStatus.FORBIDDEN, "unknown Host")
-                return False
-            given = query.get("token", [None])[0] or self._cookie_token() or ""
-            if not secrets.compare_digest(given.encode(), server.token.encode()):
-                self._refuse(HTTPStatus.FORBIDDEN, "open the URL with the token that "
-                             "`autograder mark` printed")
-                return False
-            return True
+    def log_message(self, format, *args):  # noqa: A002 - the base class's name
+        pass  # the grader's terminal shows only what this command prints
 
-        def do_GET(self):  # noqa: N802 - http.server's name
-            url = urllib.parse.urlsplit(self.path)
-            query = urllib.parse.parse_qs(url.query)
-            if not self._allowed(query):
-                return
-            if "token" in query:  # the token goes into a cookie and out of the address bar
-                rest = urllib.parse.urlencode([(k, v) for k, vs in query.items()
-                                               for v in vs if k != "token"])
-                cookie = (f"{_COOKIE}={server.token}; HttpOnly; SameSite=Strict; Path=/")
-                self._send(HTTPStatus.SEE_OTHER, headers=(
-                    ("Location", url.path + (f"?{rest}" if rest else "")),
-                    ("Set-Cookie", cookie)))
-                return
-            try:
-                if url.path.startswith("/static/"):
-                    found = server.static(url.path[len("/static/"):])
-                    if found is None:
-                        self._refuse(HTTPStatus.NOT_FOUND, "no such file")
-                    else:
-                        self._send(HTTPStatus.OK, found[0], found[1])
-                    return
-                message = ""
-                if query.get("saved"):
-                    message = (f"<p class=\"saved\" role=\"status\">Saved: "
-                               f"{_e(query['saved'][0])}</p>")
-                if url.path == "/":
-                    page = server.index(message)
-                elif url.path == "/answer":
-                    page = server.answer(query.get("student", [""])[0],
-                                         query.get("part", [""])[0], message)
-                    if page is None:
-                        self._refuse(HTTPStatus.NOT_FOUND, "no such answer")
-                        return
-                else:
-                    self._refuse(HTTPStatus.NOT_FOUND, "no such page")
-                    return
-            except CourseError as exc:
-                self._refuse(HTTPStatus.INTERNAL_SERVER_ERROR, str(exc))
-                return
-            self._send(HTTPStatus.OK, page.encode("utf-8"))
+    def _send(self, status, body: bytes = b"", kind="text/html; charset=utf-8", headers=()):
+        self.send_response(status)
+        self.send_header("Content-Type", kind)
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Content-Security-Policy", CSP)
+        self.send_header("X-Content-Type-Options", "nosniff")
+        # "same-origin", not "no-referrer": with no referrer a browser sends the form's
+        # Origin as "null", which the POST check refuses.
+        self.send_header("Referrer-Policy", "same-origin")
+        self.send_header("Cache-Control", "no-store")
+        for name, value in headers:
+            self.send_header(name, value)
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
 
-        do_HEAD = do_GET  # noqa: N815
+    def _refuse(self, status, why):
+        self._send(status, f"{status.value} {status.phrase}: {why}\n".encode(),
+                   "text/plain; charset=utf-8")
 
-        def do_POST(self):  # noqa: N802 - http.server's name
-            url = urllib.parse.urlsplit(self.path)
-            if not self._allowed({}):
-                return
-            origin = self.headers.get("Origin")
-            if origin is not None and urllib.parse.urlsplit(origin).netloc not in server.hosts:
-                self._refuse(HTTPStatus.FORBIDDEN, "a form from another site")
-                return
-            kind = self.headers.get("Content-Type", "").split(";")[0].strip()
-            if url.path != "/save" or kind != "application/x-www-form-urlencoded":
-                self._refuse(HTTPStatus.BAD_REQUEST, "POST /save takes a form")
-                return
-            try:
-                length = int(self.headers.get("Content-Length", ""))
-            except ValueError:
-                self._refuse(HTTPStatus.LENGTH_REQUIRED, "no Content-Length")
-                return
-            if not 0 <= length <= MAX_BODY:
-                self._refuse(HTTPStatus.REQUEST_ENTITY_TOO_LARGE, f"at most {MAX_BODY} bytes")
-                return
-            try:
-                form = urllib.parse.parse_qs(self.rfile.read(length).decode("utf-8"),
-                                             keep_blank_values=True, max_num_fields=200,
-                                             strict_parsing=False)
-            except (UnicodeDecodeError, ValueError):
-                self._refuse(HTTPStatus.BAD_REQUEST, "the form is not UTF-8 form data")
-                return
-            given = form.get("csrf", [""])[0]
-            if not secrets.compare_digest(given.encode(), server.csrf.encode()):
-                self._refuse(HTTPStatus.FORBIDDEN, "the form's CSRF token is missing or "
-                             "wrong: reload the page")
-                return
-            try:
-                student, cell, following = server.save(form)
-            except CourseError as exc:
-                self._refuse(HTTPStatus.BAD_REQUEST, str(exc))
-                return
-            stay = form.get("then", ["next"])[0] == "stay" or following is None
-            student_, cell_ = (student, cell) if stay else following
-            query = urllib.parse.urlencode({"student": student_, "part": cell_,
-                                            "saved": f"{student} {cell}"})
-            self._send(HTTPStatus.SEE_OTHER, headers=(("Location", f"/answer?{query}"),))
+    def _cookie_token(self):
+        for part in self.headers.get("Cookie", "").split(";"):
+            name, _, value = part.strip().partition("=")
+            if name == _COOKIE:
+                return value
+        return None
 
-    return Handler
+    def _check_allowed(self, query) -> None:
+        """Refuse a request to an unknown Host or without the server's token."""
+        if self.headers.get("Host") not in self.marking.hosts:
+            raise _Refused(HTTPStatus.FORBIDDEN, "unknown Host")
+        given = query.get("token", [None])[0] or self._cookie_token() or ""
+        if not secrets.compare_digest(given.encode(), self.marking.token.encode()):
+            raise _Refused(HTTPStatus.FORBIDDEN,
+                           "open the URL with the token that `autograder mark` printed")
+
+    def do_GET(self):  # noqa: N802 - http.server's name
+        try:
+            self._get()
+        except _Refused as refused:
+            self._refuse(refused.status, str(refused))
+        except CourseError as exc:
+            self._refuse(HTTPStatus.INTERNAL_SERVER_ERROR, str(exc))
+
+    do_HEAD = do_GET  # noqa: N815
+
+    def _get(self):
+        url = urllib.parse.urlsplit(self.path)
+        query = urllib.parse.parse_qs(url.query)
+        self._check_allowed(query)
+        if "token" in query:  # the token goes into a cookie and out of the address bar
+            rest = urllib.parse.urlencode([(k, v) for k, vs in query.items()
+                                           for v in vs if k != "token"])
+            cookie = f"{_COOKIE}={self.marking.token}; HttpOnly; SameSite=Strict; Path=/"
+            self._send(HTTPStatus.SEE_OTHER, headers=(
+                ("Location", url.path + (f"?{rest}" if rest else "")),
+                ("Set-Cookie", cookie)))
+            return
+        if url.path.startswith("/static/"):
+            found = self.marking.static(url.path[len("/static/"):])
+            if found is None:
+                raise _Refused(HTTPStatus.NOT_FOUND, "no such file")
+            self._send(HTTPStatus.OK, found[0], found[1])
+            return
+        message = ""
+        if query.get("saved"):
+            message = f"<p class=\"saved\" role=\"status\">Saved: {_e(query['saved'][0])}</p>"
+        if url.path == "/":
+            page = self.marking.index(message)
+        elif url.path == "/answer":
+            page = self.marking.answer(query.get("student", [""])[0],
+                                       query.get("part", [""])[0], message)
+            if page is None:
+                raise _Refused(HTTPStatus.NOT_FOUND, "no such answer")
+        else:
+            raise _Refused(HTTPStatus.NOT_FOUND, "no such page")
+        self._send(HTTPStatus.OK, page.encode("utf-8"))
+
+    def do_POST(self):  # noqa: N802 - http.server's name
+        try:
+            self._post()
+        except _Refused as refused:
+            self._refuse(refused.status, str(refused))
+
+    def _read_form(self) -> dict:
+        """Read the POSTed form of a request from this site, within :data:`MAX_BODY` bytes."""
+        origin = self.headers.get("Origin")
+        if origin is not None and urllib.parse.urlsplit(origin).netloc not in self.marking.hosts:
+            raise _Refused(HTTPStatus.FORBIDDEN, "a form from another site")
+        kind = self.headers.get("Content-Type", "").split(";")[0].strip()
+        if urllib.parse.urlsplit(self.path).path != "/save" \
+                or kind != "application/x-www-form-urlencoded":
+            raise _Refused(HTTPStatus.BAD_REQUEST, "POST /save takes a form")
+        try:
+            length = int(self.headers.get("Content-Length", ""))
+        except ValueError:
+            raise _Refused(HTTPStatus.LENGTH_REQUIRED, "no Content-Length") from None
+        if not 0 <= length <= MAX_BODY:
+            raise _Refused(HTTPStatus.REQUEST_ENTITY_TOO_LARGE, f"at most {MAX_BODY} bytes")
+        try:
+            return urllib.parse.parse_qs(self.rfile.read(length).decode("utf-8"),
+                                         keep_blank_values=True, max_num_fields=200,
+                                         strict_parsing=False)
+        except (UnicodeDecodeError, ValueError):
+            raise _Refused(HTTPStatus.BAD_REQUEST, "the form is not UTF-8 form data") from None
+
+    def _post(self):
+        self._check_allowed({})
+        form = self._read_form()
+        given = form.get("csrf", [""])[0]
+        if not secrets.compare_digest(given.encode(), self.marking.csrf.encode()):
+            raise _Refused(HTTPStatus.FORBIDDEN,
+                           "the form's CSRF token is missing or wrong: reload the page")
+        try:
+            student, cell, following = self.marking.save(form)
+        except CourseError as exc:
+            raise _Refused(HTTPStatus.BAD_REQUEST, str(exc)) from None
+        stay = form.get("then", ["next"])[0] == "stay" or following is None
+        student_, cell_ = (student, cell) if stay else following
+        query = urllib.parse.urlencode({"student": student_, "part": cell_,
+                                        "saved": f"{student} {cell}"})
+        self._send(HTTPStatus.SEE_OTHER, headers=(("Location", f"/answer?{query}"),))
+
+
+def _handler(server: MarkingServer) -> type:
+    """Return a request handler class bound to ``server`` (http.server makes one per request)."""
+    return type("Handler", (_MarkingHandler,), {"marking": server})
 
 
 def serve(course: Course, assignment: str, part: str | None = None, port: int = 0) -> int:
