@@ -5,11 +5,15 @@
 
 * ``correct``: the release with every solution cell replaced by the source's solution;
 * ``blank``: the release notebook, unchanged;
-* ``mistake-<name>``: the correct submission with the solution cell of each function the
-  mistake corrupts replaced by the catalogued wrong variant (``MISTAKE_VARIANTS``, derived from
-  ``coursecheck.mistakes.MISTAKES``: ``<name>`` is one of its keys), for every mistake that a
-  visible test lets through somewhere (one that every visible test catches is never named by
-  the hidden tests, so it has no place in a class that checks the naming),
+* ``mistakes-<k>``: the correct submission with the solution cell of each function some
+  mistakes corrupt replaced by the catalogued wrong variants (``MISTAKE_VARIANTS``, derived from
+  ``coursecheck.mistakes.MISTAKES``). Every mistake that a visible test lets through somewhere
+  is in exactly one such submission (one that every visible test catches is never named by the
+  hidden tests, so it has no place in a class that checks the naming). The mistakes of one
+  submission touch no common part (no part *uses* the functions of two of them), so each
+  breaks and is named as if it were alone, and the class is a third of the notebooks that one
+  submission per mistake would be (grading it is most of several tests' time);
+  :func:`holder` finds a mistake's submission,
 * ``partial-<name>``: a variant right on only some hidden cases (``PARTIAL_VARIANTS``), which
   must get partial credit,
 
@@ -33,8 +37,8 @@ import nbformat
 from coursecheck.mistakes import MISTAKES, variant_source
 from coursecheck.parts import ASSIGNMENTS, PARTS, notebook_of, parts_of
 
-__all__ = ["MISTAKE_VARIANTS", "PARTIAL_VARIANTS", "Expected", "make_class", "part_points",
-           "solution_cells"]
+__all__ = ["MISTAKE_VARIANTS", "PARTIAL_VARIANTS", "Expected", "holder", "make_class",
+           "mistake_groups", "part_points", "solution_cells"]
 
 _SOLUTION_MARK = re.compile(r"^\s*### (BEGIN|END) SOLUTION\s*$")
 
@@ -146,15 +150,16 @@ class Expected:
     ----------
     parts : dict
         Autograded part id -> expected points.
-    mistake : str or None
-        The catalogued mistake the submission contains.
+    mistakes : dict
+        Catalogued mistake the submission contains -> the parts it breaks (they lose points
+        and, for at least one of them, the feedback must name the mistake).
     broken : list of str
-        The parts the mistake breaks (they lose points and, for at least one of them, the
-        feedback must name the mistake).
+        Every part that loses points (the union of ``mistakes``' parts, or a partial
+        variant's).
     """
 
     parts: dict = field(default_factory=dict)
-    mistake: str | None = None
+    mistakes: dict = field(default_factory=dict)
     broken: list = field(default_factory=list)
 
     @property
@@ -214,6 +219,53 @@ def _write(course_dir: Path, student: str, assignment: str, nb) -> None:
             shutil.copyfile(extra, target / extra.name)
 
 
+def mistake_groups(assignment: str) -> list:
+    """Group the assignment's catalogued mistakes so that no two in a group touch a part.
+
+    A mistake touches the parts whose ``Part.uses`` name a function it replaces; groups are
+    filled greedily, the mistakes that touch most parts first, so the grouping is the same on
+    every run.
+
+    Returns
+    -------
+    groups : list of list of str
+        Mistake names, each mistake in exactly one group.
+    """
+    parts = parts_of(assignment)
+    touched = {mistake: {pid for pid, part in parts.items() if set(cells) & set(part.uses)}
+               for mistake, cells in MISTAKE_VARIANTS.get(assignment, {}).items()}
+    groups: list = []
+    for mistake in sorted(touched, key=lambda m: (-len(touched[m]), m)):
+        for group in groups:
+            if not any(touched[mistake] & touched[other] for other in group):
+                group.append(mistake)
+                break
+        else:
+            groups.append([mistake])
+    return groups
+
+
+def holder(expected: dict, mistake: str) -> str:
+    """Return the student of ``expected`` (as :func:`make_class` returns it, or its
+    ``__dict__`` form) whose submission contains ``mistake``."""
+    for student, exp in expected.items():
+        mistakes = exp["mistakes"] if isinstance(exp, dict) else exp.mistakes
+        if mistake in mistakes:
+            return student
+    raise KeyError(f"no submission of this class contains the mistake {mistake!r}")
+
+
+def _replacements(assignment: str, mistakes: list, solutions: dict) -> dict:
+    """Solution cell id -> wrong source, for every function the ``mistakes`` replace."""
+    replace = {}
+    for mistake in mistakes:
+        for function, code in MISTAKE_VARIANTS[assignment][mistake].items():
+            if f"{function}_code" not in solutions:
+                raise KeyError(f"{assignment}: no solution cell {function}_code")
+            replace[f"{function}_code"] = code
+    return replace
+
+
 def make_class(course_dir, assignment: str) -> dict:
     """Write the synthetic submissions of one assignment and return what grading must give.
 
@@ -227,7 +279,7 @@ def make_class(course_dir, assignment: str) -> dict:
     Returns
     -------
     expected : dict
-        Student id -> :class:`Expected` (per-part points, the mistake, the broken parts).
+        Student id -> :class:`Expected` (per-part points, the mistakes, the broken parts).
     """
     course_dir = Path(course_dir)
     source = _notebook(course_dir, "source", assignment)
@@ -248,23 +300,27 @@ def make_class(course_dir, assignment: str) -> dict:
     _write(course_dir, "blank", assignment, nbformat.from_dict(release))
     expected["blank"] = Expected(parts={pid: 0.0 for pid in points})
 
-    for mistake, cells in MISTAKE_VARIANTS.get(assignment, {}).items():
-        replace = {}
-        for function, code in cells.items():
-            if f"{function}_code" not in solutions:
-                raise KeyError(f"{assignment}: no solution cell {function}_code")
-            replace[f"{function}_code"] = code
-        student = f"mistake-{mistake}"
-        nb = _fill(release, solutions, replace)
-        parts, named = _mistake_points(student, assignment, mistake, points)
-        broken = [pid for pid in points if parts[pid] < points[pid]]
-        visible = _visible_tests_pass(nb, broken)
-        if not set(visible) & set(named):
-            continue  # the visible tests catch it wherever it could be named
-        for pid in set(broken) - set(visible):
-            parts[pid] = 0.0  # a failing visible assert costs the part (stock nbgrader)
+    for k, group in enumerate(mistake_groups(assignment), start=1):
+        student = f"mistakes-{k}"
+        kept = {}
+        for mistake in group:
+            parts, named = _mistake_points(student, assignment, mistake, points)
+            broken = [pid for pid in points if parts[pid] < points[pid]]
+            nb = _fill(release, solutions, _replacements(assignment, [mistake], solutions))
+            visible = _visible_tests_pass(nb, broken)
+            if set(visible) & set(named):  # else the visible tests catch it wherever named
+                kept[mistake] = (parts, broken, visible)
+        if not kept:
+            continue
+        parts = dict(points)
+        for own, broken, visible in kept.values():
+            for pid in broken:  # a failing visible assert costs the part (stock nbgrader)
+                parts[pid] = own[pid] if pid in visible else 0.0
+        nb = _fill(release, solutions, _replacements(assignment, list(kept), solutions))
         _write(course_dir, student, assignment, nb)
-        expected[student] = Expected(parts=parts, mistake=mistake, broken=broken)
+        expected[student] = Expected(
+            parts=parts, mistakes={m: broken for m, (_, broken, _) in kept.items()},
+            broken=[pid for pid in points if parts[pid] < points[pid]])
     for student, (function, code) in PARTIAL_VARIANTS.get(assignment, {}).items():
         nb = _fill(release, solutions, {f"{function}_code": code.strip("\n")})
         _write(course_dir, student, assignment, nb)

@@ -131,7 +131,7 @@ def course(tmp_path_factory):
         made = make_class(course, assignment)
         points = next(iter(made.values())).parts | {}
         points = {pid: max(e.parts[pid] for e in made.values()) for pid in points}
-        exp = {student: (e.parts, e.mistake) for student, e in made.items()}
+        exp = {student: (e.parts, list(e.mistakes)) for student, e in made.items()}
         if assignment == "ps1_homogeneous":
             correct = nbformat.read(
                 course / "submitted" / "correct" / assignment / f"{assignment}.ipynb", 4)
@@ -139,7 +139,7 @@ def course(tmp_path_factory):
                 target = course / "submitted" / student / assignment
                 target.mkdir(parents=True)
                 nbformat.write(nb, target / f"{assignment}.ipynb")
-                exp[student] = (_expected(points, broken), None)
+                exp[student] = (_expected(points, broken), [])
             bad = course / "submitted" / "bad-json" / assignment
             bad.mkdir(parents=True)
             (bad / f"{assignment}.ipynb").write_text("{ nope")
@@ -147,7 +147,7 @@ def course(tmp_path_factory):
             renamed.mkdir(parents=True)
             shutil.copy(course / "submitted" / "correct" / assignment / f"{assignment}.ipynb",
                         renamed / "my copy.ipynb")
-            exp["renamed"] = (dict(points), None)
+            exp["renamed"] = (dict(points), [])
         expected[assignment] = exp
         # Hand the class over as students would: a zip, collected and validated.
         shutil.copytree(course / "submitted", inbox, dirs_exist_ok=True)
@@ -212,7 +212,7 @@ def test_feedback_and_export(course):
     for assignment in ASSIGNMENTS:
         autograder(root, "feedback", assignment)
         autograder(root, "export", assignment)
-        for student, (_, mistake) in course["expected"][assignment].items():
+        for student, (_, mistakes) in course["expected"][assignment].items():
             page = (root / "feedback" / student / assignment /
                     f"{assignment}.html").read_text()
             assert "BEGIN HIDDEN TESTS" not in page and "check(&quot;" not in page
@@ -223,7 +223,7 @@ def test_feedback_and_export(course):
                 assert "not answered yet (NotImplementedError)" in page
             else:
                 assert "hidden test cases passed" in page
-            if mistake:
+            for mistake in mistakes:
                 assert mistake in page, (student, mistake)
         with open(root / f"grades-{assignment}.csv") as handle:
             table = {r["student_id"]: r for r in csv.DictReader(handle)}

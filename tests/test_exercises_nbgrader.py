@@ -7,7 +7,8 @@ a temporary directory and runs there:
 * ``nbgrader validate`` on the source versions (everything passes) and ``validate --invert`` on
   the release versions (nothing passes);
 * ``nbgrader autograde`` of a synthetic class per assignment (``tests/exercises_class.py``):
-  the correct solution, the blank release, one submission per catalogued mistake;
+  the correct solution, the blank release, every catalogued mistake (a few per submission,
+  touching no common part);
 * the autograde of one mistaken submission again (determinism), ``nbgrader export`` and
   ``nbgrader generate_feedback`` for one assignment.
 """
@@ -29,12 +30,12 @@ import nbformat
 import pytest
 from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import ASSIGNMENTS, PARTS
-from exercises_class import make_class, part_points
+from exercises_class import holder, make_class, part_points
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
-REGRADE = ("ps3_rotations_extrinsics", "mistake-plus_RC")
-FEEDBACK_ASSIGNMENT = "ps5_camera"
+REGRADE = ("ps3_rotations_extrinsics", "plus_RC")  # (assignment, mistake)
+FEEDBACK_ASSIGNMENT, FEEDBACK_MISTAKE = "ps5_camera", "centre_W_over_2"
 
 
 def _nbgrader(course: Path, *args: str, log: list, env: dict) -> str:
@@ -97,13 +98,15 @@ def _run(course: Path, env: dict) -> dict:
                 for a in ASSIGNMENTS}
     _nbgrader(course, "autograde", "*", "--create", "--force", log=log, env=env)
     first = _scores(course)
-    assignment, student = REGRADE
+    assignment, mistake = REGRADE
+    student = holder(expected[assignment], mistake)
     outputs_before = _test_outputs(course, assignment, student)
     _nbgrader(course, "autograde", assignment, "--student", student, "--force", log=log, env=env)
     outputs_after = _test_outputs(course, assignment, student)
     _nbgrader(course, "export", "--to", str(course / "grades.csv"), log=log, env=env)
     _nbgrader(course, "generate_feedback", FEEDBACK_ASSIGNMENT, "--student",
-              "mistake-centre_W_over_2", "--force", log=log, env=env)
+              holder(expected[FEEDBACK_ASSIGNMENT], FEEDBACK_MISTAKE), "--force", log=log,
+              env=env)
     state = {
         "expected": expected,
         "scores": first,
@@ -177,23 +180,25 @@ def test_class_scores_are_as_expected(graded_course, assignment):
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_mistakes_break_only_their_parts_and_are_named(graded_course, assignment):
     course, state = graded_course
-    mistakes = {s: e for s, e in state["expected"][assignment].items() if e["mistake"]}
-    for student, exp in mistakes.items():
-        full = state["expected"][assignment]["correct"]["parts"]
-        assert exp["broken"], (student, "the mistake breaks nothing")
+    students = {s: e for s, e in state["expected"][assignment].items() if e["mistakes"]}
+    full = state["expected"][assignment]["correct"]["parts"]
+    for student, exp in students.items():
         assert all(exp["parts"][p] < full[p] for p in exp["broken"])
         assert all(exp["parts"][p] == full[p] for p in full if p not in exp["broken"])
         outputs = _test_outputs(course, assignment, student)
-        named = [p for p in exp["broken"]
-                 if MISTAKES[exp["mistake"]].description.rstrip(".") in outputs[p]
-                 and exp["mistake"] in outputs[p]]
-        assert named, (student, {p: outputs[p][-600:] for p in exp["broken"]})
-        # feedback says what was called and what came back, never the expected values
-        text = outputs[named[0]]
-        assert "The first failing hidden case:" in text
-        assert "returned" in text or "your expression" in text  # a symbolic part: no values
-        assert "expected [" not in text and "[stderr]" not in text
-    assert len(mistakes) >= 1
+        for mistake, broken in exp["mistakes"].items():
+            assert broken, (student, mistake, "the mistake breaks nothing")
+            named = [p for p in broken
+                     if MISTAKES[mistake].description.rstrip(".") in outputs[p]
+                     and mistake in outputs[p]]
+            assert named, (student, mistake, {p: outputs[p][-600:] for p in broken})
+            # feedback says what was called and what came back, never the expected values
+            text = outputs[named[0]]
+            assert "The first failing hidden case:" in text
+            assert "returned" in text or "your expression" in text  # symbolic: no values
+            assert "expected [" not in text, text
+            assert "[stderr]" not in text, text
+    assert students
 
 
 def test_partial_credit_through_nbgrader(graded_course):
@@ -246,17 +251,19 @@ def test_grading_twice_gives_the_same(graded_course):
 
 
 def test_different_students_see_different_hidden_inputs(graded_course):
-    course, _ = graded_course
-    a = _test_outputs(course, "ps5_camera", "mistake-swapped_principal_point")
-    b = _test_outputs(course, "ps5_camera", "mistake-centre_W_over_2")
+    course, state = graded_course
+    expected = state["expected"]["ps5_camera"]
+    a = _test_outputs(course, "ps5_camera", holder(expected, "swapped_principal_point"))
+    b = _test_outputs(course, "ps5_camera", holder(expected, "centre_W_over_2"))
     call_a = a["ps5_sensor_calibration"].split(" returned ")[0]
     call_b = b["ps5_sensor_calibration"].split(" returned ")[0]
     assert "calibration_from_sensor(f_mm=" in call_a and call_a != call_b
 
 
 def test_feedback_html_names_the_mistake(graded_course):
-    course, _ = graded_course
-    html = (course / "feedback" / "mistake-centre_W_over_2" / FEEDBACK_ASSIGNMENT
+    course, state = graded_course
+    student = holder(state["expected"][FEEDBACK_ASSIGNMENT], FEEDBACK_MISTAKE)
+    html = (course / "feedback" / student / FEEDBACK_ASSIGNMENT
             / f"{FEEDBACK_ASSIGNMENT}.html").read_text(encoding="utf-8")
     assert "centre_W_over_2" in html and "(W - 1) / 2" in html
 
@@ -276,7 +283,8 @@ def test_self_check_fails_before_hand_in_and_names_the_mistake(graded_course):
     """In a graded mistake notebook, the self-check cell before a broken part printed its
     failure with the mistake's name without raising, and the hidden test cell after it ran."""
     course, state = graded_course
-    student, assignment = "mistake-divide_by_last", "ps1_homogeneous"
+    assignment = "ps1_homogeneous"
+    student = holder(state["expected"][assignment], "divide_by_last")
     path = course / "autograded" / student / assignment / f"{assignment}.ipynb"
     nb = nbformat.read(path, as_version=4)
     ids = [c.metadata.get("nbgrader", {}).get("grade_id") for c in nb.cells]
