@@ -496,3 +496,38 @@ def test_docstring_examples():
     for module in (kernel, parts, scoring, seeding, compare, generators, mistakes):
         result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0, module.__name__
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_scene_fit_jacobian_matches_finite_differences(seed):
+    """The exact Jacobian the camera searches use (NearScene, Reprojects) is the derivative
+    of their residuals: central differences agree to 1e-5 (their own error, largest for a
+    point near the camera's plane), at a rotation vector of zero (where the fit starts) and
+    away from it."""
+    from coursecheck import properties
+    from scipy.optimize._numdiff import approx_derivative
+
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=3) * (0.0 if seed == 0 else rng.uniform(0.1, 2.5))
+    theta = np.array([rng.uniform(300, 1500), rng.normal(), rng.uniform(200, 400),
+                      rng.uniform(300, 1500), rng.uniform(150, 300), *w,
+                      *rng.normal(size=2), rng.uniform(-12, -4)])
+    R0 = properties._rotation(rng.normal(size=3))
+    Xh = np.hstack([rng.normal(size=(25, 3)) @ R0, np.ones((25, 1))])
+    pixels = rng.uniform(0, 640, size=(25, 2))
+
+    def residuals(t):
+        return properties._residuals(properties._camera(t, R0), Xh, pixels)
+
+    numeric = approx_derivative(residuals, theta, method="3-point")
+    exact = properties._residual_jacobian(properties._camera(theta, R0),
+                                          properties._camera_derivatives(theta, R0), Xh)
+    assert exact.shape == (50, 11)
+    np.testing.assert_allclose(exact, numeric, rtol=1e-5, atol=1e-6 * np.abs(exact).max())
+    # and the rotation's derivative alone, against a difference of rotations
+    step = 1e-6
+    for i in range(3):
+        e = np.eye(3)[i] * step
+        difference = (properties._rotation(w + e) - properties._rotation(w - e)) / (2 * step)
+        np.testing.assert_allclose(properties._rotation_derivatives(w)[i], difference,
+                                   atol=1e-7)

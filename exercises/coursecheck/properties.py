@@ -111,19 +111,73 @@ def _camera(theta, R0):
     return K @ R @ np.hstack([np.eye(3), -theta[8:11, None]])
 
 
+#: dR/dw_i at w = 0: the generators [e_i]x.
+_GENERATORS = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
+                        [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
+                        [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
+
+
+def _rotation_derivatives(w):
+    """dR/dw_i (i = 0, 1, 2) of the Rodrigues rotation R(w), as a (3, 3, 3) array.
+
+    Gallego and Yezzi's form, dR/dw_i = (w_i [w]x + [w x (I - R) e_i]x) R / |w|^2, which at
+    w = 0 is [e_i]x. (Written out entry by entry: it runs in every step of a search.)
+    """
+    w = np.asarray(w, dtype=float)
+    angle2 = float(w @ w)
+    if angle2 < 1e-24:
+        return _GENERATORS
+    R = _rotation(w)
+    V = np.eye(3) - R
+    # c[:, i] = w x (column i of V)
+    c = np.array([w[1] * V[2] - w[2] * V[1], w[2] * V[0] - w[0] * V[2],
+                  w[0] * V[1] - w[1] * V[0]])
+    S = np.zeros((3, 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -c[2], c[1], -c[0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = c[2], -c[1], c[0]
+    S += w[:, None, None] * _skew(w)
+    return S @ R / angle2
+
+
+def _camera_derivatives(theta, R0):
+    """dP/dtheta_k of :func:`_camera`'s P for its 11 parameters, as an (11, 3, 4) array."""
+    fx, s, px, fy, py = theta[:5]
+    K = np.array([[fx, s, px], [0.0, fy, py], [0.0, 0.0, 1.0]])
+    R = _rotation(theta[5:8]) @ R0
+    M = np.hstack([np.eye(3), -theta[8:11, None]])
+    out = np.zeros((11, 3, 4))
+    RM = R @ M
+    for k, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))):
+        out[k, i] = RM[j]  # dK/dK_ij = e_i e_j^T: row i of P gains row j of R M
+    out[5:8] = K @ _rotation_derivatives(theta[5:8]) @ R0 @ M
+    out[8:11, :, 3] = -(K @ R).T  # dP/dC_j: the last column gains -K R e_j
+    return out
+
+
 def _residuals(P, Xh, pixels):
     x = Xh @ P.T
     return (x[:, :2] / x[:, 2:] - pixels).ravel()
 
 
-def _least_squares(residuals, theta0):
+def _residual_jacobian(P, dP, Xh):
+    """The Jacobian of :func:`_residuals` (2N rows, in its order) with respect to parameters
+    whose P-derivatives are ``dP`` (k, 3, 4): exact, where finite differences took 12
+    evaluations of the residuals per step of the search (most of a ps7 notebook's grading)."""
+    x = Xh @ P.T  # (N, 3)
+    dx = np.einsum("kij,nj->nki", dP, Xh)  # (N, k, 3)
+    w = x[:, None, 2]
+    duv = (dx[:, :, :2] * w[..., None] - x[:, None, :2] * dx[:, :, 2:]) / (w ** 2)[..., None]
+    return duv.transpose(0, 2, 1).reshape(-1, dP.shape[0])
+
+
+def _least_squares(residuals, theta0, jacobian="2-point"):
     """Minimise the sum of squares from ``theta0`` (trust region: on the far scenes' long
     curved valley of focal length against distance, Levenberg-Marquardt needs 3-10 times as
     many evaluations). A search that needs more than 3000 evaluations stops there."""
     from scipy.optimize import least_squares
 
-    return least_squares(residuals, theta0, method="trf", x_scale="jac", xtol=1e-12,
-                         ftol=1e-12, gtol=1e-12, max_nfev=3000).x
+    return least_squares(residuals, theta0, jac=jacobian, method="trf", x_scale="jac",
+                         xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=3000).x
 
 
 @dataclass(frozen=True)
@@ -177,9 +231,14 @@ class SceneFit:
                 t[free] = x
                 return _residuals(_camera(t, R0), Xh, self.pixels)
 
+            def jacobian(x, full=full):
+                t = full.copy()
+                t[free] = x
+                return _residual_jacobian(_camera(t, R0), _camera_derivatives(t, R0)[free], Xh)
+
             r = residuals(full[free])
             if r @ r > self.bound:
-                r = residuals(_least_squares(residuals, full[free]))
+                r = residuals(_least_squares(residuals, full[free], jacobian))
             best = min(best, float(r @ r))
             if best <= self.bound:
                 break
@@ -230,7 +289,10 @@ def _fit(key: str) -> SceneFit:
     def residuals(theta):
         return _residuals(_camera(theta, R0), Xh, pixels)
 
-    theta = _least_squares(residuals, theta0)
+    def jacobian(theta):
+        return _residual_jacobian(_camera(theta, R0), _camera_derivatives(theta, R0), Xh)
+
+    theta = _least_squares(residuals, theta0, jacobian)
     r = residuals(theta)
     R = _rotation(theta[5:8]) @ R0
     theta[5:8] = 0.0

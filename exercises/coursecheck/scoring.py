@@ -212,9 +212,12 @@ def _matching_mistakes(part: Part, case: dict, got, expected) -> list:
     names = []
     for name, wrong in part.mistakes.items():
         (res,) = evaluate(wrong, [case])
-        if "value" not in res or accepts(part.compare, res["value"], expected, case):
-            continue  # the mistake makes no difference on this case
-        if part.compare(got, res["value"]):
+        # The answer must agree with the mistake's value, and that value must be wrong here (a
+        # mistake that makes no difference on this case names nothing). Agreement first: it is
+        # a cheap comparison that rules out most mistakes, where acceptance may be a search
+        # (NearScene's took most of a ps7 notebook's grading).
+        if "value" in res and part.compare(got, res["value"]) \
+                and not accepts(part.compare, res["value"], expected, case):
             names.append(name)
     return names
 
