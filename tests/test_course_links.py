@@ -116,7 +116,7 @@ def test_every_link_of_a_self_check_or_feedback_lands_in_the_built_book():
         printed.setdefault(pid, set()).add(scoring.book_link(pid))  # what any feedback says
     silent = sorted(pid for pid, links in printed.items() if not links)
     assert not silent, f"parts whose messages print no link: {silent}"
-    every = set().union(*printed.values()) | {base + public.book_section("a_new_part")}
+    every = set().union(*printed.values())
     dead = sorted(filter(None, (dead_link(url, base) for url in every)))
     assert not dead, f"{len(dead)} of {len(every)} links are dead:\n" + "\n".join(dead)
     assert len(every) > 20

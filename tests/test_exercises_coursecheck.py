@@ -531,3 +531,38 @@ def test_scene_fit_jacobian_matches_finite_differences(seed):
         difference = (properties._rotation(w + e) - properties._rotation(w - e)) / (2 * step)
         np.testing.assert_allclose(properties._rotation_derivatives(w)[i], difference,
                                    atol=1e-7)
+
+
+def test_a_part_names_the_section_that_teaches_it():
+    """Every part is registered with its book section (the links of its messages), and a part
+    registered without one, or with something that is not ``<page>.html#<anchor>``, is
+    refused with a message that says what was expected."""
+    import types
+
+    from coursecheck.parts._notebook import Notebook
+    from coursecheck.public import CHAPTERS, book_section
+
+    for pid, part in PARTS.items():
+        page, _, anchor = part.book.partition("#")
+        assert page.endswith(".html") and anchor, pid
+        assert book_section(pid) == CHAPTERS + part.book
+    module = types.ModuleType("ps9_sections")
+    sys.modules[module.__name__] = module
+    try:
+        notebook = Notebook(module.__name__)
+
+        @notebook.function
+        def double(x):
+            return 2 * np.asarray(x)
+
+        module.double = double
+        with pytest.raises(TypeError, match="book"):
+            notebook.part("ps9_double", "double", lambda rng: [])
+        with pytest.raises(ValueError, match=r"'<page>.html#<anchor>'.*got 'intro'"):
+            notebook.part("ps9_double", "double", lambda rng: [], book="intro")
+        notebook.part("ps9_double", "double", lambda rng: [], book="intro.html#chapters")
+        assert notebook.parts["ps9_double"].book == "intro.html#chapters"
+    finally:
+        del sys.modules[module.__name__]
+    with pytest.raises(KeyError, match="no part 'ps0_nothing'"):
+        book_section("ps0_nothing")

@@ -54,7 +54,8 @@ def _cases(rng):
             for _ in range(4)]
 
 
-NOTEBOOK.part("ps9_line_through", "line_through", _cases, Projective())
+NOTEBOOK.part("ps9_line_through", "line_through", _cases, Projective(),
+              book="lines_vanishing.html#lines-of-the-projective-plane")
 '''
 
 TOY_AUTHORING = """---

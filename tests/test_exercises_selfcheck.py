@@ -284,7 +284,7 @@ def test_every_book_link_points_at_a_section_of_the_book():
         return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-")
 
     for pid in PARTS:
-        page, anchor = public.BOOK[pid].split("#")
+        page, anchor = PARTS[pid].book.split("#")
         text = (ROOT / "book" / page.replace(".html", ".md")).read_text(encoding="utf-8")
         # Sphinx writes a label's anchor in lower case
         labels = {x.lower() for x in re.findall(r"^\(([\w-]+)\)=", text, re.M)}

@@ -32,7 +32,7 @@ from .mistakes import mistake_description
 from .parts import PARTS, parts_of
 from .seeding import rng_for
 
-__all__ = ["BOOK", "CHAPTERS", "COURSE_CONFIG", "EDGE_CASES", "book_section", "book_url",
+__all__ = ["CHAPTERS", "COURSE_CONFIG", "EDGE_CASES", "book_section", "book_url",
            "public_cases", "selfcheck_data"]
 
 #: The course's nbgrader configuration, which holds the book's address (``c.Course.book_url``).
@@ -78,90 +78,17 @@ def book_url() -> str:
     return str(url)
 
 
-#: Part id -> the book section that explains it (chapter page and anchor, under CHAPTERS).
-BOOK = {
-    "ps1_to_homogeneous": "homogeneous_coordinates.html#sec-2d-points",
-    "ps1_from_homogeneous": "homogeneous_coordinates.html#sec-2d-points",
-    "ps1_projectively_equal": "homogeneous_coordinates.html#sec-projective-equality",
-    "ps1_is_at_infinity": "points_at_infinity.html#walking-off-to-infinity",
-    "ps1_euclidean_distance": "homogeneous_coordinates.html#sec-projective-equality",
-    "ps1_scaled_transform": "transformations.html#sec-scale-invariance",
-    "ps2_apply_transform": "transformations.html#sec-2d-transformations",
-    "ps2_rotate_about_point": "transformations.html#sec-2d-transformations",
-    "ps2_rotation_center": "transformations.html#sec-rotation-centre",
-    "ps2_similarity_from_points": "transformation_hierarchy.html#sec-hierarchy-classes",
-    "ps2_is_similarity": "transformation_hierarchy.html#sec-hierarchy-classes",
-    "ps2_vanishing_limit": "points_at_infinity.html#sec-vanishing-point",
-    "ps3_rotation_z": "rotations.html#orthogonality-and-the-determinant",
-    "ps3_rotation_from_axes": "rotations.html#a-rotation-from-three-axes",
-    "ps3_is_rotation": "rotations.html#sec-reflections",
-    "ps3_world_to_camera": "extrinsics.html#subtract-the-centre-then-rotate",
-    "ps3_camera_to_world": "extrinsics.html#inverting-it-camera-to-world",
-    "ps3_to_camera_coordinates": "extrinsics.html#subtract-the-centre-then-rotate",
-    "ps3_inverse_symbolic": "extrinsics.html#inverting-it-camera-to-world",
-    "ps4_point_depth": "projection_matrix.html#sec-point-depth",
-    "ps4_moved_camera": "extrinsics.html#inverting-it-camera-to-world",
-    "ps4_camera_center": "projection_matrix.html#sec-projection-null-space",
-    "ps4_null_vector": "projection_matrix.html#sec-projection-null-space",
-    "ps4_vanishing_point": "points_at_infinity.html#sec-vanishing-point",
-    "ps4_principal_point": "camera_anatomy.html#where-the-camera-looks",
-    "ps4_horizon_symbolic": "lines_vanishing.html#vanishing-lines-and-the-horizon",
-    "ps5_sensor_calibration": "intrinsics.html#the-sensor-grid",
-    "ps5_resized_calibration": "intrinsics.html#sec-crop-resize",
-    "ps5_field_of_view": "camera_anatomy.html#sec-field-of-view",
-    "ps5_canonical_coordinates": "intrinsics.html#sec-k",
-    "ps5_decompose_K": "camera_models.html#sec-rq",
-    "ps5_decompose_R": "camera_models.html#sec-rq",
-    "ps5_decompose_C": "camera_models.html#sec-rq",
-    "ps5_zoomed_pixel": "intrinsics.html#sec-crop-resize",
-    "ps1_direction_angle": "points_at_infinity.html#directions-but-without-sign-or-length",
-    "ps2_transform_lines": "lines_vanishing.html#lines-of-the-projective-plane",
-    "ps3_rotation_about_axis": "rotations.html#sec-axis-angle",
-    "ps3_opengl_view": "conventions.html#the-conventions-side-by-side",
-    "ps4_vanishing_line": "lines_vanishing.html#vanishing-lines-and-the-horizon",
-    "ps4_is_degenerate": "camera_models.html#sec-degenerate",
-    "ps5_behind_camera": "camera_anatomy.html#where-the-camera-looks",
-    # ps6 and ps7 (the PSNEW helper's sets): the closest sections the book has today
-    "ps6_relative_pose": "two_cameras.html#the-rigid-transformation-g",
-    "ps6_rotation_homography": "homographies.html#sec-rotation-homography",
-    "ps6_pixels_in_rotated_view": "homographies.html#sec-pixels-rotated-view",
-    "ps6_ray_directions": "camera_anatomy.html#sec-back-projection",
-    "ps6_ray_midpoint": "camera_anatomy.html#sec-back-projection",
-    "ps6_triangulate": "camera_anatomy.html#sec-back-projection",
-    "ps6_ray_angle": "camera_anatomy.html#sec-back-projection",
-    "ps6_homography_symbolic": "homographies.html#sec-rotation-homography",
-    "ps7_normalization_matrix": "calibration.html#sec-dlt-normalisation",
-    "ps7_dlt_projection": "calibration.html#sec-dlt-equations",
-    "ps7_camera_K": "camera_models.html#sec-rq",
-    "ps7_camera_R": "camera_models.html#sec-rq",
-    "ps7_reprojection_errors": "calibration.html#sec-reprojection-error",
-    "ps7_calibrate_K": "camera_models.html#sec-rq",
-    "ps7_calibrate_R": "camera_models.html#sec-rq",
-    "ps7_calibrate_C": "camera_models.html#sec-rq",
-    "ps7_rms_error": "calibration.html#sec-reprojection-error",
-    "ps7_dlt_rows_symbolic": "calibration.html#sec-dlt-equations",
-    # ps8: the epipolar and calibration-in-practice chapters' sections
-    "ps8_fundamental_from_pose": "epipolar_geometry.html#the-fundamental-matrix",
-    "ps8_epipolar_symbolic": "epipolar_geometry.html#the-fundamental-matrix",
-    "ps8_fundamental_from_cameras": "epipolar_geometry.html#the-fundamental-matrix",
-    "ps8_epipoles": "epipolar_geometry.html#epipoles-and-epipolar-lines",
-    "ps8_enforce_rank_2":
-        "epipolar_geometry.html#estimating-f-the-eight-point-algorithm-and-rank-2",
-    "ps8_eight_point": "epipolar_geometry.html#estimating-f-the-eight-point-algorithm-and-rank-2",
-    "ps8_pose_from_essential":
-        "epipolar_geometry.html#from-e-back-to-the-cameras-four-poses-and-cheirality",
-    "ps8_absolute_conic": "calibration_practice.html#sec-absolute-conic",
-    "ps8_calibration_from_vanishing": "calibration_practice.html#sec-vanishing-calibration",
-    "ps8_pnp": "calibration_practice.html#sec-pnp",
-    "ps8_diagnosis": "calibration.html#sec-dlt-degenerate",
-}
-
-
-
 def book_section(part_id: str) -> str:
-    """The book page and anchor of a part, relative to :func:`book_url` (a new part not yet in
-    :data:`BOOK`: the list of chapters on the book's first page)."""
-    return CHAPTERS + BOOK.get(part_id, "intro.html#chapters")
+    """Return the book page and anchor of a part, relative to :func:`book_url`.
+
+    Each part names its section where it is registered (``book=`` in
+    ``coursecheck/parts/<assignment>.py``).
+    """
+    try:
+        return CHAPTERS + PARTS[part_id].book
+    except KeyError:
+        raise KeyError(f"no part {part_id!r}: expected one of the registered parts, e.g. "
+                       f"{next(iter(PARTS))!r}") from None
 
 
 _RZ90 = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]

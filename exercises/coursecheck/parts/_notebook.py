@@ -16,6 +16,7 @@ in a namespace where any of those names can be replaced, so that:
 from __future__ import annotations
 
 import dis
+import re
 import sys
 import types
 from collections.abc import Callable
@@ -71,6 +72,10 @@ class Part:
         cases compared as numbers (the hidden case is the expression itself); for an estimator
         graded on properties of noisy data (:mod:`coursecheck.properties`), noiseless cases,
         compared by value. None: the public cases are drawn like the hidden ones.
+    book : str
+        The book section that teaches the part, ``<page>.html#<anchor>`` under the book's
+        chapters (:func:`coursecheck.public.book_section`): every message about the part links
+        there.
     """
 
     reference: Callable | sp.Basic | sp.MatrixBase
@@ -84,6 +89,11 @@ class Part:
     kind: str = "function"
     credit: str = "cases"
     public_make_cases: Callable | None = None
+    book: str = ""
+
+
+#: A part's section: a chapter page and an anchor in it.
+_SECTION = re.compile(r"[a-z0-9_]+\.html#[a-z0-9-]+")
 
 
 def _symbolic_case(rng: np.random.Generator) -> list:
@@ -171,9 +181,11 @@ class Notebook:
         return (direct[0], *(n for n in self.functions if n in reached and n != direct[0]))
 
     def part(self, part_id: str, call: str, make_cases: Callable, compare=None,
-             credit: str = "cases", public_make_cases: Callable | None = None) -> None:
+             credit: str = "cases", public_make_cases: Callable | None = None, *,
+             book: str) -> None:
         """Register a part whose answer is ``call`` (a notebook function name or a lambda).
 
+        ``book`` is the section that teaches it (``<page>.html#<anchor>``).
         ``public_make_cases`` draws the public self-check cases when they must differ from the
         hidden ones in kind (noiseless scenes for an estimator graded on properties of noisy
         ones: the self-check can only compare values); default: ``make_cases``.
@@ -190,11 +202,13 @@ class Notebook:
         arg_names = tuple(inspect.signature(reference).parameters)
         self._add(part_id, Part(reference, make_cases, compare or Allclose(), mistakes,
                                 self.assignment, call, arg_names, uses, "function", credit,
-                                public_make_cases))
+                                public_make_cases, book))
 
     def sympy_part(self, part_id: str, variable: str, expression, make_cases: Callable,
-                   compare=None, symbolic: dict | None = None) -> None:
+                   compare=None, symbolic: dict | None = None, *, book: str) -> None:
         """Register a part whose answer is the sympy expression the notebook names ``variable``.
+
+        ``book`` is the section that teaches it, as for :meth:`part`.
 
         With ``symbolic`` (``{symbol name: (low, high)}`` or ``(low, high, True)`` for either
         sign; a positive range states that the symbol is positive) the answer is graded by
@@ -208,7 +222,7 @@ class Notebook:
             compare, public, make_cases = Symbolic.from_ranges(symbolic), make_cases, _symbolic_case
         self._add(part_id, Part(expression, make_cases, compare or Allclose(rtol=1e-7), mistakes,
                                 self.assignment, variable, (), (variable,), "sympy",
-                                public_make_cases=public))
+                                public_make_cases=public, book=book))
 
     def _add(self, part_id: str, part: Part) -> None:
         if not part_id.startswith(self.prefix):
@@ -217,4 +231,8 @@ class Notebook:
             raise ValueError(f"duplicate part id {part_id}")
         if part.credit not in CREDITS:
             raise ValueError(f"{part_id}: credit must be one of {CREDITS}")
+        if not _SECTION.fullmatch(part.book):
+            raise ValueError(f"{part_id}: book must be the section that teaches the part, "
+                             f"'<page>.html#<anchor>' (e.g. 'intrinsics.html#sec-k'); got "
+                             f"{part.book!r}")
         self.parts[part_id] = part

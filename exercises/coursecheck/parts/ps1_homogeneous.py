@@ -113,13 +113,20 @@ def _e_symbolic(v):
 
 
 NOTEBOOK.part("ps1_to_homogeneous", "to_homogeneous", _cases_to_homogeneous,
-              Projective(axis=-1))
-NOTEBOOK.part("ps1_from_homogeneous", "from_homogeneous", _cases_from_homogeneous, Allclose())
+              Projective(axis=-1),
+              book="homogeneous_coordinates.html#sec-2d-points")
+NOTEBOOK.part("ps1_from_homogeneous", "from_homogeneous", _cases_from_homogeneous, Allclose(),
+              book="homogeneous_coordinates.html#sec-2d-points")
 NOTEBOOK.part("ps1_projectively_equal", "are_projectively_equal", _cases_projectively_equal,
-              Allclose(), credit="balanced")
-NOTEBOOK.part("ps1_is_at_infinity", "is_at_infinity", _cases_is_at_infinity, Allclose())
+              Allclose(), credit="balanced",
+              book="homogeneous_coordinates.html#sec-projective-equality")
+NOTEBOOK.part("ps1_is_at_infinity", "is_at_infinity", _cases_is_at_infinity, Allclose(),
+              book="points_at_infinity.html#walking-off-to-infinity")
 NOTEBOOK.part("ps1_direction_angle", "direction_angle", _cases_direction_angle,
-              Allclose(rtol=0.0, atol=1e-4))
-NOTEBOOK.part("ps1_euclidean_distance", "euclidean_distance", _cases_distance, Allclose())
+              Allclose(rtol=0.0, atol=1e-4),
+              book="points_at_infinity.html#directions-but-without-sign-or-length")
+NOTEBOOK.part("ps1_euclidean_distance", "euclidean_distance", _cases_distance, Allclose(),
+              book="homogeneous_coordinates.html#sec-projective-equality")
 NOTEBOOK.sympy_part("ps1_scaled_transform", "e_of_scaled",
-                    _e_symbolic(M * sp.Matrix([x, y, 1])), _cases_symbolic, symbolic=RANGES)
+                    _e_symbolic(M * sp.Matrix([x, y, 1])), _cases_symbolic, symbolic=RANGES,
+                    book="transformations.html#sec-scale-invariance")

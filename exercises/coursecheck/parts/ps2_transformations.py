@@ -169,17 +169,24 @@ def _cases_symbolic(rng):
 
 _den = M[2, 0] * d1 + M[2, 1] * d2
 
-NOTEBOOK.part("ps2_apply_transform", "apply_transform", _cases_apply_transform, Allclose())
+NOTEBOOK.part("ps2_apply_transform", "apply_transform", _cases_apply_transform, Allclose(),
+              book="transformations.html#sec-2d-transformations")
 NOTEBOOK.part("ps2_rotate_about_point", "rotate_about_point", _cases_rotate_about,
-              Projective())
-NOTEBOOK.part("ps2_rotation_center", "rotation_center", _cases_rotation_center, Allclose())
+              Projective(),
+              book="transformations.html#sec-2d-transformations")
+NOTEBOOK.part("ps2_rotation_center", "rotation_center", _cases_rotation_center, Allclose(),
+              book="transformations.html#sec-rotation-centre")
 NOTEBOOK.part("ps2_similarity_from_points", "similarity_from_two_points",
-              _cases_similarity_from_points, Projective())
+              _cases_similarity_from_points, Projective(),
+              book="transformation_hierarchy.html#sec-hierarchy-classes")
 NOTEBOOK.part("ps2_is_similarity", "is_similarity", _cases_is_similarity, Allclose(),
-              credit="balanced")
+              credit="balanced",
+              book="transformation_hierarchy.html#sec-hierarchy-classes")
 NOTEBOOK.part("ps2_transform_lines", "transform_lines", _cases_transform_lines,
-              Projective(axis=-1))
+              Projective(axis=-1),
+              book="lines_vanishing.html#lines-of-the-projective-plane")
 NOTEBOOK.sympy_part("ps2_vanishing_limit", "limit_image",
                     sp.Matrix([(M[0, 0] * d1 + M[0, 1] * d2) / _den,
                                (M[1, 0] * d1 + M[1, 1] * d2) / _den]),
-                    _cases_symbolic, symbolic=RANGES)
+                    _cases_symbolic, symbolic=RANGES,
+                    book="points_at_infinity.html#sec-vanishing-point")

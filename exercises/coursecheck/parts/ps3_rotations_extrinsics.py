@@ -98,17 +98,26 @@ def _cases_symbolic(rng):
     return gen.subs_cases(rng, RANGES)
 
 
-NOTEBOOK.part("ps3_rotation_z", "rotation_z", _cases_theta, Allclose())
-NOTEBOOK.part("ps3_rotation_from_axes", "rotation_from_axes", _cases_axes, Allclose())
-NOTEBOOK.part("ps3_rotation_about_axis", "rotation_about_axis", _cases_axis, Allclose())
+NOTEBOOK.part("ps3_rotation_z", "rotation_z", _cases_theta, Allclose(),
+              book="rotations.html#orthogonality-and-the-determinant")
+NOTEBOOK.part("ps3_rotation_from_axes", "rotation_from_axes", _cases_axes, Allclose(),
+              book="rotations.html#a-rotation-from-three-axes")
+NOTEBOOK.part("ps3_rotation_about_axis", "rotation_about_axis", _cases_axis, Allclose(),
+              book="rotations.html#sec-axis-angle")
 NOTEBOOK.part("ps3_is_rotation", "is_rotation", _cases_is_rotation, Allclose(),
-              credit="balanced")
-NOTEBOOK.part("ps3_world_to_camera", "world_to_camera", _cases_RC, Projective())
-NOTEBOOK.part("ps3_camera_to_world", "camera_to_world", _cases_RC, Projective())
+              credit="balanced",
+              book="rotations.html#sec-reflections")
+NOTEBOOK.part("ps3_world_to_camera", "world_to_camera", _cases_RC, Projective(),
+              book="extrinsics.html#subtract-the-centre-then-rotate")
+NOTEBOOK.part("ps3_camera_to_world", "camera_to_world", _cases_RC, Projective(),
+              book="extrinsics.html#inverting-it-camera-to-world")
 NOTEBOOK.part("ps3_to_camera_coordinates", "to_camera_coordinates", _cases_to_camera,
-              Allclose())
-NOTEBOOK.part("ps3_opengl_view", "opengl_view_matrix", _cases_RC, Projective())
+              Allclose(),
+              book="extrinsics.html#subtract-the-centre-then-rotate")
+NOTEBOOK.part("ps3_opengl_view", "opengl_view_matrix", _cases_RC, Projective(),
+              book="conventions.html#the-conventions-side-by-side")
 NOTEBOOK.sympy_part("ps3_inverse_symbolic", "G_inverse",
                     sp.Matrix(sp.BlockMatrix([[rotation_z_symbolic(theta).T, t],
                                               [sp.zeros(1, 3), sp.ones(1, 1)]])),
-                    _cases_symbolic, symbolic=RANGES)
+                    _cases_symbolic, symbolic=RANGES,
+                    book="extrinsics.html#inverting-it-camera-to-world")

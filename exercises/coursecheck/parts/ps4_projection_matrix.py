@@ -171,15 +171,24 @@ def _cases_symbolic(rng):
     return gen.subs_cases(rng, RANGES)
 
 
-NOTEBOOK.part("ps4_point_depth", "point_depth", _cases_point_depth, Allclose())
-NOTEBOOK.part("ps4_moved_camera", "moved_camera", _cases_moved_camera, Projective())
-NOTEBOOK.part("ps4_camera_center", "camera_center", _cases_P, Allclose(rtol=1e-5))
+NOTEBOOK.part("ps4_point_depth", "point_depth", _cases_point_depth, Allclose(),
+              book="projection_matrix.html#sec-point-depth")
+NOTEBOOK.part("ps4_moved_camera", "moved_camera", _cases_moved_camera, Projective(),
+              book="extrinsics.html#inverting-it-camera-to-world")
+NOTEBOOK.part("ps4_camera_center", "camera_center", _cases_P, Allclose(rtol=1e-5),
+              book="projection_matrix.html#sec-projection-null-space")
 NOTEBOOK.part("ps4_null_vector", "null_vector", _cases_null_vector,
-              Projective(rtol=1e-5, atol=1e-8))
-NOTEBOOK.part("ps4_vanishing_point", "vanishing_point", _cases_vanishing, Projective())
-NOTEBOOK.part("ps4_principal_point", "principal_point", _cases_principal_point, Allclose())
-NOTEBOOK.part("ps4_vanishing_line", "vanishing_line", _cases_vanishing_line, Projective())
+              Projective(rtol=1e-5, atol=1e-8),
+              book="projection_matrix.html#sec-projection-null-space")
+NOTEBOOK.part("ps4_vanishing_point", "vanishing_point", _cases_vanishing, Projective(),
+              book="points_at_infinity.html#sec-vanishing-point")
+NOTEBOOK.part("ps4_principal_point", "principal_point", _cases_principal_point, Allclose(),
+              book="camera_anatomy.html#where-the-camera-looks")
+NOTEBOOK.part("ps4_vanishing_line", "vanishing_line", _cases_vanishing_line, Projective(),
+              book="lines_vanishing.html#vanishing-lines-and-the-horizon")
 NOTEBOOK.part("ps4_is_degenerate", "is_degenerate", _cases_degenerate, Allclose(),
-              credit="balanced")
+              credit="balanced",
+              book="camera_models.html#sec-degenerate")
 NOTEBOOK.sympy_part("ps4_horizon_symbolic", "horizon_y", -f * sp.tan(theta), _cases_symbolic,
-                    symbolic=RANGES)
+                    symbolic=RANGES,
+                    book="lines_vanishing.html#vanishing-lines-and-the-horizon")

@@ -221,22 +221,31 @@ def _cases_symbolic(rng):
 # K is unique (K[2, 2] = 1): rtol 1e-6 allows at most 0.08 px on the focal lengths (up to
 # 8.5e4 px) and 3e-3 px on the principal point (< 3000 px); the smallest mistake, W/2 for
 # (W - 1) / 2, moves it by 0.5 px. Measured on 4000 cases: no mistake accepted on any.
-NOTEBOOK.part("ps5_sensor_calibration", "calibration_from_sensor", _cases_sensor, Allclose())
+NOTEBOOK.part("ps5_sensor_calibration", "calibration_from_sensor", _cases_sensor, Allclose(),
+              book="intrinsics.html#the-sensor-grid")
 # K' is unique once K[2, 2] = 1 is kept. The principal point's entries are at most 1.5e4 px
 # (2.5 x 6000), so rtol 1e-6 allows 0.015 px there, 0.03 px on the focal lengths (3e4 px); the
 # smallest mistake, the half pixel, moves the principal point by |a - 1| / 2 >= 0.05 px (every
 # factor is 10 % away from 1). Measured on 4000 cases: no mistake accepted on any.
-NOTEBOOK.part("ps5_resized_calibration", "resized_calibration", _cases_resize, Allclose())
+NOTEBOOK.part("ps5_resized_calibration", "resized_calibration", _cases_resize, Allclose(),
+              book="intrinsics.html#sec-crop-resize")
 # Degrees: rtol 1e-6 of at most 90 deg allows 9e-5 deg; the smallest mistake, the principal
 # point taken at the centre, is off by at least 0.043 deg on these cases (the off-centre shift
 # of 8-20 % enters to second order). Measured on 4000 cases: no mistake accepted on any.
-NOTEBOOK.part("ps5_field_of_view", "field_of_view", _cases_fov, Allclose())
-NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose())
+NOTEBOOK.part("ps5_field_of_view", "field_of_view", _cases_fov, Allclose(),
+              book="camera_anatomy.html#sec-field-of-view")
+NOTEBOOK.part("ps5_canonical_coordinates", "canonical_coordinates", _cases_canonical, Allclose(),
+              book="intrinsics.html#sec-k")
 # The task asks for K normalised (K[2, 2] = 1, positive diagonal): compared entry by entry.
-NOTEBOOK.part("ps5_decompose_K", "decomposed_K", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_decompose_R", "decomposed_R", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_decompose_C", "decomposed_C", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7))
-NOTEBOOK.part("ps5_behind_camera", "behind_camera", _cases_behind, Allclose())
+NOTEBOOK.part("ps5_decompose_K", "decomposed_K", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7),
+              book="camera_models.html#sec-rq")
+NOTEBOOK.part("ps5_decompose_R", "decomposed_R", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7),
+              book="camera_models.html#sec-rq")
+NOTEBOOK.part("ps5_decompose_C", "decomposed_C", _cases_decompose, Allclose(rtol=1e-5, atol=1e-7),
+              book="camera_models.html#sec-rq")
+NOTEBOOK.part("ps5_behind_camera", "behind_camera", _cases_behind, Allclose(),
+              book="camera_anatomy.html#where-the-camera-looks")
 NOTEBOOK.sympy_part(
     "ps5_zoomed_pixel", "zoomed_pixel", _zoomed_pixel(), _cases_symbolic, symbolic=RANGES
-)
+,
+                    book="intrinsics.html#sec-crop-resize")

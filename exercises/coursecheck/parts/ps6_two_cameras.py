@@ -212,15 +212,23 @@ def _cases_symbolic(rng):
 
 
 # the rigid transform itself, last row (0, 0, 0, 1), as the visible tests ask: entry by entry
-NOTEBOOK.part("ps6_relative_pose", "relative_pose", _cases_relative_pose, Allclose())
+NOTEBOOK.part("ps6_relative_pose", "relative_pose", _cases_relative_pose, Allclose(),
+              book="two_cameras.html#the-rigid-transformation-g")
 NOTEBOOK.part("ps6_rotation_homography", "rotation_homography", _cases_homography,
-              Projective())
+              Projective(),
+              book="homographies.html#sec-rotation-homography")
 NOTEBOOK.part("ps6_pixels_in_rotated_view", "pixels_in_rotated_view", _cases_rotated_view,
-              Allclose(rtol=1e-6, atol=1e-6))
-NOTEBOOK.part("ps6_ray_directions", "ray_directions", _cases_ray_directions, Allclose())
-NOTEBOOK.part("ps6_ray_midpoint", "ray_midpoint", _cases_midpoint, Allclose())
+              Allclose(rtol=1e-6, atol=1e-6),
+              book="homographies.html#sec-pixels-rotated-view")
+NOTEBOOK.part("ps6_ray_directions", "ray_directions", _cases_ray_directions, Allclose(),
+              book="camera_anatomy.html#sec-back-projection")
+NOTEBOOK.part("ps6_ray_midpoint", "ray_midpoint", _cases_midpoint, Allclose(),
+              book="camera_anatomy.html#sec-back-projection")
 NOTEBOOK.part("ps6_triangulate", "triangulate", _cases_triangulate,
-              Allclose(rtol=1e-6, atol=1e-6))
-NOTEBOOK.part("ps6_ray_angle", "ray_angle", _cases_ray_angle, Allclose())
+              Allclose(rtol=1e-6, atol=1e-6),
+              book="camera_anatomy.html#sec-back-projection")
+NOTEBOOK.part("ps6_ray_angle", "ray_angle", _cases_ray_angle, Allclose(),
+              book="camera_anatomy.html#sec-back-projection")
 NOTEBOOK.sympy_part("ps6_homography_symbolic", "H_rotation", _homography_symbolic(),
-                    _cases_symbolic, symbolic=RANGES)
+                    _cases_symbolic, symbolic=RANGES,
+                    book="homographies.html#sec-rotation-homography")

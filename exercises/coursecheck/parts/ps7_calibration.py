@@ -199,26 +199,36 @@ def _cases_symbolic(rng):
 
 
 NOTEBOOK.part("ps7_normalization_matrix", "normalization_matrix", _cases_normalization,
-              Allclose())
+              Allclose(),
+              book="calibration.html#sec-dlt-normalisation")
 NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, Reprojects(
-    rtol=EXACT_P.rtol, atol=EXACT_P.atol), public_make_cases=_cases_noiseless)
+    rtol=EXACT_P.rtol, atol=EXACT_P.atol), public_make_cases=_cases_noiseless,
+              book="calibration.html#sec-dlt-equations")
 # K with a positive diagonal and K[2, 2] = 1, R with det +1: the factors are unique.
 NOTEBOOK.part("ps7_camera_K", "calibration_from_camera", _cases_camera,
-              Allclose(rtol=1e-6, atol=1e-8))
+              Allclose(rtol=1e-6, atol=1e-8),
+              book="camera_models.html#sec-rq")
 NOTEBOOK.part("ps7_camera_R", "rotation_from_camera", _cases_camera,
-              Allclose(rtol=1e-6, atol=1e-8))
+              Allclose(rtol=1e-6, atol=1e-8),
+              book="camera_models.html#sec-rq")
 NOTEBOOK.part("ps7_reprojection_errors", "reprojection_errors", _cases_reprojection,
-              Allclose(rtol=1e-6, atol=1e-6))
+              Allclose(rtol=1e-6, atol=1e-6),
+              book="calibration.html#sec-reprojection-error")
 NOTEBOOK.part("ps7_calibrate_K", "calibrated_K", _cases_determined,
               NearScene(rtol=EXACT_K.rtol, atol=EXACT_K.atol, quantity="K"),
-              public_make_cases=_cases_noiseless)
+              public_make_cases=_cases_noiseless,
+              book="camera_models.html#sec-rq")
 NOTEBOOK.part("ps7_calibrate_R", "calibrated_R", _cases_determined,
               NearScene(rtol=EXACT_R.rtol, atol=EXACT_R.atol, quantity="R"),
-              public_make_cases=_cases_noiseless)
+              public_make_cases=_cases_noiseless,
+              book="camera_models.html#sec-rq")
 NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_determined,
               NearScene(rtol=EXACT_C.rtol, atol=EXACT_C.atol, quantity="C"),
-              public_make_cases=_cases_noiseless)
+              public_make_cases=_cases_noiseless,
+              book="camera_models.html#sec-rq")
 NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, ReprojectionRms(
-    rtol=EXACT_RMS.rtol, atol=EXACT_RMS.atol), public_make_cases=_cases_noiseless)
+    rtol=EXACT_RMS.rtol, atol=EXACT_RMS.atol), public_make_cases=_cases_noiseless,
+              book="calibration.html#sec-reprojection-error")
 NOTEBOOK.sympy_part("ps7_dlt_rows_symbolic", "A_point", _dlt_rows(), _cases_symbolic,
-                    symbolic=RANGES)
+                    symbolic=RANGES,
+                    book="calibration.html#sec-dlt-equations")

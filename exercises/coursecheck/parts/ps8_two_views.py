@@ -448,23 +448,34 @@ def _cases_diagnosis(rng):
 
 
 NOTEBOOK.part("ps8_fundamental_from_pose", "fundamental_from_pose", _cases_from_pose,
-              Projective())
+              Projective(),
+              book="epipolar_geometry.html#the-fundamental-matrix")
 NOTEBOOK.sympy_part("ps8_epipolar_symbolic", "epipolar_constraint", _epipolar_constraint(),
-                    _cases_symbolic, symbolic=RANGES)
+                    _cases_symbolic, symbolic=RANGES,
+                    book="epipolar_geometry.html#the-fundamental-matrix")
 NOTEBOOK.part("ps8_fundamental_from_cameras", "fundamental_from_cameras", _cases_from_cameras,
-              Projective())
+              Projective(),
+              book="epipolar_geometry.html#the-fundamental-matrix")
 # each epipole up to its own scale: an epipole at infinity (sideways motion) has no w = 1 form
-NOTEBOOK.part("ps8_epipoles", "epipoles", _cases_epipoles, Projective(axis=-1))
-NOTEBOOK.part("ps8_enforce_rank_2", "enforce_rank_2", _cases_rank_2, Projective())
+NOTEBOOK.part("ps8_epipoles", "epipoles", _cases_epipoles, Projective(axis=-1),
+              book="epipolar_geometry.html#epipoles-and-epipolar-lines")
+NOTEBOOK.part("ps8_enforce_rank_2", "enforce_rank_2", _cases_rank_2, Projective(),
+              book="epipolar_geometry.html#estimating-f-the-eight-point-algorithm-and-rank-2")
 NOTEBOOK.part("ps8_eight_point", "eight_point", _cases_eight_point,
-              EpipolarFit(rtol=1e-6, atol=1e-9), public_make_cases=_cases_eight_point_noiseless)
+              EpipolarFit(rtol=1e-6, atol=1e-9), public_make_cases=_cases_eight_point_noiseless,
+              book="epipolar_geometry.html#estimating-f-the-eight-point-algorithm-and-rank-2")
 NOTEBOOK.part("ps8_pose_from_essential", "pose_from_essential", _cases_pose,
               CheiralPose(rtol=1e-6, atol=1e-6),
-              public_make_cases=functools.partial(_cases_pose, noise=0.0))
-NOTEBOOK.part("ps8_absolute_conic", "absolute_conic", _cases_conic, Projective())
+              public_make_cases=functools.partial(_cases_pose, noise=0.0),
+              book="epipolar_geometry.html#from-e-back-to-the-cameras-four-poses-and-cheirality")
+NOTEBOOK.part("ps8_absolute_conic", "absolute_conic", _cases_conic, Projective(),
+              book="calibration_practice.html#sec-absolute-conic")
 # square pixels and zero skew: K is unique with K[2, 2] = 1
 NOTEBOOK.part("ps8_calibration_from_vanishing", "calibration_from_vanishing", _cases_vanishing,
-              Allclose(rtol=1e-6, atol=1e-6))
+              Allclose(rtol=1e-6, atol=1e-6),
+              book="calibration_practice.html#sec-vanishing-calibration")
 NOTEBOOK.part("ps8_pnp", "pnp_pose", _cases_pnp, PoseReprojects(rtol=1e-6, atol=1e-6),
-              public_make_cases=_cases_pnp_noiseless)
-NOTEBOOK.sympy_part("ps8_diagnosis", "diagnosis", DIAGNOSIS, _cases_diagnosis)
+              public_make_cases=_cases_pnp_noiseless,
+              book="calibration_practice.html#sec-pnp")
+NOTEBOOK.sympy_part("ps8_diagnosis", "diagnosis", DIAGNOSIS, _cases_diagnosis,
+                    book="calibration.html#sec-dlt-degenerate")
