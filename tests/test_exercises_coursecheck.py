@@ -520,8 +520,9 @@ def test_scene_fit_jacobian_matches_finite_differences(seed):
         return properties._residuals(properties._camera(t, R0), Xh, pixels)
 
     numeric = approx_derivative(residuals, theta, method="3-point")
-    exact = properties._residual_jacobian(properties._camera(theta, R0),
-                                          properties._camera_derivatives(theta, R0), Xh)
+    P, dP = properties._camera_and_derivatives(theta, R0)
+    np.testing.assert_allclose(P, properties._camera(theta, R0), rtol=1e-12)
+    exact = properties._residual_jacobian(P, dP, Xh)
     assert exact.shape == (50, 11)
     np.testing.assert_allclose(exact, numeric, rtol=1e-5, atol=1e-6 * np.abs(exact).max())
     # and the rotation's derivative alone, against a difference of rotations

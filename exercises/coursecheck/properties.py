@@ -117,8 +117,9 @@ _GENERATORS = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
                         [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
 
 
-def _rotation_derivatives(w):
-    """dR/dw_i (i = 0, 1, 2) of the Rodrigues rotation R(w), as a (3, 3, 3) array.
+def _rotation_derivatives(w, R=None):
+    """dR/dw_i (i = 0, 1, 2) of the Rodrigues rotation R(w), as a (3, 3, 3) array (``R``:
+    R(w) itself, when the caller has it already).
 
     Gallego and Yezzi's form, dR/dw_i = (w_i [w]x + [w x (I - R) e_i]x) R / |w|^2, which at
     w = 0 is [e_i]x. (Written out entry by entry: it runs in every step of a search.)
@@ -127,7 +128,7 @@ def _rotation_derivatives(w):
     angle2 = float(w @ w)
     if angle2 < 1e-24:
         return _GENERATORS
-    R = _rotation(w)
+    R = _rotation(w) if R is None else R
     V = np.eye(3) - R
     # c[:, i] = w x (column i of V)
     c = np.array([w[1] * V[2] - w[2] * V[1], w[2] * V[0] - w[0] * V[2],
@@ -139,19 +140,21 @@ def _rotation_derivatives(w):
     return S @ R / angle2
 
 
-def _camera_derivatives(theta, R0):
-    """dP/dtheta_k of :func:`_camera`'s P for its 11 parameters, as an (11, 3, 4) array."""
+def _camera_and_derivatives(theta, R0):
+    """:func:`_camera`'s P and its derivatives dP/dtheta_k for the 11 parameters, as a (3, 4)
+    and an (11, 3, 4) array (one rotation for both: a search asks for both at each step)."""
     fx, s, px, fy, py = theta[:5]
     K = np.array([[fx, s, px], [0.0, fy, py], [0.0, 0.0, 1.0]])
-    R = _rotation(theta[5:8]) @ R0
+    Rw = _rotation(theta[5:8])
+    R = Rw @ R0
     M = np.hstack([np.eye(3), -theta[8:11, None]])
-    out = np.zeros((11, 3, 4))
     RM = R @ M
+    out = np.zeros((11, 3, 4))
     for k, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))):
         out[k, i] = RM[j]  # dK/dK_ij = e_i e_j^T: row i of P gains row j of R M
-    out[5:8] = K @ _rotation_derivatives(theta[5:8]) @ R0 @ M
+    out[5:8] = K @ _rotation_derivatives(theta[5:8], Rw) @ R0 @ M
     out[8:11, :, 3] = -(K @ R).T  # dP/dC_j: the last column gains -K R e_j
-    return out
+    return K @ RM, out
 
 
 def _residuals(P, Xh, pixels):
@@ -234,7 +237,8 @@ class SceneFit:
             def jacobian(x, full=full):
                 t = full.copy()
                 t[free] = x
-                return _residual_jacobian(_camera(t, R0), _camera_derivatives(t, R0)[free], Xh)
+                P, dP = _camera_and_derivatives(t, R0)
+                return _residual_jacobian(P, dP[free], Xh)
 
             r = residuals(full[free])
             if r @ r > self.bound:
@@ -290,7 +294,7 @@ def _fit(key: str) -> SceneFit:
         return _residuals(_camera(theta, R0), Xh, pixels)
 
     def jacobian(theta):
-        return _residual_jacobian(_camera(theta, R0), _camera_derivatives(theta, R0), Xh)
+        return _residual_jacobian(*_camera_and_derivatives(theta, R0), Xh)
 
     theta = _least_squares(residuals, theta0, jacobian)
     r = residuals(theta)
