@@ -633,7 +633,8 @@ class Grader:
         pool = engine.open(len(todo) * len(self.structures))
         self.in_force = getattr(pool, "in_force", None)
         executor = concurrent.futures.ThreadPoolExecutor(max_workers=jobs)
-        bar = _progress(len(todo), progress)
+        bar = tqdm(total=len(todo), unit="submission", desc="grading", file=sys.stderr,
+                   dynamic_ncols=True, disable=not progress)
         try:
             self_test = getattr(pool, "self_test", None)
             if self_test is not None:
@@ -905,21 +906,6 @@ def _other_graded_cells(nb, grades: dict):
             # A person's grade and comment stay with this text (gradebook.record).
             sources[gid] = hashlib.sha256(cell.source.encode("utf-8")).hexdigest()
     return comments, sources
-
-
-class _NoBar:
-    def update(self, n):
-        pass
-
-    def close(self):
-        pass
-
-
-def _progress(total, enabled):
-    if not enabled:
-        return _NoBar()
-    return tqdm(total=total, unit="submission", desc="grading", file=sys.stderr,
-                dynamic_ncols=True)
 
 
 def format_table(rows, verbose: bool = False) -> str:
