@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-from coursecheck import kernel, public, scoring, seeding, selfcheck
+from coursecheck import kernel, properties, public, scoring, seeding, selfcheck
 from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import ASSIGNMENTS, PARTS
 
@@ -47,24 +47,34 @@ def test_every_part_has_public_cases_that_are_not_hidden_ones():
             assert not any(c in hidden for c in cases), (pid, student)
 
 
-def assert_same_data(shipped, fresh, where: str = "") -> None:
+#: Tolerances for a noisy public scene's data: its bound is rounded to 9 digits after a search
+#: (one step of the 9th digit), and the values of mistakes such as the plain DLT on it move by
+#: up to 1e-9 relative when the input moves by one ulp (measured), so by more on another CPU.
+BOUND_TOL, NOISY_MISTAKE_TOL = 2e-9, 1e-6
+
+
+def assert_same_data(shipped, fresh, where: str = "", rel_tol: float = 1e-11) -> None:
     """Assert that two JSON values are equal, floats within one unit of their 12th significant
     digit (another CPU's BLAS and libm may move a value across a rounding boundary of
-    ``generators.portable``); keys, lengths, strings, booleans and None exactly."""
+    ``generators.portable``); keys, lengths, strings, booleans and None exactly. The bound and
+    the mistakes of a noisy scene are compared within their own tolerances (see above)."""
     if isinstance(shipped, bool) or isinstance(fresh, bool) or not (
             isinstance(shipped, (int, float)) and isinstance(fresh, (int, float))):
         assert type(shipped) is type(fresh), f"{where}: {shipped!r} != {fresh!r}"
     if isinstance(shipped, dict):
         assert sorted(shipped) == sorted(fresh), f"{where}: keys {sorted(shipped)} != " \
                                                  f"{sorted(fresh)}"
+        noisy = "bound" in shipped
         for key in shipped:
-            assert_same_data(shipped[key], fresh[key], f"{where}/{key}")
+            tol = {"bound": BOUND_TOL, "mistakes": NOISY_MISTAKE_TOL}.get(key, rel_tol) \
+                if noisy else rel_tol
+            assert_same_data(shipped[key], fresh[key], f"{where}/{key}", tol)
     elif isinstance(shipped, list):
         assert len(shipped) == len(fresh), f"{where}: {len(shipped)} items != {len(fresh)}"
         for i, (a, b) in enumerate(zip(shipped, fresh, strict=True)):
-            assert_same_data(a, b, f"{where}[{i}]")
+            assert_same_data(a, b, f"{where}[{i}]", rel_tol)
     elif isinstance(shipped, float) or isinstance(fresh, float):
-        assert math.isclose(shipped, fresh, rel_tol=1e-11, abs_tol=1e-14), \
+        assert math.isclose(shipped, fresh, rel_tol=rel_tol, abs_tol=1e-14), \
             f"{where}: {shipped!r} != {fresh!r}"
     else:
         assert shipped == fresh, f"{where}: {shipped!r} != {fresh!r}"
@@ -76,7 +86,7 @@ def test_the_shipped_data_is_up_to_date_and_holds_only_public_cases():
         assert_same_data(data, json.loads(json.dumps(public.selfcheck_data(
             assignment, book_base=data["book_base"]))), assignment)
         for pid, part in data["parts"].items():
-            plain = [{k: v for k, v in c.items() if k not in ("expected", "mistakes")}
+            plain = [{k: v for k, v in c.items() if k not in ("expected", "mistakes", "bound")}
                      for c in part["cases"]]
             assert_same_data(plain, public.public_cases(pid), pid)
         module = (SOURCE / assignment / "selfcheck.py").read_text(encoding="utf-8")
@@ -161,17 +171,62 @@ def test_the_solution_passes_and_every_mistake_fails_its_self_check_named(pid, c
         assert "Read: http" in text and data["parts"][pid]["book"] in text
 
 
-#: Mistakes that only noisy data reveal: the public self-check scenes of ps7 are noiseless; on
-#: noiseless data the plain DLT returns the exact camera too, and the errors' mean and RMS are
-#: both 0. They are caught and named in the graded feedback only (a known gap: a noisy public
-#: scene needs a property check shipped with the self-check).
-ONLY_NOISE_REVEALS = {"no_hartley_normalisation", "mean_instead_of_rms"}
-
-
 def test_every_mistake_fails_some_self_check():
-    for name in set(MISTAKES) - ONLY_NOISE_REVEALS:
+    for name in MISTAKES:
         assert any(differs_publicly(pid, name) for pid, p in PARTS.items()
                    if name in p.mistakes), name
+
+
+def _noisy_case(pid: str) -> dict:
+    (case,) = [c for c in data_of(PARTS[pid].assignment)["parts"][pid]["cases"] if "bound" in c]
+    return case
+
+
+@pytest.mark.parametrize("pid", ["ps7_dlt_projection", "ps7_rms_error"])
+def test_a_noisy_public_scene_is_judged_by_the_hidden_tests_bound(pid):
+    """The self-check's numpy-only judgement of the noisy scene is the hidden tests' own, for
+    the reference, for cameras around it and for every mistake."""
+    part, case = PARTS[pid], _noisy_case(pid)
+    X, pixels = (np.array(a, dtype=float) for a in case["args"])
+    reference = np.asarray(part.reference(X, pixels), dtype=float)
+    answers = {"reference": reference, **{n: np.asarray(v(X, pixels), dtype=float)
+                                          for n, v in part.mistakes.items()}}
+    rng = np.random.default_rng(7)
+    if pid == "ps7_dlt_projection":
+        for k, scale in enumerate((1e-6, 1e-5, 1e-4, 1e-3)):  # from well inside to outside
+            answers[f"moved {k}"] = reference * (1 + scale * rng.normal(size=reference.shape))
+    else:
+        bound = case["bound"]
+        for value in (bound["min"] * 0.999, bound["min"] * 1.001, bound["max"] * 0.999,
+                      bound["max"] * 1.001):
+            answers[f"rms {value:.6g}"] = np.array(value)
+    verdicts = {}
+    for name, got in answers.items():
+        hidden = properties.accepts(part.compare, got, reference, case)
+        assert selfcheck.within_bound(got, case) == hidden, name
+        verdicts[name] = hidden
+        if pid == "ps7_dlt_projection" and got.shape == (3, 4):
+            assert math.isclose(selfcheck.sum_of_squares(got, X, pixels),
+                                properties.sum_of_squares(got, X, pixels), rel_tol=1e-12)
+    assert verdicts["reference"]
+    assert not verdicts["no_hartley_normalisation"]  # the plain DLT, 4 px noise, 5-7 m away
+    assert len(set(verdicts.values())) == 2  # both verdicts occur among the moved answers
+    if pid == "ps7_rms_error":
+        assert not verdicts["mean_instead_of_rms"]
+
+
+def test_a_noisy_scene_failure_says_what_the_camera_reaches_and_what_is_allowed():
+    pid = "ps7_dlt_projection"
+    case = _noisy_case(pid)
+    text = failure(pid, PARTS[pid].mistakes["no_hartley_normalisation"])
+    ssr = selfcheck.sum_of_squares(PARTS[pid].mistakes["no_hartley_normalisation"](
+        *(np.array(a) for a in case["args"])), *case["args"])
+    assert f"sum of squared reprojection errors: {ssr:.6g} px^2" in text
+    assert f"at most allowed: {case['bound']['max']:.6g} px^2" in text
+    assert "(no_hartley_normalisation)" in text and "returned" not in text
+    text = failure("ps7_rms_error", PARTS["ps7_rms_error"].mistakes["mean_instead_of_rms"])
+    assert "(mean_instead_of_rms)" in text
+    assert re.search(r"a sound estimate's: [\d.]+ to [\d.]+ px", text)
 
 
 def test_projective_equality_by_dividing_by_w_fails_the_self_check():

@@ -44,8 +44,9 @@ import numpy as np
 
 from .compare import Allclose, Projective
 
-__all__ = ["EXCESS_SIGMAS2", "RMS_EXCESS_SIGMAS2", "NearScene", "ReprojectionRms", "Reprojects",
-           "SceneFit", "accepts", "scene_fit", "sum_of_squares"]
+__all__ = ["EXCESS_SIGMAS2", "NOISELESS_SIGMA", "RMS_EXCESS_SIGMAS2", "NearScene",
+           "ReprojectionRms", "Reprojects", "SceneFit", "accepts", "public_bound", "scene_fit",
+           "sum_of_squares"]
 
 #: Largest excess of an estimate's sum of squared reprojection errors over the smallest one, in
 #: units of the noise's variance: chi^2 with 11 degrees of freedom, upper 1e-6 quantile.
@@ -60,6 +61,17 @@ RMS_EXCESS_SIGMAS2 = 20.0
 
 #: Relative slack for rounding in the comparisons of sums of squares.
 ROUNDING = 1e-9
+
+#: Below this pixel noise (estimated from the data) a scene is noiseless: every correct method
+#: returns the same camera there, so the public self-check compares values. Noiseless public
+#: scenes reach about 1e-9 px (their points are rounded to 0.1 mm, their pixels are not); a
+#: noisy one has 0.5 px or more.
+NOISELESS_SIGMA = 1e-3
+
+#: Significant digits of a shipped bound (:func:`public_bound`): an SSR found by a search moves
+#: in its last digits from one CPU to another, so the bound is rounded outwards to 9 digits (a
+#: relative change of 1e-9, far inside the noise's).
+BOUND_DIGITS = 9
 
 
 def accepts(compare, got, expected, case) -> bool:
@@ -335,6 +347,57 @@ def _data(case):
     return X, pixels, scene_fit(X, pixels, _start(X, pixels))
 
 
+def _outwards(value: float, up: bool) -> float:
+    """``value`` rounded to :data:`BOUND_DIGITS` significant digits, up or down."""
+    if value <= 0.0:
+        return 0.0
+    step = 10.0 ** (np.floor(np.log10(value)) - BOUND_DIGITS + 1)
+    # printed back to its digits: the stepped value written as the decimal it stands for
+    return float(f"{(np.ceil if up else np.floor)(value / step) * step:.{BOUND_DIGITS}g}")
+
+
+def public_bound(compare, case) -> dict | None:
+    """What a self-check needs to judge an answer on a noisy public scene as the hidden tests
+    do, with numpy alone: for :class:`Reprojects` the largest sum of squared reprojection
+    errors an acceptable camera has, for :class:`ReprojectionRms` the band of sound RMS errors.
+
+    Parameters
+    ----------
+    compare : callable
+        A part's comparison.
+    case : dict
+        A public case, ``{"args": [X, pixels]}``.
+
+    Returns
+    -------
+    bound : dict or None
+        ``{"type": "ssr", "max": ..., "best": ..., "sigma": ...}`` or ``{"type": "rms", "min":
+        ..., "max": ..., "sigma": ...}`` (pixels squared, pixels), rounded outwards; None for
+        another comparison or for a noiseless scene (:data:`NOISELESS_SIGMA`), where values are
+        compared.
+    """
+    if not isinstance(compare, Reprojects | ReprojectionRms):
+        return None
+    X, _, fit = _data(case)
+    sigma = float(np.sqrt(fit.variance))
+    if sigma < NOISELESS_SIGMA:
+        return None
+    shown = float(f"{sigma:.3g}")
+    if isinstance(compare, Reprojects):
+        return {"type": "ssr", "max": _outwards(fit.bound, up=True),
+                "best": _outwards(fit.ssr, up=False), "sigma": shown}
+    low, high = _rms_band(fit, len(X))
+    return {"type": "rms", "min": _outwards(np.sqrt(low), up=False),
+            "max": _outwards(np.sqrt(high), up=True), "sigma": shown}
+
+
+def _rms_band(fit: SceneFit, n: int) -> tuple[float, float]:
+    """The squared RMS errors a sound estimate can have on ``n`` points: (low, high)."""
+    low = fit.ssr / n * (1.0 - ROUNDING)
+    high = (fit.ssr * (1.0 + ROUNDING) + RMS_EXCESS_SIGMAS2 * fit.variance) / n
+    return low, high
+
+
 @dataclass(frozen=True)
 class Reprojects(Projective):
     """A camera estimated from the case's correspondences: graded by how well it reprojects
@@ -369,9 +432,7 @@ class ReprojectionRms(Allclose):
         if value.shape != ():
             return False
         X, _, fit = _data(case)
-        n = len(X)
-        low = fit.ssr / n * (1.0 - ROUNDING)
-        high = (fit.ssr * (1.0 + ROUNDING) + RMS_EXCESS_SIGMAS2 * fit.variance) / n
+        low, high = _rms_band(fit, len(X))
         return bool(low <= float(value) ** 2 <= high)
 
 

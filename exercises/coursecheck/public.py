@@ -30,6 +30,7 @@ from .generators import portable
 from .kernel import evaluate
 from .mistakes import mistake_description
 from .parts import PARTS, parts_of
+from .properties import accepts, public_bound
 from .seeding import rng_for
 
 __all__ = ["CHAPTERS", "COURSE_CONFIG", "EDGE_CASES", "book_section", "book_url",
@@ -214,7 +215,8 @@ def _is_boolean(part, case) -> bool:
 
 def part_data(part_id: str) -> dict:
     """The public data of one part: its cases with expected and mistake outputs (a part graded
-    by symbolic equivalence is checked here by its values at public points)."""
+    by symbolic equivalence is checked here by its values at public points; a noisy scene of a
+    part graded by a property carries the bound that judges it, :func:`public_bound`)."""
     part = PARTS[part_id]
     compare = Allclose(rtol=1e-7) if isinstance(part.compare, Symbolic) else part.compare
     cases = public_cases(part_id)
@@ -224,12 +226,19 @@ def part_data(part_id: str) -> dict:
         if "value" not in exp:
             raise RuntimeError(f"reference of {part_id} failed on public case {i}: "
                                f"{exp['error']}")
+        # a noisy scene is judged by its bound, like the hidden tests: a mistake is listed
+        # where the hidden tests would reject its value
+        bound = public_bound(part.compare, case)
         wrong = {}
         for name, variant in part.mistakes.items():
             (res,) = evaluate(variant, [case])
-            if "value" in res and not compare(res["value"], exp["value"]):
+            if "value" not in res:
+                continue
+            if (not accepts(part.compare, res["value"], exp["value"], case) if bound
+                    else not compare(res["value"], exp["value"])):
                 wrong[name] = res["value"]
-        out.append({**case, "expected": portable(exp["value"]), "mistakes": portable(wrong)})
+        out.append({**case, **({"bound": bound} if bound else {}),
+                    "expected": portable(exp["value"]), "mistakes": portable(wrong)})
     return {"call": part.call, "kind": part.kind, "arg_names": list(part.arg_names),
             "compare": _compare_spec(compare), "boolean": _is_boolean(part, cases[0]),
             "book": book_section(part_id), "cases": out}

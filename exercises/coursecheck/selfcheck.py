@@ -12,7 +12,10 @@ compute a hidden case. A self-check cell calls::
 which prints the part's verdict and never raises, so that one Run All shows every part: all
 public cases pass, not answered yet, or the first public case your answer gets wrong (the
 call, what you returned and what was expected, aligned row by row with the differing entries
-marked ``^``, the classic mistake your output matches, if any, and where to read about it). The
+marked ``^``, the classic mistake your output matches, if any, and where to read about it). On a
+noisy scene, where correct methods differ, an answer is judged as the hidden tests judge it, by a
+bound shipped with the case (the largest sum of squared reprojection errors of a sound camera,
+the band of sound RMS errors), and the message says what the answer reaches. The
 notebook's last cell calls :func:`summary`, which lists every part's verdict and raises
 :class:`SelfCheckFailed` if one failed. None of it is graded: the hidden tests in the test cells
 run whatever it says. :func:`self_check` is the same check raising at a failure.
@@ -40,7 +43,7 @@ import numpy as np
 
 __all__ = ["SelfCheckFailed", "Verdict", "self_check", "report", "summary", "verdict",
            "verdicts", "load", "describe_failure", "describe_call", "describe_value", "validate",
-           "main"]
+           "main", "sum_of_squares", "within_bound"]
 
 #: The data file written at release time (by ``exercises/build_source.py``).
 DATA = Path(__file__).resolve().with_name("selfcheck.json")
@@ -200,6 +203,56 @@ def same(got, expected, compare: dict) -> bool:
     x, y = _unit(x), _unit(y)
     sign = np.where(np.sum(x * y, axis=-1, keepdims=True) < 0, -1.0, 1.0)
     return bool(np.allclose(x, sign * y, rtol=compare["rtol"], atol=compare["atol"]))
+
+
+def sum_of_squares(P, X, pixels) -> float:
+    """The sum of squared reprojection errors of the camera ``P`` on the points ``X`` and
+    their ``pixels``, inf for one that cannot project a point (as the hidden tests compute it)."""
+    P = np.asarray(P, dtype=float)
+    X, pixels = np.asarray(X, dtype=float), np.asarray(pixels, dtype=float)
+    if P.shape != (3, 4) or not np.all(np.isfinite(P)):
+        return math.inf
+    Xh = np.hstack([X, np.ones((len(X), 1))])
+    projected = Xh @ P.T
+    depth = projected[:, 2]
+    if np.any(np.abs(depth) <= 1e-12 * np.linalg.norm(P[2]) * np.linalg.norm(Xh, axis=1)):
+        return math.inf
+    r = projected[:, :2] / depth[:, None] - pixels
+    return float(np.sum(r * r))
+
+
+def within_bound(got, case: dict) -> bool:
+    """Whether ``got`` is within the bound of a noisy public scene: a camera whose sum of
+    squared reprojection errors is at most the bound's ``max``, or an RMS error in its band."""
+    bound = case["bound"]
+    if bound["type"] == "ssr":
+        return sum_of_squares(got, *case["args"][:2]) <= bound["max"]
+    value = np.asarray(got, dtype=float)
+    return value.shape == () and bound["min"] <= float(value) <= bound["max"]
+
+
+def _judged(got, case: dict, compare: dict) -> bool:
+    """Judge one public case: by its bound on a noisy scene, by value otherwise."""
+    return within_bound(got, case) if "bound" in case else same(got, case["expected"], compare)
+
+
+def _bound_lines(got, case: dict) -> list:
+    """Why an answer fails a noisy scene's bound: what it reaches and what is allowed."""
+    bound = case["bound"]
+    lines = wrap(f"This scene has pixel noise (about {bound['sigma']:g} px), so correct methods "
+                 "return different cameras; yours is judged as the hidden tests judge it.")
+    if bound["type"] == "ssr":
+        ssr = sum_of_squares(got, *case["args"][:2])
+        reached = "cannot project every point" if math.isinf(ssr) else f"{ssr:.6g} px^2"
+        lines += [f"sum of squared reprojection errors: {reached}",
+                  f"at most allowed: {bound['max']:.6g} px^2 (the best camera reaches "
+                  f"{bound['best']:.6g} px^2)"]
+    else:
+        value = np.asarray(got, dtype=float)
+        shown = f"{float(value):.6g} px" if value.shape == () else f"shape {value.shape}"
+        lines += [f"returned RMS error: {shown}",
+                  f"a sound estimate's: {bound['min']:.6g} to {bound['max']:.6g} px"]
+    return lines
 
 
 def _scale_that_fits(g, e, rtol: float):
@@ -387,7 +440,10 @@ def describe_failure(part_id: str, part: dict, case: dict, got, mistakes: dict,
     the mistakes whose answers agree on every public case)."""
     lines = [*wrap(f"{part_id} (not graded: the hidden tests in the next cell run anyway)"),
              *wrap(f"call: {_call_text(part, case)}")]
-    lines += aligned(got, case["expected"], part["compare"], part.get("boolean", False))
+    if "bound" in case:
+        lines += _bound_lines(got, case)
+    else:
+        lines += aligned(got, case["expected"], part["compare"], part.get("boolean", False))
     for name in _matched_mistakes(part, case, got, pattern):
         lines += wrap(f"This matches a classic mistake ({name}): {mistakes[name]}.")
     lines.append(f"Read: {book_base}{part['book']}")
@@ -465,11 +521,13 @@ def verdict(part_id: str, answer, data: dict | None = None,
         except Exception as exc:  # noqa: BLE001 - the student's code may raise anything
             return _failed(part_id, f"{call} raised {type(exc).__name__}: {exc}", link,
                            _student_line(exc))
-        if not same(got, case["expected"], part["compare"]):
+        if not _judged(got, case, part["compare"]):
             pattern = _yes_no_pattern(answer, part) if part.get("boolean") else None
             named = [f"it matches a classic mistake ({name}): {data['mistakes'][name]}"
                      for name in _matched_mistakes(part, case, got, pattern)]
-            reason = "; ".join([f"{call} returned a wrong value", *named, f"read {link}"])
+            wrong = ("returned a value outside what a sound estimate reaches on this noisy "
+                     "scene" if "bound" in case else "returned a wrong value")
+            reason = "; ".join([f"{call} {wrong}", *named, f"read {link}"])
             return Verdict(part_id, FAIL, reason, describe_failure(
                 part_id, part, case, got, data["mistakes"], data.get("book_base", ""),
                 pattern))

@@ -19,8 +19,9 @@ margin of the best camera's squared errors, the RMS error is one such a camera h
 and C are each the factor of such a camera. ``tests/test_exercises_alternatives.py`` grades
 other correct estimators (all three equations of x x PX = 0, np.linalg.eigh instead of the
 SVD, a least-squares refinement, scipy.linalg.rq) and the catalogued mistakes on them over
-many seeds. The self-check's public scenes are noiseless: there every correct method returns
-the same camera, compared by value (``EXACT_*``).
+many seeds. Most of the self-check's public scenes are noiseless: there every correct method
+returns the same camera, compared by value (``EXACT_*``). The camera and its RMS error are also
+self-checked on one far noisy scene, by the bound the hidden tests apply, shipped with it.
 """
 
 import numpy as np
@@ -141,6 +142,14 @@ def _cases_noiseless(rng):
     return [{"args": [X.tolist(), x.tolist()]} for *_, X, x in scenes]
 
 
+def _cases_public_scenes(rng):
+    """The noiseless scenes, then one far noisy scene like the hidden ones: there the
+    self-check judges the camera (its RMS error) by the bound it ships, as the hidden tests do
+    (:func:`coursecheck.properties.public_bound`), and the plain DLT falls outside it."""
+    far = scene(rng, noise=FAR_NOISE, distance=FAR)
+    return _cases_noiseless(rng) + [{"args": [far[3].tolist(), far[4].tolist()]}]
+
+
 def _cases_normalization(rng):
     cases = []
     for n, dim, scale in ((5, 2, 1000.0), (4, 3, 2000.0), (6, 2, 50.0), (5, 3, 10.0)):
@@ -202,7 +211,7 @@ NOTEBOOK.part("ps7_normalization_matrix", "normalization_matrix", _cases_normali
               Allclose(),
               book="calibration.html#sec-dlt-normalisation")
 NOTEBOOK.part("ps7_dlt_projection", "dlt_projection", _cases_scenes, Reprojects(
-    rtol=EXACT_P.rtol, atol=EXACT_P.atol), public_make_cases=_cases_noiseless,
+    rtol=EXACT_P.rtol, atol=EXACT_P.atol), public_make_cases=_cases_public_scenes,
               book="calibration.html#sec-dlt-equations")
 # K with a positive diagonal and K[2, 2] = 1, R with det +1: the factors are unique.
 NOTEBOOK.part("ps7_camera_K", "calibration_from_camera", _cases_camera,
@@ -227,7 +236,7 @@ NOTEBOOK.part("ps7_calibrate_C", "calibrated_C", _cases_determined,
               public_make_cases=_cases_noiseless,
               book="camera_models.html#sec-rq")
 NOTEBOOK.part("ps7_rms_error", "rms_error", _cases_scenes, ReprojectionRms(
-    rtol=EXACT_RMS.rtol, atol=EXACT_RMS.atol), public_make_cases=_cases_noiseless,
+    rtol=EXACT_RMS.rtol, atol=EXACT_RMS.atol), public_make_cases=_cases_public_scenes,
               book="calibration.html#sec-reprojection-error")
 NOTEBOOK.sympy_part("ps7_dlt_rows_symbolic", "A_point", _dlt_rows(), _cases_symbolic,
                     symbolic=RANGES,
