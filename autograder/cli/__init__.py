@@ -9,6 +9,7 @@ from pathlib import Path
 
 from autograder.config import add_arguments, add_text_arguments
 from autograder.course.directory import Course, CourseError
+from autograder.tables import Column, format_rows
 
 
 def _default_course() -> str:
@@ -410,9 +411,8 @@ def _db(args) -> int:
     except SchemaError as exc:
         raise CourseError(str(exc)) from None
     copied = copy_gradebook(source, target, replace=args.replace, own_ddl=own_ddl)
-    width = max(len(name) for name in copied)
-    for name, count in copied.items():
-        print(f"{name:<{width}}  {count:>7} rows  same count and content")
+    print(format_rows([Column(), Column()], [(name, f"{count:>7} rows  same count and content")
+                                             for name, count in copied.items()], header=False))
     print(f"copied {sum(copied.values())} rows from {describe(source)} to {describe(target)}; "
           "set c.CourseDirectory.db_url to the target in nbgrader_config.py")
     return 0

@@ -16,6 +16,7 @@ from sqlalchemy import text
 
 from autograder.course.directory import Course
 from autograder.gradebook.writer import course_id_of, latest_attempts
+from autograder.tables import Column, format_rows
 
 __all__ = ["waiting", "status_rows", "format_status", "formgrader_hint", "FORMGRADER_MENU"]
 
@@ -99,14 +100,14 @@ def status_rows(course: Course, assignment: str) -> list:
 
 def format_status(rows) -> str:
     """Return the status table and a last line saying what is left to do."""
-    width = max([len("student")] + [len(r["student"]) for r in rows])
-    lines = [f"{'student':<{width}}  submitted  autograded  manually graded  feedback  "
-             "written parts waiting", "-" * (width + 80)]
-    for r in rows:
-        auto = "-" if r["autograded"] is None else f"attempt {r['autograded']}"
-        lines.append(f"{r['student']:<{width}}  {'yes' if r['submitted'] else 'no':<9}  "
-                     f"{auto:<10}  {r['manual']:<15}  {'yes' if r['feedback'] else 'no':<8}  "
-                     f"{', '.join(r['waiting']) or '-'}")
+    columns = [Column("student"), Column("submitted", width=9),
+               Column("autograded", width=10), Column("manually graded", width=15),
+               Column("feedback", width=8), Column("written parts waiting")]
+    lines = [format_rows(columns, [
+        (r["student"], "yes" if r["submitted"] else "no",
+         "-" if r["autograded"] is None else f"attempt {r['autograded']}", r["manual"],
+         "yes" if r["feedback"] else "no", ", ".join(r["waiting"]) or "-") for r in rows],
+        rule=80)]
     todo = [r for r in rows if r["submitted"] and r["autograded"] is None]
     waits = [r for r in rows if r["waiting"]]
     lines.append("")

@@ -89,6 +89,7 @@ from autograder.jail.pool import (
     Zygote,
     sandbox_available,
 )
+from autograder.tables import Column, format_rows
 
 
 @dataclass
@@ -913,16 +914,13 @@ def format_table(rows, verbose: bool = False) -> str:
 
     Details longer than 300 characters are cut unless ``verbose``.
     """
-    width = max([len("student")] + [len(r["student"]) for r in rows])
-    lines = [f"{'student':<{width}}  {'score':>13}  result   details", "-" * (width + 40)]
-    for row in rows:
-        score = ("" if row["score"] is None
-                 else f"{row['score']:g} / {row['max_score']:g}")
-        details = row["status"]
-        if len(details) > 300 and not verbose:
-            details = details[:297] + "... (--verbose for all)"
-        lines.append(f"{row['student']:<{width}}  {score:>13}  {row['result']:<7}  {details}")
-    return "\n".join(lines)
+    columns = [Column("student"), Column("score", ">", width=13), Column("result", width=7),
+               Column("details", limit=None if verbose else 300,
+                      more="... (--verbose for all)")]
+    return format_rows(columns, [
+        (row["student"],
+         "" if row["score"] is None else f"{row['score']:g} / {row['max_score']:g}",
+         row["result"], row["status"]) for row in rows], rule=40)
 
 
 def rows_json(rows) -> str:

@@ -48,6 +48,7 @@ from autograder.intake.layouts import place
 from autograder.intake.roster import load_roster
 from autograder.intake.stamps import _parse_stamp, read_attempt, stamp_path
 from autograder.protocol import clean_text
+from autograder.tables import Column, format_rows
 
 __all__ = ["collect", "Report", "stamp_path", "collection_time", "superseded"]
 
@@ -84,10 +85,8 @@ class Report:
 
     def table(self) -> str:
         """Return a readable table of the rows."""
-        width = max([3] + [len(r["who"]) for r in self.rows])
-        lines = [f"{'who':<{width}}  {'outcome':<10}  reason", "-" * (width + 32)]
-        lines += [f"{r['who']:<{width}}  {r['outcome']:<10}  {r['reason']}" for r in self.rows]
-        return "\n".join(lines)
+        return format_rows([Column("who"), Column("outcome", width=10), Column("reason")],
+                           [(r["who"], r["outcome"], r["reason"]) for r in self.rows], rule=32)
 
 
 def _safe_parts(name: str):
