@@ -33,9 +33,15 @@ from collections import Counter
 from functools import lru_cache
 from pathlib import Path
 
+import jinja2
+import nbformat
 import numpy as np
+from markupsafe import Markup
+from nbgrader import api
+from sqlalchemy import text
 
 from autograder.course.directory import Course, grade_id_of, is_solution, is_test, nb_meta
+from autograder.gradebook.writer import course_id_of, latest_attempts
 from autograder.protocol import clean_text
 from autograder.reports.export import grade_rows
 
@@ -68,9 +74,6 @@ _NO_RESPONSE = "No response."
 
 @lru_cache(maxsize=1)
 def _environment():
-    import jinja2
-    from markupsafe import Markup
-
     def finalize(value):
         # Every value printed goes through clean_text (no control character reaches a page);
         # autoescaping then escapes it. Markup is ours (none holds student text).
@@ -132,8 +135,6 @@ def _answer_cells(course, assignment) -> dict:
     A test cell judges the answer cells since the previous test cell (the notebooks put each
     part's answer before its test); a written answer (graded and a solution) is its own.
     """
-    import nbformat
-
     cells = {}
     for path in sorted(course.step("release", None, assignment).glob("*.ipynb")):
         pending = []
@@ -154,11 +155,6 @@ def _answer_cells(course, assignment) -> dict:
 
 def _gradebook_facts(course, assignment) -> dict:
     """Student -> ``mistakes``, ``attempt``, ``status`` and ``unanswered`` (answer cells)."""
-    from nbgrader import api
-    from sqlalchemy import text
-
-    from autograder.gradebook.writer import course_id_of, latest_attempts
-
     facts = {}
     with api.Gradebook(course.db_url, course_id=course_id_of(course)) as gb:
         for student, (attempt, named) in latest_attempts(gb.db, assignment).items():
@@ -277,6 +273,7 @@ def part_statistics(rows, parts, facts, answer_cells=None) -> list:
 
 
 def _figure():
+    # matplotlib is imported here, and only for the figures: its backend is chosen first.
     import matplotlib
 
     matplotlib.use("Agg")
@@ -298,7 +295,7 @@ def _save_svg(fig, path: Path):
 def _histogram(scores, max_score, assignment, folder):
     """Draw the histogram as ``histogram.svg`` and ``histogram.png`` in ``folder``."""
     plt = _figure()
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # after the backend's choice (_figure)
 
     fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
     bins = max(1, min(20, int(max_score) or 1))

@@ -25,9 +25,11 @@ import csv
 import io
 from pathlib import Path
 
+import nbformat
 from nbgrader import api
 
-from autograder.course.directory import Course, CourseError
+from autograder.course.directory import Course, CourseError, grade_id_of
+from autograder.gradebook.manual import _waits
 from autograder.gradebook.writer import course_id_of
 from autograder.intake.lateness import course_rules, late_penalty, submission_lateness
 from autograder.protocol import clean_text
@@ -57,10 +59,6 @@ def lms_late_columns(assignment: str) -> list:
 
 def _parts(course, assignment_row):
     """(notebook, grade cell or task name, points) of an assignment, in notebook order."""
-    import nbformat
-
-    from autograder.course.directory import grade_id_of
-
     names = []
     for notebook in sorted(assignment_row.notebooks, key=lambda n: n.name):
         path = course.step("release", None, assignment_row.name) / f"{notebook.name}.ipynb"
@@ -84,8 +82,6 @@ def grade_rows(course: Course, assignment: str, final: bool = False):
     less the course's late penalty (the penalty of the ``none`` policy is nbgrader's own
     recorded one, 0 unless nbgrader's tools set it).
     """
-    from autograder.gradebook.manual import _waits
-
     rules = course_rules(course)
     with api.Gradebook(course.db_url, course_id=course_id_of(course)) as gb:
         try:

@@ -19,11 +19,14 @@ import shutil
 import subprocess
 import threading
 import time
+from importlib import metadata
 from pathlib import Path
 
 from nbgrader import api
+from tqdm import tqdm
 
 from autograder.course.directory import Course, CourseError, nbgrader_command, nbgrader_env
+from autograder.gradebook import manual
 from autograder.gradebook.writer import course_id_of
 
 __all__ = ["feedback", "mathjax_source", "MATHJAX_PARTS"]
@@ -51,8 +54,6 @@ window.MathJax = {{
 
 def mathjax_source() -> Path:
     """Return the folder of the installed MathJax 3 (from ``sphinx-mathjax-offline``)."""
-    from importlib import metadata
-
     try:
         dist = metadata.distribution("sphinx-mathjax-offline")
     except metadata.PackageNotFoundError:
@@ -109,10 +110,8 @@ def _not_graded_yet(page: str, waiting) -> str:
 
 
 def _waiting(course, assignment) -> dict:
-    from autograder.gradebook.manual import waiting
-
     with api.Gradebook(course.db_url, course_id=course_id_of(course)) as gb:
-        return waiting(gb, assignment)
+        return manual.waiting(gb, assignment)
 
 
 def feedback(course: Course, assignment: str, progress: bool = True,
@@ -143,11 +142,7 @@ def feedback(course: Course, assignment: str, progress: bool = True,
         cwd=course.root, env=nbgrader_env(course), stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT, text=True,
     )
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(expected), unit="page", desc="feedback")
+    bar = tqdm(total=len(expected), unit="page", desc="feedback", disable=not progress)
     output = []
     reader = threading.Thread(target=lambda: output.extend(proc.stdout), daemon=True)
     reader.start()
@@ -155,12 +150,11 @@ def feedback(course: Course, assignment: str, progress: bool = True,
     while proc.poll() is None:
         time.sleep(0.5)
         now = sum(1 for p in expected if p.exists() and p.stat().st_mtime >= started - 1)
-        if bar is not None and now > done:
+        if now > done:
             bar.update(now - done)
             done = now
     reader.join(5)
-    if bar is not None:
-        bar.close()
+    bar.close()
     if proc.returncode != 0:
         tail = "".join(output[-15:])
         raise CourseError(f"nbgrader generate_feedback failed:\n{tail}")

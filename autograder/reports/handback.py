@@ -35,6 +35,7 @@ from autograder.course.directory import Course, CourseError, valid_student_id
 from autograder.intake.layouts import CANVAS
 from autograder.intake.roster import load_roster
 from autograder.protocol import clean_text
+from autograder.reports.export import grade_rows
 
 __all__ = ["LMS_FORMATS", "Parcel", "safe_component", "grade_text", "parcels", "handback",
            "format_plan"]
@@ -152,8 +153,6 @@ def parcels(course: Course, assignment: str, lms: str = "zip", download=None,
         without ``download``.
 
     """
-    from autograder.reports.export import grade_rows
-
     if lms not in LMS_FORMATS:
         raise CourseError(f"--lms must be one of {', '.join(LMS_FORMATS)}, not {lms!r}")
     course.check_assignment(assignment)

@@ -30,10 +30,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import nbformat
+import numpy as np
 
 from autograder.course.directory import CourseError, grade_id_of, is_solution, is_test
 from autograder.grading.notebooks import BadNotebook, read_student_notebook
 from autograder.protocol import clean_text
+from autograder.reports.class_report import render
 
 __all__ = ["Pair", "Submission", "release_code", "student_code", "similar_pairs",
            "similarity_report", "NOISE_THRESHOLD"]
@@ -160,6 +162,7 @@ def student_code(course, assignment: str) -> list:
 
 def _fingerprint(code: str, boilerplate):
     """Return copydetect's fingerprint of ``code``, without the k-grams across two cells."""
+    # copydetect is imported where it is used: it imports matplotlib.pyplot (over a second).
     from copydetect import CodeFingerprint
     from copydetect.utils import get_token_coverage
 
@@ -180,8 +183,6 @@ def _fingerprint(code: str, boilerplate):
 
 
 def _boilerplate(code: str):
-    import numpy as np
-
     if not code.strip():
         return np.array([], dtype=np.int64)
     return np.unique(np.array(sorted(_fingerprint(code, None).hashes), dtype=np.int64))
@@ -209,7 +210,7 @@ def similar_pairs(submissions, boilerplate: str = "") -> list:
         Sorted by :attr:`Pair.similarity`, then shared tokens, then the students' ids.
 
     """
-    from copydetect import compare_files
+    from copydetect import compare_files  # (imports matplotlib.pyplot: see _fingerprint)
 
     excluded = _boilerplate(boilerplate)
     prints = [(s, _fingerprint(s.code, excluded)) for s in submissions if s.code.strip()]
@@ -264,8 +265,6 @@ def similarity_report(course, assignment: str, top: int = 20, folder: Path | Non
         An unknown or unreleased assignment, or ``top`` below 1.
 
     """
-    from autograder.reports.class_report import render
-
     if top < 1:
         raise CourseError(f"--top must be at least 1 (got {top})")
     submissions = student_code(course, assignment)
