@@ -9,6 +9,7 @@ from pathlib import Path
 
 from autograder.config import add_arguments, add_text_arguments
 from autograder.course.directory import Course, CourseError
+from autograder.course.release import release
 from autograder.tables import Column, format_rows
 
 
@@ -199,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _release(course, args, progress) -> int:
     """``autograder release``: check the rubric, then write the student version."""
-    from autograder.course.release import release
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.rubric import written_parts
 
     written_parts(course, args.assignment)  # a malformed rubric stops the release
@@ -209,6 +210,7 @@ def _release(course, args, progress) -> int:
 
 def _collect(course, args, progress) -> int:
     """``autograder collect``: import an LMS download; 1 if a file was rejected."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.intake.collect import collect
 
     report = collect(course, args.assignment, args.path, progress=progress)
@@ -222,6 +224,7 @@ def _collect(course, args, progress) -> int:
 
 def _roster(course, args, progress) -> int:
     """``autograder roster``: import the class list into the gradebook."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.intake.roster import import_roster
 
     count = import_roster(course, args.path)
@@ -231,6 +234,7 @@ def _roster(course, args, progress) -> int:
 
 def _formgrader(course, args, progress) -> int:
     """``autograder formgrader``: nbgrader's formgrader on this course."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.formgrader import run
 
     return run(course, [a for a in args.jupyter_args if a != "--"])
@@ -238,6 +242,7 @@ def _formgrader(course, args, progress) -> int:
 
 def _status(course, args, progress) -> int:
     """``autograder status``: who is collected, graded, late, waiting for a person."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.manual import format_status, formgrader_hint, status_rows
 
     rows = status_rows(course, args.assignment)
@@ -251,6 +256,7 @@ def _status(course, args, progress) -> int:
 
 def _feedback(course, args, progress) -> int:
     """``autograder feedback``: one HTML page per student."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.feedback import feedback
 
     pages = feedback(course, args.assignment, progress=progress, final=args.final)
@@ -262,6 +268,7 @@ def _feedback(course, args, progress) -> int:
 
 def _handback(course, args, progress) -> int:
     """``autograder handback``: feedback and grades in the LMS's upload format."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.handback import handback
 
     plan, written = handback(course, args.assignment, args.lms, args.download,
@@ -274,6 +281,7 @@ def _handback(course, args, progress) -> int:
 
 def _export(course, args, progress) -> int:
     """``autograder export``: the grades CSV and the class report."""
+    # Both import nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.class_report import class_report
     from autograder.reports.export import export_csv
 
@@ -287,6 +295,7 @@ def _export(course, args, progress) -> int:
 
 def _report(course, args, progress) -> int:
     """``autograder report``: the class report alone."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.class_report import class_report
 
     print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
@@ -297,8 +306,8 @@ def main(argv=None) -> int:
     """Run the command line; return the exit status."""
     args = build_parser().parse_args(argv)
     progress = not args.no_progress and sys.stderr.isatty()
-    # Each command's module is imported by its own function: `autograder status` should not
-    # pay for jinja2, nbclient and the jail's modules.
+    # Each command's modules are imported by its own function: --help and a mistyped command
+    # do not pay for nbgrader (about 2 s to import), nor `autograder status` for the jail's.
     commands = {"release": _release, "collect": _collect, "roster": _roster,
                 "grade": _grade, "formgrader": _formgrader,
                 "mark": _mark,
@@ -317,6 +326,7 @@ def main(argv=None) -> int:
 
 def _similarity(course, args, progress) -> int:
     """``autograder similarity``: write the page, list the pairs it shows."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.similarity import similarity_report
 
     path, pairs = similarity_report(course, args.assignment, args.top, args.out)
@@ -329,6 +339,7 @@ def _similarity(course, args, progress) -> int:
 
 def _mark(course, args, progress) -> int:
     """``autograder mark``: the marking page, or one answer marked from the command line."""
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.writer import SchemaError, check_schema
 
     try:  # a person's marks go only into a gradebook as nbgrader makes it
@@ -339,11 +350,13 @@ def _mark(course, args, progress) -> int:
         if args.apply is not None or args.comment or args.score is not None:
             raise CourseError("--apply, --comment and --score mark one answer: give "
                               "--student and --part too")
+        # Imports nbgrader (about 2 s), which --help should not pay for (see main).
         from autograder.reports.marking import serve
 
         return serve(course, args.assignment, args.part, args.port)
     if args.part is None:
         raise CourseError("--student marks one answer: give its written part with --part")
+    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.rubric import mark
 
     items = [i.strip() for i in (args.apply or "").split(",") if i.strip()]
@@ -360,6 +373,7 @@ def _say_lateness_and_earlier(course, assignment):
     Lines read ``student: ...``, so that the status table's own lines, which start with the
     student id alone, stay the only ones that do. Without any deadline nothing is printed.
     """
+    # Both import nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.intake.collect import superseded
     from autograder.intake.lateness import describe_lateness
 
@@ -381,6 +395,7 @@ def _say_waiting(course, assignment, final, what):
     """Print how many submissions have written answers waiting (unless ``--final``)."""
     if final:
         return
+    # nbgrader takes about 2 s to import, which --help should not pay for (see main).
     from nbgrader import api
 
     from autograder.gradebook.manual import formgrader_hint, waiting
@@ -396,6 +411,7 @@ def _say_waiting(course, assignment, final, what):
 
 def _db(args) -> int:
     """``autograder db copy SOURCE TARGET``: copy a gradebook, checked row for row."""
+    # Both import nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.database import check_url, copy_gradebook, describe
     from autograder.gradebook.writer import SchemaError, check_schema, own_ddl
 
@@ -432,6 +448,7 @@ def _say_limits(settings, options):
         The cgroups cannot be made and the run did not opt out (nothing is graded).
 
     """
+    # The jail's modules are for grade alone (see main): not loaded by status, export...
     from autograder.jail.pool import (
         cgroup_problem,
         cgroup_refusal,
@@ -457,7 +474,10 @@ def _say_limits(settings, options):
 
 
 def _grade(course, args, progress) -> int:
+    # nbgrader (about 2 s) and the jail's modules: not for --help nor status (see main).
+    from autograder.gradebook.manual import formgrader_hint, status_rows
     from autograder.grading.grade import Grader, Interrupted, format_table, rows_json
+    from autograder.intake.lateness import describe_lateness
     from autograder.jail.pool import CgroupError
 
     options = course.options(args)
@@ -475,8 +495,6 @@ def _grade(course, args, progress) -> int:
         sys.stderr.flush()
         # Worker threads may still be returning from killed jails; none of them writes.
         os._exit(130)
-    from autograder.intake.lateness import describe_lateness
-
     # Read after the run, which has checked the gradebook (its URL, its schema) and recorded
     # every grade: a bad lateness setting then costs the table its lateness, never a grade.
     try:
@@ -497,8 +515,6 @@ def _grade(course, args, progress) -> int:
         print(f"WARNING: graded WITHOUT the jails' cgroup limits ({unlimited})")
     if args.json:
         args.json.write_text(rows_json(rows), encoding="utf-8")
-    from autograder.gradebook.manual import formgrader_hint, status_rows
-
     hint = formgrader_hint(course, sum(1 for r in status_rows(course, args.assignment)
                                        if r["waiting"]))
     if hint:

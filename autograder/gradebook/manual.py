@@ -18,7 +18,8 @@ from autograder.course.directory import Course
 from autograder.gradebook.writer import course_id_of, latest_attempts
 from autograder.tables import Column, format_rows
 
-__all__ = ["waiting", "status_rows", "format_status", "formgrader_hint", "FORMGRADER_MENU"]
+__all__ = ["grade_waits", "waiting", "status_rows", "format_status", "formgrader_hint",
+           "FORMGRADER_MENU"]
 
 #: The JupyterLab menu item that opens formgrader on the course the server was started in
 #: ("Formgrader (local)" is for a course chosen in the file browser, off by default).
@@ -39,7 +40,22 @@ def formgrader_hint(course: Course, count: int) -> str:
             "run `autograder feedback` and `autograder export` again")
 
 
-def _waits(grade) -> bool:
+def grade_waits(grade) -> bool:
+    """Say whether a grade cell's answer waits for a person.
+
+    Parameters
+    ----------
+    grade : nbgrader.api.Grade
+        One grade cell of one submitted notebook, from the gradebook.
+
+    Returns
+    -------
+    bool
+        True if nbgrader says the cell needs a manual grade and it has neither a manual
+        score nor an automatic one (an unanswered written cell gets an automatic 0 and does
+        not wait).
+
+    """
     return bool(grade.needs_manual_grade) and grade.manual_score is None and (
         grade.auto_score is None)
 
@@ -49,7 +65,7 @@ def waiting(gb, assignment: str) -> dict:
     found = {}
     for submission in gb.find_assignment(assignment).submissions:
         names = [grade.name for nb in submission.notebooks for grade in nb.grades
-                 if _waits(grade)]
+                 if grade_waits(grade)]
         if names:
             found[submission.student.id] = names
     return found
@@ -85,7 +101,7 @@ def status_rows(course: Course, assignment: str) -> list:
                 submission = gb.find_submission(assignment, student)
                 for nb in submission.notebooks:
                     for grade in nb.grades:
-                        waits += [grade.name] if _waits(grade) else []
+                        waits += [grade.name] if grade_waits(grade) else []
                         manual += grade.manual_score is not None
             except api.MissingEntry:
                 pass

@@ -38,6 +38,7 @@ from autograder.course.directory import (
     nb_meta,
 )
 from autograder.gradebook.writer import course_id_of
+from autograder.protocol import clean_text
 
 __all__ = ["Item", "Rubric", "RubricError", "WrittenPart", "parse_rubric", "written_parts",
            "compose_comment", "read_comment", "mark", "answer_text", "answer_state",
@@ -332,8 +333,6 @@ def mark(course: Course, assignment: str, student: str, cell: str, applied=(),
     if len(comment) > MAX_COMMENT:
         raise CourseError(f"the comment has {len(comment)} characters; at most "
                           f"{MAX_COMMENT}")
-    from autograder.protocol import clean_text
-
     comment = clean_text(comment)
     text = (comment if part.rubric is None else
             compose_comment(part.rubric, applied, comment, score, part.points))

@@ -29,7 +29,7 @@ import nbformat
 from nbgrader import api
 
 from autograder.course.directory import Course, CourseError, grade_id_of
-from autograder.gradebook.manual import _waits
+from autograder.gradebook.manual import grade_waits
 from autograder.gradebook.writer import course_id_of
 from autograder.intake.lateness import course_rules, late_penalty, submission_lateness
 from autograder.protocol import clean_text
@@ -126,7 +126,7 @@ def grade_rows(course: Course, assignment: str, final: bool = False):
                        score=submission.score - penalty, submitted=True)
             for notebook in submission.notebooks:
                 for grade in notebook.grades:
-                    if _waits(grade) and not final:
+                    if grade_waits(grade) and not final:
                         row[grade.name] = None
                         row["waiting"].append(grade.name)
                     else:
