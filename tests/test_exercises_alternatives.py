@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import io
+import json
 import re
 import sys
 import warnings
@@ -647,8 +648,13 @@ ALTERNATIVES = {
 }
 
 
+@functools.cache
+def _cases_json(pid: str, seed: int) -> str:
+    return json.dumps(scoring.cases_for(pid, seed))  # drawn once per process, not per answer
+
+
 def _score(pid: str, seed: int, answer):
-    cases = scoring.cases_for(pid, seed)
+    cases = json.loads(_cases_json(pid, seed))  # a fresh copy: what cases_for returns, exactly
     return scoring.score_cases(pid, cases, kernel.evaluate(answer, cases))
 
 
@@ -704,12 +710,21 @@ def test_another_correct_solution_earns_full_marks_and_passes_the_self_check(pid
         exec(compile(visible, f"<visible tests of {pid}>", "exec"), namespace)  # our notebook
 
 
-def _mistake_answers(assignment: str):
-    """(mistake, part id, the mistake's answer to that part) for every part it breaks."""
+def _mistakes_of(assignment: str) -> list:
+    """The catalogued mistakes of a set's parts, each once, in notebook order."""
+    return list(dict.fromkeys(name for pid in parts_of(assignment)
+                              for name in PARTS[pid].mistakes))
+
+
+def _mistake_answers(assignment: str, mistake: str | None = None):
+    """(mistake, part id, the mistake's answer to that part) for every part it breaks (with
+    ``mistake``: that mistake's only)."""
     notebook = notebook_of(assignment)
     for pid in parts_of(assignment):
         part = PARTS[pid]
         for name in part.mistakes:
+            if mistake is not None and name != mistake:
+                continue
             if part.kind == "sympy":
                 yield name, pid, part.mistakes[name]
             else:
@@ -719,15 +734,31 @@ def _mistake_answers(assignment: str):
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
-def test_every_mistake_loses_points_and_is_named_on_every_seed(assignment):
-    answers: dict = {}
-    for name, pid, answer in _mistake_answers(assignment):
-        answers.setdefault(name, []).append((pid, answer))
-    assert answers, assignment
-    for name, parts in answers.items():
-        for seed in SEEDS:
-            results = {pid: _score(pid, seed, answer) for pid, answer in parts}
-            lost = [pid for pid, r in results.items() if r.fraction < 1.0]
-            named = [pid for pid in lost if name in results[pid].mistakes]
-            assert lost, (assignment, name, seed)
-            assert named, (assignment, name, seed, lost)
+def test_every_set_has_catalogued_mistakes(assignment):
+    assert _mistakes_of(assignment), assignment
+
+
+#: The seeds split into chunks, one test each: ps7's denormalised_backwards alone is about half
+#: of the set's mistake scoring (its wrong K is rejected by two searches of up to 3000 steps per
+#: case), which took 450 s as one test.
+SEED_CHUNKS = [SEEDS[i:i + 5] for i in range(0, len(SEEDS), 5)]
+
+
+# One test per (set, mistake, chunk of seeds), so that pytest-xdist spreads them over its
+# workers; ids "ps7_calibration-first_singular_vector-seeds0-4".
+@pytest.mark.parametrize(("assignment", "mistake", "seeds"), [
+    pytest.param(a, name, seeds, id=f"{a}-{name}-seeds{seeds[0]}-{seeds[-1]}")
+    for a in ASSIGNMENTS for name in _mistakes_of(a) for seeds in SEED_CHUNKS])
+def test_every_mistake_loses_points_and_is_named_on_every_seed(assignment, mistake, seeds):
+    parts = [(pid, answer) for _, pid, answer in _mistake_answers(assignment, mistake)]
+    assert parts, (assignment, mistake)
+    for seed in seeds:
+        results = {pid: _score(pid, seed, answer) for pid, answer in parts}
+        lost = [pid for pid, r in results.items() if r.fraction < 1.0]
+        named = [pid for pid in lost if mistake in results[pid].mistakes]
+        assert lost, (assignment, mistake, seed)
+        assert named, (assignment, mistake, seed, lost)
+
+
+def test_the_seed_chunks_are_the_seeds():
+    assert [s for chunk in SEED_CHUNKS for s in chunk] == list(SEEDS)
