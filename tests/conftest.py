@@ -30,6 +30,16 @@ def tool_env() -> dict:
     return env
 
 
+@pytest.fixture(scope="session")
+def class_cache(tmp_path_factory) -> Path:
+    """A folder for ``exercises_class.make_class(..., cache=)``, shared by this session's
+    pytest-xdist workers (their base temporary folders' parent is the session's) and by every
+    test file that builds a synthetic class: the expectation is computed once per session."""
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    return shared / "exercises_class_cache"
+
+
 #: The test tiers (``pytest -m lib`` ...), by what a test needs, so a change can be checked by the
 #: tier it touches: ``make test-fast`` runs lib and course. A file's tier follows from its name;
 #: the library's doctests (collected from ``lib/``) are lib.

@@ -25,10 +25,22 @@ partial credit there).
 
 The course directory must hold ``source/<assignment>/`` and ``release/<assignment>/`` (run
 ``nbgrader generate_assignment`` first). Reused by the autograder's tests.
+
+Computing the expectation (scoring every mistake on its student's hidden cases, running the
+visible tests in this process) is most of ``make_class``'s time, and several test files build the
+same class (stock nbgrader's release and the autograder's differ only in metadata that no code
+cell reads). With ``cache`` (a folder, e.g. the session-wide one of the ``class_cache`` fixture
+in ``tests/conftest.py``) each of those results is kept on disk, keyed by everything it is
+computed from, and computed once per folder even by concurrent pytest-xdist workers (a lock
+file per result).
 """
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
+import json
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -75,6 +87,40 @@ def are_projectively_equal(a, b):
 }
 
 
+def _cached(cache, compute, *args):
+    """``compute(*args)``, kept in the folder ``cache`` (``None``: no cache) as JSON under a key
+    made of the function's name, its JSON arguments and the working directory (the visible
+    tests run in it); ``compute`` must return JSON (tuples come back as lists)."""
+    if cache is None:
+        return compute(*args)
+    text = json.dumps([compute.__name__, os.getcwd(), *args], sort_keys=True)
+    key = f"{compute.__name__}-{hashlib.sha256(text.encode()).hexdigest()[:32]}"
+    folder = Path(cache)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{key}.json"
+    with open(folder / f"{key}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # a concurrent worker waits for the one result
+        try:
+            if path.exists():
+                stored = json.loads(path.read_text(encoding="utf-8"))
+                if stored["args"] == text:
+                    return stored["result"]
+            result = compute(*args)
+            partial = folder / f"{key}.json.partial"
+            partial.write_text(json.dumps({"args": text, "result": result}), encoding="utf-8")
+            partial.replace(path)
+            return json.loads(path.read_text(encoding="utf-8"))["result"]
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _code_cells(nb) -> list:
+    """(grade id, source) of a notebook's code cells, in order: all that
+    :func:`_visible_tests_pass` reads of it."""
+    return [[cell.metadata.get("nbgrader", {}).get("grade_id"), cell.source]
+            for cell in nb.cells if cell.cell_type == "code"]
+
+
 def _partial_points(student: str, assignment: str, function: str, code: str, points: dict):
     import numpy as np
     from coursecheck.kernel import evaluate
@@ -99,6 +145,11 @@ def _partial_points(student: str, assignment: str, function: str, code: str, poi
 def _visible_tests_pass(nb, parts: list) -> list:
     """Return the parts among ``parts`` whose visible tests pass in ``nb`` (a release notebook
     with its solution cells filled), running its code cells in order in this process."""
+    return _visible_tests_pass_in(_code_cells(nb), parts)
+
+
+def _visible_tests_pass_in(cells: list, parts: list) -> list:
+    """:func:`_visible_tests_pass` of the code cells ``cells`` (:func:`_code_cells`)."""
     import contextlib
     import io
     import warnings
@@ -108,12 +159,9 @@ def _visible_tests_pass(nb, parts: list) -> list:
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), \
             warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for cell in nb.cells:
-            if cell.cell_type != "code":
-                continue
-            grade_id = cell.metadata.get("nbgrader", {}).get("grade_id")
+        for grade_id, source in cells:
             try:
-                exec(compile(cell.source, f"<{grade_id}>", "exec"), namespace)  # our notebook
+                exec(compile(source, f"<{grade_id}>", "exec"), namespace)  # our notebook
             except Exception:  # a failing visible test is what we look for
                 continue
             if grade_id in parts:
@@ -266,7 +314,7 @@ def _replacements(assignment: str, mistakes: list, solutions: dict) -> dict:
     return replace
 
 
-def make_class(course_dir, assignment: str) -> dict:
+def make_class(course_dir, assignment: str, cache=None) -> dict:
     """Write the synthetic submissions of one assignment and return what grading must give.
 
     Parameters
@@ -275,6 +323,9 @@ def make_class(course_dir, assignment: str) -> dict:
         An nbgrader course directory with ``source/<assignment>`` and ``release/<assignment>``.
     assignment : str
         The assignment id.
+    cache : path-like, optional
+        A folder keeping the expensive part of the expectation between calls (see the module's
+        docstring); results are the same with or without it.
 
     Returns
     -------
@@ -293,7 +344,8 @@ def make_class(course_dir, assignment: str) -> dict:
 
     expected = {}
     correct = _fill(release, solutions)
-    if sorted(_visible_tests_pass(correct, list(points))) != sorted(points):
+    if sorted(_cached(cache, _visible_tests_pass_in, _code_cells(correct), list(points))) \
+            != sorted(points):
         raise ValueError(f"{assignment}: the solutions fail visible tests when run here")
     _write(course_dir, "correct", assignment, correct)
     expected["correct"] = Expected(parts=dict(points))
@@ -304,10 +356,11 @@ def make_class(course_dir, assignment: str) -> dict:
         student = f"mistakes-{k}"
         kept = {}
         for mistake in group:
-            parts, named = _mistake_points(student, assignment, mistake, points)
+            parts, named = _cached(cache, _mistake_points, student, assignment, mistake,
+                                   points)
             broken = [pid for pid in points if parts[pid] < points[pid]]
             nb = _fill(release, solutions, _replacements(assignment, [mistake], solutions))
-            visible = _visible_tests_pass(nb, broken)
+            visible = _cached(cache, _visible_tests_pass_in, _code_cells(nb), broken)
             if set(visible) & set(named):  # else the visible tests catch it wherever named
                 kept[mistake] = (parts, broken, visible)
         if not kept:
@@ -324,7 +377,7 @@ def make_class(course_dir, assignment: str) -> dict:
     for student, (function, code) in PARTIAL_VARIANTS.get(assignment, {}).items():
         nb = _fill(release, solutions, {f"{function}_code": code.strip("\n")})
         _write(course_dir, student, assignment, nb)
-        parts = _partial_points(student, assignment, function, code, points)
+        parts = _cached(cache, _partial_points, student, assignment, function, code, points)
         broken = [pid for pid in points if function in PARTS[pid].uses]
         expected[student] = Expected(parts=parts, broken=broken)
     return expected

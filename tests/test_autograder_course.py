@@ -114,7 +114,7 @@ def _expected(points, broken_functions):
 
 
 @pytest.fixture(scope="module")
-def course(tmp_path_factory):
+def course(tmp_path_factory, class_cache):
     root = tmp_path_factory.mktemp("real")
     course = root / "course"
     course.mkdir()
@@ -128,7 +128,7 @@ def course(tmp_path_factory):
         assert (course / "handout" / f"{assignment}.zip").exists()
         release = (course / "release" / assignment / f"{assignment}.ipynb").read_text()
         assert "MARK SCHEME" not in release and "BEGIN SOLUTION" not in release
-        made = make_class(course, assignment)
+        made = make_class(course, assignment, class_cache)
         points = next(iter(made.values())).parts | {}
         points = {pid: max(e.parts[pid] for e in made.values()) for pid in points}
         exp = {student: (e.parts, list(e.mistakes)) for student, e in made.items()}

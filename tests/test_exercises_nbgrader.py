@@ -83,7 +83,7 @@ def _test_outputs(course: Path, assignment: str, student: str) -> dict:
     return out
 
 
-def _run(course: Path, env: dict) -> dict:
+def _run(course: Path, env: dict, cache: Path) -> dict:
     log: list = []
     course.mkdir(parents=True)
     shutil.copy(ROOT / "exercises" / "nbgrader_config.py", course)
@@ -94,7 +94,7 @@ def _run(course: Path, env: dict) -> dict:
                                 *[f"source/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log, env=env)
     validate_release = _nbgrader(course, "validate", "--invert",
                                  *[f"release/{a}/{a}.ipynb" for a in ASSIGNMENTS], log=log, env=env)
-    expected = {a: {s: e.__dict__ for s, e in make_class(course, a).items()}
+    expected = {a: {s: e.__dict__ for s, e in make_class(course, a, cache).items()}
                 for a in ASSIGNMENTS}
     _nbgrader(course, "autograde", "*", "--create", "--force", log=log, env=env)
     first = _scores(course)
@@ -122,7 +122,7 @@ def _run(course: Path, env: dict) -> dict:
 
 
 @pytest.fixture(scope="session")
-def graded_course(tmp_path_factory, tool_env):
+def graded_course(tmp_path_factory, tool_env, class_cache):
     """Run the whole nbgrader pipeline once per session; return (course dir, state)."""
     shared = tmp_path_factory.getbasetemp().parent
     if os.environ.get("PYTEST_XDIST_WORKER") is None:
@@ -136,7 +136,7 @@ def graded_course(tmp_path_factory, tool_env):
             else:
                 if course.exists():
                     shutil.rmtree(course)
-                state = _run(course, tool_env)
+                state = _run(course, tool_env, class_cache)
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
     return course, state

@@ -21,7 +21,6 @@ its world point.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from ._validation import as_matrix, as_points
 from .camera import _as_projection, decompose_projection
@@ -322,6 +321,8 @@ def rq_decomposition(M):
     if abs(np.linalg.det(m)) <= 1e-12 * max(np.linalg.norm(m), 1e-300) ** 3:
         raise ValueError("M must be invertible for a unique RQ decomposition, got a singular "
                          "matrix")
+    import scipy.linalg  # here, not at import: scipy is most of this package's import time
+
     k, q = scipy.linalg.rq(m)
     d = np.sign(np.diag(k))
     return np.triu(k * d), d[:, None] * q

@@ -17,7 +17,6 @@ camera centre C itself gives ``M C - M C``, a few ulps rather than 0.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from ._validation import (
     as_matrix,
@@ -652,6 +651,8 @@ def decompose_projection(P):
             "P is an affine camera (det M = 0, centre at infinity): it has no decomposition "
             "K R [I | -C]"
         )
+    import scipy.linalg  # here, not at import: scipy is most of this package's import time
+
     k, r = scipy.linalg.rq(m)
     d = np.sign(np.diag(k))
     k = k * d

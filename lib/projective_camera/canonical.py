@@ -13,7 +13,6 @@ Euclidean rows, homogeneous rows (N, 3) give homogeneous rows (not rescaled).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from ._validation import as_points, check_not_zero
 from .intrinsics import check_calibration_matrix
@@ -69,6 +68,8 @@ def canonical_image_coordinates(K, pixels):
 
     """
     k = check_calibration_matrix(K)
+    import scipy.linalg  # here, not at import: scipy is most of this package's import time
+
     k_inv = scipy.linalg.solve_triangular(k, np.eye(3))
     x = as_points(pixels, "pixels", dims=(2, 3))
     return _apply_rows(k_inv, x, "pixels")

@@ -11,8 +11,6 @@ Zisserman, Multiple View Geometry, 2nd ed., section 7.1 and the "Gold Standard" 
 from __future__ import annotations
 
 import numpy as np
-import scipy.optimize
-from scipy.spatial.transform import Rotation
 
 from ._validation import as_points
 from .calibration import dlt_projection
@@ -35,6 +33,9 @@ def _closest_rotation(M: np.ndarray) -> tuple[np.ndarray, float]:
 
 def _refine_pose(K, R, t, X, pixels):
     """Minimise the pixel reprojection error over (rotation vector, t) from (R, t)."""
+    import scipy.optimize  # here, not at import: scipy is most of this package's import time
+    from scipy.spatial.transform import Rotation
+
     def residuals(params):
         return (_project(K, Rotation.from_rotvec(params[:3]).as_matrix(), params[3:], X)
                 - pixels).ravel()

@@ -13,8 +13,6 @@ closed form is then refined by minimising the reprojection error over K and all 
 from __future__ import annotations
 
 import numpy as np
-import scipy.optimize
-from scipy.spatial.transform import Rotation
 
 from ._validation import as_points
 from .homography import homography_dlt
@@ -126,6 +124,9 @@ def calibrate_planar(model_points, image_points):
         if v.shape != model.shape:
             raise ValueError(f"image_points[{i}] must have the shape of model_points "
                              f"{model.shape}, got {v.shape}")
+    import scipy.optimize  # here, not at import: scipy is most of this package's import time
+    from scipy.spatial.transform import Rotation
+
     K, poses = _closed_form([homography_dlt(model, v) for v in views])
     X = np.hstack([model, np.zeros((len(model), 1))])
 
