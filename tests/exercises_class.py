@@ -89,11 +89,15 @@ def are_projectively_equal(a, b):
 
 def _cached(cache, compute, *args):
     """``compute(*args)``, kept in the folder ``cache`` (``None``: no cache) as JSON under a key
-    made of the function's name, its JSON arguments and the working directory (the visible
-    tests run in it); ``compute`` must return JSON (tuples come back as lists)."""
+    made of the function's name, its JSON arguments, the working directory (the visible tests
+    run in it) and a digest of the course secret (it draws the hidden cases); ``compute`` must
+    return JSON (tuples come back as lists)."""
+    from coursecheck.seeding import course_secret
+
     if cache is None:
         return compute(*args)
-    text = json.dumps([compute.__name__, os.getcwd(), *args], sort_keys=True)
+    secret = hashlib.sha256(course_secret()).hexdigest()
+    text = json.dumps([compute.__name__, os.getcwd(), secret, *args], sort_keys=True)
     key = f"{compute.__name__}-{hashlib.sha256(text.encode()).hexdigest()[:32]}"
     folder = Path(cache)
     folder.mkdir(parents=True, exist_ok=True)
