@@ -41,11 +41,14 @@ def class_cache(tmp_path_factory) -> Path:
 
 
 #: The test tiers (``pytest -m lib`` ...), by what a test needs, so a change can be checked by the
-#: tier it touches: ``make test-fast`` runs lib and course. A file's tier follows from its name;
-#: the library's doctests (collected from ``lib/``) are lib.
+#: tier it touches: ``make test-fast`` runs lib and course. A file's tier follows from its name,
+#: or a test's from ``@pytest.mark.tier(name)``; the library's doctests (collected from
+#: ``lib/``) are lib.
 TIERS = {
     "lib": "the reference library: numpy/sympy only, no tools",
-    "course": "the exercises and their checker, nbgrader included, without the built site",
+    "course": "the exercises and their checker, one notebook at a time, without the built site",
+    "class": "the synthetic class end to end: stock nbgrader over every submission, every "
+             "catalogued mistake on every one of 20 hidden seeds (most of the course's CPU)",
     "book": "the built site (_build/html from make book), Chromium for the browser tests",
     "grader": "the autograder in real bubblewrap jails",
     "servers": "the autograder with throwaway PostgreSQL and Dask servers",
@@ -55,6 +58,7 @@ _TIER_BY_PREFIX = (
     ("test_autograder_postgres", "servers"),
     ("test_autograder_cluster", "servers"),
     ("test_autograder_", "grader"),
+    ("test_exercises_nbgrader", "class"),
     ("test_book_", "book"),
     ("test_course_links", "book"),
     ("test_lone_notebook", "book"),
@@ -74,6 +78,7 @@ def tier_of(path: Path) -> str:
 def pytest_configure(config):
     for tier, needs in TIERS.items():
         config.addinivalue_line("markers", f"{tier}: {needs}")
+    config.addinivalue_line("markers", "tier(name): put a test in another tier than its file's")
     # The source folders' shared copies (selfcheck.py, nbgrader_config.py) are not committed:
     # written here as `make release` writes them, for the tests that read a source folder.
     sys.path.insert(0, str(ROOT / "exercises"))
@@ -98,7 +103,12 @@ def _shares_a_file_fixture(item) -> bool:
 def pytest_collection_modifyitems(config, items):
     for item in items:
         path = Path(str(item.fspath))
-        item.add_marker(getattr(pytest.mark, tier_of(path)))
+        explicit = item.get_closest_marker("tier")
+        tier = explicit.args[0] if explicit else tier_of(path)
+        if tier not in TIERS:
+            raise pytest.UsageError(f"{item.nodeid}: expected a tier of {sorted(TIERS)}, got "
+                                    f"{tier!r}")
+        item.add_marker(getattr(pytest.mark, tier))
         # read by `pytest --dist loadgroup` (make test); ignored otherwise
         if _shares_a_file_fixture(item):
             item.add_marker(pytest.mark.xdist_group(path.stem))

@@ -745,7 +745,9 @@ SEED_CHUNKS = [SEEDS[i:i + 5] for i in range(0, len(SEEDS), 5)]
 
 
 # One test per (set, mistake, chunk of seeds), so that pytest-xdist spreads them over its
-# workers; ids "ps7_calibration-first_singular_vector-seeds0-4".
+# workers; ids "ps7_calibration-first_singular_vector-seeds0-4". The sweep is the class tier:
+# it is most of the course's test time (make test runs it, make test-fast does not).
+@pytest.mark.tier("class")
 @pytest.mark.parametrize(("assignment", "mistake", "seeds"), [
     pytest.param(a, name, seeds, id=f"{a}-{name}-seeds{seeds[0]}-{seeds[-1]}")
     for a in ASSIGNMENTS for name in _mistakes_of(a) for seeds in SEED_CHUNKS])
