@@ -169,6 +169,7 @@ def _copy_course(tmp: Path, root: Path) -> Path:
 def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
     env = dict(tool_env, PYTHONPATH=os.pathsep.join(
         str(p) for p in (tmp_path / "exercises", tmp_path / "tests", repo / "lib", repo)))
+    env.pop("PYTEST_ADDOPTS", None)  # the inner pytest's output is read, not the outer's options
 
     def run(*cmd):
         proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True,
