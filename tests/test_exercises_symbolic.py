@@ -196,9 +196,13 @@ def test_big_exponents_and_slow_simplification_are_bounded():
     quick = Symbolic.from_ranges({s: (-1.0, 1.0) for s in "abcd"}, timeout=0.2)
     equal, message = quick.verdict(encode_expr(a + heavy), encode_expr(a))
     assert not equal and "too complex" in message
-    tight = Symbolic.from_ranges({s: (-1.0, 1.0) for s in "abcd"}, memory=64 * 1024**2)
+    # 16 MiB on top of what the child inherits, and time to spare: the memory limit ends it
+    tight = Symbolic.from_ranges({s: (-1.0, 1.0) for s in "abcd"}, memory=16 * 1024**2,
+                                 timeout=120.0)
     equal, message = tight.verdict(encode_expr(a + heavy), encode_expr(a))
-    assert not equal and "too complex" in message
+    assert not equal and "too complex" in message and "too large" in message, message
+    # a small budget still leaves room for the work an ordinary answer needs
+    assert tight.verdict(encode_expr(sp.sqrt(a**2) + b - b), encode_expr(sp.Abs(a)))[0]
 
 
 def test_the_trusted_side_never_parses_or_evaluates_text():

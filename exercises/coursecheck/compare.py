@@ -264,7 +264,11 @@ def _child(write_fd: int, got, expected, spec) -> None:  # pragma: no cover - fo
 
     code = 0
     try:
-        limit = spec["memory"]
+        # the budget comes on top of the address space the fork inherits: a limit below it
+        # would fail the first allocation (or a lazy import) whatever the answer
+        with open("/proc/self/statm") as statm:
+            inherited = int(statm.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        limit = inherited + spec["memory"]
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         try:
             verdict = _guarded_judge(got, expected, spec)
@@ -366,7 +370,7 @@ class Symbolic:
     rtol : float, optional (default: 1e-9)
         Relative tolerance of the numeric pre-check (30-digit arithmetic).
     memory : int, optional (default: 2 GiB)
-        Address-space limit of the child, in bytes.
+        Bytes the child may add to the address space it inherits from this process.
 
     Examples
     --------
