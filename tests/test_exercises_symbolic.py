@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import ast
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -196,13 +199,35 @@ def test_big_exponents_and_slow_simplification_are_bounded():
     quick = Symbolic.from_ranges({s: (-1.0, 1.0) for s in "abcd"}, timeout=0.2)
     equal, message = quick.verdict(encode_expr(a + heavy), encode_expr(a))
     assert not equal and "too complex" in message
-    # 16 MiB on top of what the child inherits, and time to spare: the memory limit ends it
-    tight = Symbolic.from_ranges({s: (-1.0, 1.0) for s in "abcd"}, memory=16 * 1024**2,
-                                 timeout=120.0)
-    equal, message = tight.verdict(encode_expr(a + heavy), encode_expr(a))
+    # 16 MiB on top of what the child inherits, and time to spare: the memory limit ends it.
+    # In a fresh process: the child may first fill the free part of the heap it inherits,
+    # which after other tests can be hundreds of MiB.
+    out = subprocess.run([sys.executable, "-c", MEMORY_PROBE], capture_output=True, text=True,
+                         timeout=300, env={**os.environ, "PYTHONPATH": os.pathsep.join(
+                             [str(ROOT / "exercises"), str(ROOT / "lib")])})
+    assert out.returncode == 0, out.stderr
+    equal, message, ordinary = json.loads(out.stdout)
     assert not equal and "too complex" in message and "too large" in message, message
-    # a small budget still leaves room for the work an ordinary answer needs
-    assert tight.verdict(encode_expr(sp.sqrt(a**2) + b - b), encode_expr(sp.Abs(a)))[0]
+    assert ordinary  # a small budget still leaves room for the work an ordinary answer needs
+
+
+#: The memory case of the test above, run in a fresh interpreter.
+MEMORY_PROBE = """
+import json
+import os
+import subprocess
+import sys
+import sympy as sp
+from coursecheck.compare import Symbolic
+from coursecheck.kernel import encode_expr
+a, b, c, d = sp.symbols("a b c d")
+heavy = (a + b + c + d) ** 16 * (a - b + c - d) ** 16 - ((a + c) ** 2 - (b + d) ** 2) ** 16
+tight = Symbolic.from_ranges({s: (-1.0, 1.0) for s in "abcd"}, memory=16 * 1024**2,
+                             timeout=120.0)
+equal, message = tight.verdict(encode_expr(a + heavy), encode_expr(a))
+ordinary = tight.verdict(encode_expr(sp.sqrt(a**2) + b - b), encode_expr(sp.Abs(a)))[0]
+print(json.dumps([equal, message, ordinary]))
+"""
 
 
 def test_the_trusted_side_never_parses_or_evaluates_text():
