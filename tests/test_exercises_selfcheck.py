@@ -16,6 +16,7 @@ import sympy as sp
 from coursecheck import kernel, properties, public, scoring, seeding, selfcheck
 from coursecheck.mistakes import MISTAKES
 from coursecheck.parts import ASSIGNMENTS, PARTS
+from projective_camera import reprojection_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "exercises" / "source"
@@ -206,8 +207,10 @@ def test_a_noisy_public_scene_is_judged_by_the_hidden_tests_bound(pid):
         assert selfcheck.within_bound(got, case) == hidden, name
         verdicts[name] = hidden
         if pid == "ps7_dlt_projection" and got.shape == (3, 4):
+            # the one computation both use, against the library's reprojection errors
+            errors = reprojection_errors(got, X, pixels)
             assert math.isclose(selfcheck.sum_of_squares(got, X, pixels),
-                                properties.sum_of_squares(got, X, pixels), rel_tol=1e-12)
+                                float(np.sum(errors ** 2)), rel_tol=1e-12)
     assert verdicts["reference"]
     assert not verdicts["no_hartley_normalisation"]  # the plain DLT, 4 px noise, 5-7 m away
     assert len(set(verdicts.values())) == 2  # both verdicts occur among the moved answers

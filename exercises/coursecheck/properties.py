@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .compare import Allclose, Projective
+from .selfcheck import sum_of_squares  # one computation for the hidden tests and self-check
 
 __all__ = ["EXCESS_SIGMAS2", "NOISELESS_SIGMA", "RMS_EXCESS_SIGMAS2", "NearScene",
            "ReprojectionRms", "Reprojects", "SceneFit", "accepts", "public_bound", "scene_fit",
@@ -327,19 +328,6 @@ def _start(X, pixels):
     from projective_camera import dlt_projection
 
     return dlt_projection(X, pixels)
-
-
-def sum_of_squares(P, X, pixels) -> float:
-    """Sum of squared reprojection errors of a camera, inf for one that cannot project."""
-    P = np.asarray(P, dtype=float)
-    if P.shape != (3, 4) or not np.all(np.isfinite(P)):
-        return np.inf
-    Xh = np.hstack([X, np.ones((len(X), 1))])
-    depth = Xh @ P[2]
-    if np.any(np.abs(depth) <= 1e-12 * np.linalg.norm(P[2]) * np.linalg.norm(Xh, axis=1)):
-        return np.inf
-    r = _residuals(P, Xh, pixels)
-    return float(r @ r)
 
 
 def _data(case):

@@ -217,8 +217,8 @@ def sum_of_squares(P, X, pixels) -> float:
     depth = projected[:, 2]
     if np.any(np.abs(depth) <= 1e-12 * np.linalg.norm(P[2]) * np.linalg.norm(Xh, axis=1)):
         return math.inf
-    r = projected[:, :2] / depth[:, None] - pixels
-    return float(np.sum(r * r))
+    r = (projected[:, :2] / depth[:, None] - pixels).ravel()
+    return float(r @ r)
 
 
 def within_bound(got, case: dict) -> bool:
