@@ -200,7 +200,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _release(course, args, progress) -> int:
     """``autograder release``: check the rubric, then write the student version."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.rubric import written_parts
 
     written_parts(course, args.assignment)  # a malformed rubric stops the release
@@ -210,7 +209,6 @@ def _release(course, args, progress) -> int:
 
 def _collect(course, args, progress) -> int:
     """``autograder collect``: import an LMS download; 1 if a file was rejected."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.intake.collect import collect
 
     report = collect(course, args.assignment, args.path, progress=progress)
@@ -224,7 +222,6 @@ def _collect(course, args, progress) -> int:
 
 def _roster(course, args, progress) -> int:
     """``autograder roster``: import the class list into the gradebook."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.intake.roster import import_roster
 
     count = import_roster(course, args.path)
@@ -234,7 +231,6 @@ def _roster(course, args, progress) -> int:
 
 def _formgrader(course, args, progress) -> int:
     """``autograder formgrader``: nbgrader's formgrader on this course."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.formgrader import run
 
     return run(course, [a for a in args.jupyter_args if a != "--"])
@@ -242,7 +238,6 @@ def _formgrader(course, args, progress) -> int:
 
 def _status(course, args, progress) -> int:
     """``autograder status``: who is collected, graded, late, waiting for a person."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.manual import format_status, formgrader_hint, status_rows
 
     rows = status_rows(course, args.assignment)
@@ -256,7 +251,6 @@ def _status(course, args, progress) -> int:
 
 def _feedback(course, args, progress) -> int:
     """``autograder feedback``: one HTML page per student."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.feedback import feedback
 
     pages = feedback(course, args.assignment, progress=progress, final=args.final)
@@ -268,7 +262,6 @@ def _feedback(course, args, progress) -> int:
 
 def _handback(course, args, progress) -> int:
     """``autograder handback``: feedback and grades in the LMS's upload format."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.handback import handback
 
     plan, written = handback(course, args.assignment, args.lms, args.download,
@@ -281,7 +274,6 @@ def _handback(course, args, progress) -> int:
 
 def _export(course, args, progress) -> int:
     """``autograder export``: the grades CSV and the class report."""
-    # Both import nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.class_report import class_report
     from autograder.reports.export import export_csv
 
@@ -295,7 +287,6 @@ def _export(course, args, progress) -> int:
 
 def _report(course, args, progress) -> int:
     """``autograder report``: the class report alone."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.class_report import class_report
 
     print(f"report: {class_report(course, args.assignment, args.report_dir, args.final)}")
@@ -326,7 +317,6 @@ def main(argv=None) -> int:
 
 def _similarity(course, args, progress) -> int:
     """``autograder similarity``: write the page, list the pairs it shows."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.reports.similarity import similarity_report
 
     path, pairs = similarity_report(course, args.assignment, args.top, args.out)
@@ -339,7 +329,6 @@ def _similarity(course, args, progress) -> int:
 
 def _mark(course, args, progress) -> int:
     """``autograder mark``: the marking page, or one answer marked from the command line."""
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.writer import SchemaError, check_schema
 
     try:  # a person's marks go only into a gradebook as nbgrader makes it
@@ -350,13 +339,11 @@ def _mark(course, args, progress) -> int:
         if args.apply is not None or args.comment or args.score is not None:
             raise CourseError("--apply, --comment and --score mark one answer: give "
                               "--student and --part too")
-        # Imports nbgrader (about 2 s), which --help should not pay for (see main).
         from autograder.reports.marking import serve
 
         return serve(course, args.assignment, args.part, args.port)
     if args.part is None:
         raise CourseError("--student marks one answer: give its written part with --part")
-    # Imports nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.rubric import mark
 
     items = [i.strip() for i in (args.apply or "").split(",") if i.strip()]
@@ -373,7 +360,6 @@ def _say_lateness_and_earlier(course, assignment):
     Lines read ``student: ...``, so that the status table's own lines, which start with the
     student id alone, stay the only ones that do. Without any deadline nothing is printed.
     """
-    # Both import nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.intake.collect import superseded
     from autograder.intake.lateness import describe_lateness
 
@@ -395,7 +381,6 @@ def _say_waiting(course, assignment, final, what):
     """Print how many submissions have written answers waiting (unless ``--final``)."""
     if final:
         return
-    # nbgrader takes about 2 s to import, which --help should not pay for (see main).
     from nbgrader import api
 
     from autograder.gradebook.manual import formgrader_hint, waiting
@@ -411,7 +396,6 @@ def _say_waiting(course, assignment, final, what):
 
 def _db(args) -> int:
     """``autograder db copy SOURCE TARGET``: copy a gradebook, checked row for row."""
-    # Both import nbgrader (about 2 s), which --help should not pay for (see main).
     from autograder.gradebook.database import check_url, copy_gradebook, describe
     from autograder.gradebook.writer import SchemaError, check_schema, own_ddl
 
