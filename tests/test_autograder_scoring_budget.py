@@ -164,8 +164,19 @@ def _tower():
     return sp.exp(sp.exp(sp.exp(sp.exp(sp.exp(sp.exp(x))))))
 
 
-def test_the_course_scores_alike_in_its_worker_and_the_tower_costs_one_budget():
+#: A fixed course secret for the test below: its hidden cases decide whether the tower is slow.
+#: On some samples sympy rejects the tower at once (about one clone's random secret in six did,
+#: a correct 0 within the budget), so a clean clone's own secret made the test fail at random.
+TOWER_SECRET = "00" * 32
+
+
+def test_the_course_scores_alike_in_its_worker_and_the_tower_costs_one_budget(tmp_path,
+                                                                              monkeypatch):
     from coursecheck.kernel import evaluate
+
+    secret = tmp_path / "course_secret"
+    secret.write_text(TOWER_SECRET + "\n", encoding="ascii")
+    monkeypatch.setenv("COURSECHECK_SECRET_FILE", str(secret))
 
     checker = load_checker("coursecheck.grading:CHECKER")
     scorer = BudgetedChecker(checker, ScoringBudget(3.0, 2 * 1024**3))
