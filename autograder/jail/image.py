@@ -25,10 +25,12 @@ plus a fresh ``/proc`` (of the jail's own pid namespace), a minimal ``/dev``, tm
 
 from __future__ import annotations
 
+import csv
 import errno
 import hashlib
 import os
 import platform
+import posixpath
 import re
 import shutil
 import stat
@@ -123,12 +125,14 @@ def runtime_distributions(roots) -> dict:
         If a root is installed under neither name.
 
     """
-    by_import = metadata.packages_distributions()
+    by_import = None  # import name -> distributions: reads every RECORD, so only if needed
     found, todo = {}, []
     for root in roots:
         try:
             todo.append(metadata.distribution(root))
         except metadata.PackageNotFoundError:
+            if by_import is None:
+                by_import = metadata.packages_distributions()
             names = by_import.get(root.split(".")[0])
             if not names:
                 raise ImageError(f"{root!r} is to be in the jail but is not installed "
@@ -162,10 +166,15 @@ def runtime_entries(roots) -> set:
     """
     entries = set()
     for dist in runtime_distributions(roots).values():
-        for path in dist.files or []:
-            parts = Path(path).parts
-            if parts and parts[0] not in ("..", "/"):
-                entries.add(parts[0])
+        record = dist.read_text("RECORD")
+        # RECORD's first column, read as text: dist.files makes a path object of each of
+        # its ~40,000 lines, which took most of a second at the start of every grading run
+        paths = ([row[0] for row in csv.reader(record.splitlines()) if row]
+                 if record is not None else [str(path) for path in dist.files or []])
+        for path in paths:
+            top = posixpath.normpath(path).split("/")[0]
+            if top not in ("", ".", ".."):  # absolute, empty, or outside site-packages
+                entries.add(top)
     return entries
 
 
