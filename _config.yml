@@ -58,6 +58,11 @@ html:
     hypothesis: false
     utterances: false
 
+# The course is built as HTML only: Jupyter Book's LaTeX extension, which declares no
+# parallel safety (book/build.py --jobs), is left out.
+latex:
+  use_jupyterbook_latex: false
+
 launch_buttons:
   notebook_interface: classic
   binderhub_url: ""
@@ -81,6 +86,7 @@ sphinx:
     course_links: book/_ext
     plotly_offline: book/_ext
     page_loading: book/_ext
+    parallel_build: book/_ext
   config:
     # The full extension list, replacing Jupyter Book's default: sphinx_thebe (which
     # would load thebe from unpkg.com on demand, and declares its config twice) and
@@ -100,6 +106,7 @@ sphinx:
       - course_links
       - plotly_offline  # serves plotly.js from _static on the pages with an interactive figure
       - page_loading  # text first, then math: head scripts deferred, MathJax and icons late
+      - parallel_build  # declares two extensions parallel-safe, for book/build.py --jobs
     # MathJax 3 is served from _static/mathjax (copied there by sphinx-mathjax-offline, whose
     # setup() overwrites mathjax_path with mathjax/tex-chtml.js: page_loading sets it from
     # course_mathjax_path). The -full bundle has every TeX extension built in: ten chapters use
@@ -141,5 +148,8 @@ sphinx:
     suppress_warnings: []
     myst_heading_anchors: 3
     nb_execution_show_tb: true
+    # One output block per run of prints: how many stream messages a cell's prints arrive in
+    # depends on timing, so a page would otherwise differ from one build to the next.
+    nb_merge_streams: true
     # Markdown produced by code cells (the errata appendix) is parsed as MyST, with math
     nb_render_markdown_format: myst

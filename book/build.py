@@ -8,13 +8,19 @@ the reference library, so this script keeps a hash of every ``.py`` file under
 execution cache ``_build/.jupyter_cache`` *and* Sphinx's saved environment
 ``_build/.doctrees`` (without the latter Sphinx would not re-read, hence not
 re-execute, the unchanged chapters).
-It then runs ``jupyter-book build <repo> -W -n --keep-going`` (warnings are errors,
-nitpicky cross-references) and exits with its return code.
+It then builds the book as ``jupyter-book build <repo> -W -n --keep-going`` does (warnings
+are errors, nitpicky cross-references), but with Sphinx's parallel reading and writing over
+the machine's cores: MyST-NB executes each chapter while Sphinx reads it, so the chapters
+execute side by side (``jupyter-book build`` has no option for Sphinx's ``-j``, so this
+script calls ``jupyter_book.sphinx.build_sphinx``, the function that command calls). It exits
+with the build's return code.
 
 Options
 -------
 --clean
     Remove ``_build`` first (a build from scratch).
+--jobs N
+    Sphinx processes (default: the cores this process may use).
 --no-execute-cache-check
     Skip the library hash check (for debugging only).
 """
@@ -23,8 +29,8 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import os
 import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -61,31 +67,50 @@ def refresh_cache() -> None:
     HASH_FILE.write_text(current + "\n")
 
 
-def jupyter_book() -> str:
-    """Return the jupyter-book executable next to this Python, else the one on PATH."""
-    local = Path(sys.executable).parent / "jupyter-book"
-    return str(local) if local.exists() else "jupyter-book"
+def build(jobs: int) -> int:
+    """Build the HTML book into ``_build/html`` with ``jobs`` Sphinx processes.
+
+    The arguments are those ``jupyter-book build <repo> -W -n --keep-going`` passes to
+    ``build_sphinx`` (jupyter-book 1.x, ``cli/main.py``), plus ``jobs``.
+    """
+    from jupyter_book.sphinx import build_sphinx
+
+    result = build_sphinx(
+        ROOT,
+        BUILD / "html",
+        use_external_toc=True,
+        noconfig=True,
+        path_config=str(ROOT / "_config.yml"),
+        confoverrides={"external_toc_path": (ROOT / "_toc.yml").as_posix(),
+                       "latex_individualpages": False, "nitpicky": True},
+        builder="html",
+        warningiserror=True,
+        keep_going=True,
+        jobs=jobs,
+    )
+    # build_sphinx returns Sphinx's status code, or the exception it caught (and printed)
+    return result if isinstance(result, int) else 1
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clean", action="store_true", help="remove _build first")
+    parser.add_argument("--jobs", type=int, default=len(os.sched_getaffinity(0)),
+                        help="Sphinx processes (default: the cores this process may use)")
     parser.add_argument("--no-execute-cache-check", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be at least 1, got {args.jobs}")
     if args.clean and BUILD.exists():
         shutil.rmtree(BUILD)
     if not args.no_execute_cache_check:
         refresh_cache()
-    cmd = [jupyter_book(), "build", str(ROOT), "-W", "-n", "--keep-going"]
-    print("build.py:", " ".join(cmd), flush=True)
+    print(f"build.py: the book, -W -n --keep-going, {args.jobs} Sphinx process(es)", flush=True)
     start = time.perf_counter()
-    result = subprocess.run(cmd, cwd=ROOT)
-    print(
-        f"build.py: jupyter-book finished in {time.perf_counter() - start:.1f} s "
-        f"with exit code {result.returncode}",
-        flush=True,
-    )
-    return result.returncode
+    code = build(args.jobs)
+    print(f"build.py: finished in {time.perf_counter() - start:.1f} s with exit code {code}",
+          flush=True)
+    return code
 
 
 if __name__ == "__main__":

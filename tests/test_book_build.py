@@ -59,3 +59,43 @@ def test_new_module_changes_hash(build):
     before = build.library_hash()
     (build.LIB / "b.py").write_text("")
     assert build.library_hash() != before
+
+
+def test_jobs_below_one_is_refused(build, capsys):
+    with pytest.raises(SystemExit) as stop:
+        build.main(["--jobs", "0"])
+    assert stop.value.code == 2
+    assert "--jobs must be at least 1, got 0" in capsys.readouterr().err
+
+
+def _parallel_build_extension():
+    spec = importlib.util.spec_from_file_location(
+        "parallel_build", BUILD_PY.parent / "_ext" / "parallel_build.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_extensions_without_metadata_are_declared_parallel_safe():
+    from sphinx.extension import Extension
+
+    ext = _parallel_build_extension()
+    loaded = {name: Extension(name, None) for name in (*ext.DECLARED_SAFE, "other")}
+    assert all(e.parallel_read_safe is None for e in loaded.values())  # what Sphinx warns of
+
+    class App:
+        extensions = loaded
+
+    ext.declare_parallel_safe(App(), env=None, docnames=[])
+    for name in ext.DECLARED_SAFE:
+        assert loaded[name].parallel_read_safe is True
+        assert loaded[name].parallel_write_safe is True
+    assert loaded["other"].parallel_read_safe is None  # only the two named
+
+
+def test_the_proof_domain_merges_its_empty_data_and_refuses_data_it_does_not_know():
+    ext = _parallel_build_extension()
+    domain = object.__new__(ext.ProofDomain)  # merge_domaindata reads nothing of the instance
+    assert domain.merge_domaindata({"a"}, {"version": 0}) is None
+    with pytest.raises(NotImplementedError, match=r"keeps \['objects'\].*--jobs 1"):
+        domain.merge_domaindata({"a"}, {"version": 0, "objects": {"x": ("a", "thm")}})
