@@ -12,6 +12,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+from coursecheck import seeding
 from coursecheck.parts import ASSIGNMENTS
 
 TOY_MISTAKE = '''
@@ -154,6 +155,29 @@ assert cell.startswith("def to_homogeneous(points):"), cell
 print("toy ok")
 """
 
+#: A plugin for the inner pytest (``-p``): it keeps the tests whose subject the two recipes
+#: add or change, and leaves out the cases parametrized by an untouched item. The copy differs
+#: from the checkout only by the toy files and has its course secret, so an untouched item's
+#: case computes there what it computes in the outer suite, which runs it (690 of the two
+#: files' 712 tests, most of this test's time). Kept: every test that is not parametrized (the
+#: checks over the whole registry), every case of a toy item, and every case of a part that now
+#: names the toy mistake, or of that part's assignment.
+SELECT = '''
+def pytest_collection_modifyitems(config, items):
+    from coursecheck.parts import PARTS, parts_of
+
+    changed = {pid for pid, part in PARTS.items() if "appends_two" in part.mistakes}
+    subjects = {"appends_two", "ps9_toy", *parts_of("ps9_toy"), *changed,
+                *(PARTS[pid].assignment for pid in changed)}
+    keep, left = [], []
+    for item in items:
+        params = getattr(item, "callspec", None)
+        ours = params is None or subjects & {str(v) for v in params.params.values()}
+        (keep if ours else left).append(item)
+    config.hook.pytest_deselected(items=left)
+    items[:] = keep
+'''
+
 
 def _copy_course(tmp: Path, root: Path) -> Path:
     exercises = tmp / "exercises"
@@ -166,9 +190,12 @@ def _copy_course(tmp: Path, root: Path) -> Path:
     return exercises
 
 
-def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
+def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, tmp_path_factory, repo, tool_env):
+    # the inner pytest's plugin lives outside the copy, which must gain only the toy's files
+    plugin = tmp_path_factory.mktemp("inner_plugin")
+    (plugin / "toy_subjects.py").write_text(SELECT.lstrip())
     env = dict(tool_env, PYTHONPATH=os.pathsep.join(
-        str(p) for p in (tmp_path / "exercises", tmp_path / "tests", repo / "lib", repo)))
+        str(p) for p in (tmp_path / "exercises", tmp_path / "tests", repo / "lib", repo, plugin)))
     env.pop("PYTEST_ADDOPTS", None)  # the inner pytest's output is read, not the outer's options
 
     def run(*cmd):
@@ -177,6 +204,7 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
         assert proc.returncode == 0, proc.stdout + proc.stderr
         return proc.stdout
 
+    seeding.course_secret()  # the copy takes the checkout's secret: it draws the same cases
     exercises = _copy_course(tmp_path, repo)
     before = {p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()}
     # recipe 1: one definition in one file (its test would go to tests/test_mistakes.py)
@@ -189,11 +217,16 @@ def test_add_a_mistake_and_an_assignment_in_a_copy(tmp_path, repo, tool_env):
     assert "wrote source/ps9_toy/ps9_toy.ipynb" in run(*build)
     run(*build, "--check")
     assert "toy ok" in run(sys.executable, "-c", textwrap.dedent(CHECKS))
-    # the registry's own tests take both in, unchanged (the toy mistake's "own test" is theirs)
+    # the registry's own tests take both in, unchanged (the toy mistake's "own test" is theirs):
+    # those about the toys and what they change, and those over the whole registry (SELECT)
     out = run(sys.executable, "-m", "pytest", "-v", "-p", "no:cacheprovider",
-              "tests/test_mistakes.py", "tests/test_exercises_parts.py")
+              "-p", "toy_subjects", "tests/test_mistakes.py", "tests/test_exercises_parts.py")
     assert "[appends_two-to_homogeneous] PASSED" in out, out
     assert "[ps9_line_through] PASSED" in out and "[ps9_toy] PASSED" in out, out
+    for kept in ("test_a_mistake_reaches_every_part_that_uses_its_function",  # whole registry
+                 "test_one_parts_module_per_authoring_file",
+                 "test_trivial_answers_earn_nothing[ps1_to_homogeneous]"):  # names appends_two
+        assert f"{kept} PASSED" in out, (kept, out)
     listed = run("make", "-s", "--no-print-directory", "--eval",
                  "show: ; @echo $(ASSIGNMENTS)", "show").split()
     assert listed[-1] == "ps9_toy" and len(listed) == len(ASSIGNMENTS) + 1, listed
