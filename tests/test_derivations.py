@@ -226,8 +226,7 @@ def test_the_names_are_every_identity():
     # what the tests are parametrized by is what the registries build, so none goes untested
     assert sorted(NOTE_NAMES) == sorted(ident.name for ident in d.all_identities())
     assert ERRATA_NAMES == tuple(err.name for err in d.errata()), "name each after its erratum"
-    printed = tuple(err.name for err in d.errata() if err.wrong is not None)
-    assert PRINTED == printed, "list each erratum with a printed identity in PRINTED"
+    assert PRINTED == tuple(err.name for err in d.errata() if err.wrong is not None)
     assert BEYOND_NAMES == tuple(d.beyond_identities()), "list a new identity in BEYOND_NAMES"
 
 
