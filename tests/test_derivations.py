@@ -7,70 +7,52 @@ import numpy as np
 import pytest
 import sympy as sp
 from projective_camera import derivations as d
-from projective_camera.derivations.notes_errata import ERRATA as ERRATUM_FUNCTIONS
 
 ROOT = Path(__file__).resolve().parent.parent
 # The two lecture notes the course is built from, kept verbatim as test data so that every
 # erratum's quote is checked against the text it quotes (COURSE_NOTES points elsewhere).
 NOTES = Path(os.environ.get("COURSE_NOTES", ROOT / "tests" / "data" / "notes"))
 
-# The tests are parametrized by name, so that collecting them (in every xdist worker) builds
-# nothing: building every identity is seconds of sympy, done by the first test that needs it,
-# once per process (the registry's cache). The notes' names are their index's, NOTE_EQUATIONS,
-# which the tests below check lists every identity and nothing else; each erratum's is its
-# function's; the added chapters' are BEYOND_NAMES below. test_the_names_are_every_identity
-# checks all of them against the built registries.
-NOTE_NAMES = tuple(dict.fromkeys(name for *_, ids in d.NOTE_EQUATIONS for name in ids))
-ERRATA_NAMES = tuple(fn.__name__.removeprefix("_") for fn in ERRATUM_FUNCTIONS)
-#: The errata whose printed claim is an identity (``wrong``), each of which must fail.
-PRINTED = ("n2_x_sim_h_e_X", "n2_shapes", "n2_defined_up_to_scale", "n1_scaling_2d_symbols",
-           "n1_line_without_origin", "n1_ray_of_the_limit", "n1_reflections",
-           "n1_rank_needs_focal_length", "n1_grid_origin", "n2_y_prime_two_meanings",
-           "n2_centre_excluded")
-
-
-def _erratum(name: str):
-    return {err.name: err for err in d.errata()}[name]
+IDENTITIES = d.all_identities()
+ERRATA = d.errata()
 
 
 def test_names_are_unique():
-    names = [ident.name for ident in d.all_identities()]
+    names = [ident.name for ident in IDENTITIES]
     assert len(names) == len(set(names))
 
 
 def test_enough_identities():
     # about fifty displayed equations in the two notes, several identities each
-    assert len(d.all_identities()) >= 50
+    assert len(IDENTITIES) >= 50
 
 
-@pytest.mark.parametrize("name", NOTE_NAMES)
-def test_identity_holds(name):
-    ident = d.identities_by_name()[name]
+@pytest.mark.parametrize("ident", IDENTITIES, ids=lambda i: i.name)
+def test_identity_holds(ident):
     assert ident.holds(), ident.latex()
 
 
-@pytest.mark.parametrize("name", NOTE_NAMES)
-def test_identity_renders(name):
-    ident = d.identities_by_name()[name]
+@pytest.mark.parametrize("ident", IDENTITIES, ids=lambda i: i.name)
+def test_identity_renders(ident):
     text = ident.latex()
     assert ("=" in text) or (r"\sim" in text)
     assert ident.note.startswith(("Note 1", "Note 2"))
 
 
-@pytest.mark.parametrize("name", ERRATA_NAMES)
-def test_erratum_correction_holds(name):
-    err = _erratum(name)
+@pytest.mark.parametrize("err", ERRATA, ids=lambda err: err.name)
+def test_erratum_correction_holds(err):
     assert err.right.holds(), err.right.latex()
 
 
-@pytest.mark.parametrize("name", PRINTED)
-def test_erratum_as_printed_fails(name):
-    err = _erratum(name)
+@pytest.mark.parametrize(
+    "err", [err for err in ERRATA if err.wrong is not None], ids=lambda err: err.name
+)
+def test_erratum_as_printed_fails(err):
     assert not err.wrong.holds(), err.wrong.latex()
 
 
 def test_both_notes_covered():
-    notes = {ident.note.split(",")[0] for ident in d.all_identities()}
+    notes = {ident.note.split(",")[0] for ident in IDENTITIES}
     assert notes == {"Note 1", "Note 2"}
 
 
@@ -96,12 +78,12 @@ def test_show_returns_math():
 
 
 def test_show_states_the_assumptions_next_to_the_identity():
-    ident = next(i for i in d.all_identities() if i.assumptions and "_" in i.assumptions)
+    ident = next(i for i in IDENTITIES if i.assumptions and "_" in i.assumptions)
     text = d.show(ident).data
     assert r"\text{assuming: " in text
     # undo the math-mode escapes of '_' and the assumptions read as written
     assert ident.assumptions in text.replace(r"}\_\text{", "_"), (ident.assumptions, text)
-    plain = next(i for i in d.all_identities() if not i.assumptions)
+    plain = next(i for i in IDENTITIES if not i.assumptions)
     assert "assuming" not in d.show(plain).data
 
 
@@ -112,7 +94,7 @@ def test_show_raises_on_false_identity():
 
 
 def test_every_displayed_equation_is_checked():
-    names = {ident.name for ident in d.all_identities()}
+    names = {ident.name for ident in IDENTITIES}
     for note, section, equation, ids in d.NOTE_EQUATIONS:
         assert ids, (note, section, equation)
         missing = [name for name in ids if name not in names]
@@ -121,22 +103,21 @@ def test_every_displayed_equation_is_checked():
 
 def test_every_identity_belongs_to_an_equation():
     used = {name for *_, ids in d.NOTE_EQUATIONS for name in ids}
-    assert {ident.name for ident in d.all_identities()} <= used
+    assert {ident.name for ident in IDENTITIES} <= used
 
 
 def test_display_latex_has_statement_or_sides():
-    for ident in d.all_identities():
+    for ident in IDENTITIES:
         text = d.display_latex(ident)
         assert text and (not ident.statement or text.startswith(ident.statement))
 
 
 def test_erratum_kinds_and_lines():
-    errata = d.errata()
-    for err in errata:
+    for err in ERRATA:
         assert err.kind in ("error", "remark"), err.name
         assert err.lines.startswith(("note 1", "note 2")), err.name
         assert err.lines.count("note") == len(err.quotes), err.name
-    assert len({err.name for err in errata}) == len(errata)
+    assert len({err.name for err in ERRATA}) == len(ERRATA)
 
 
 def _note_lines(note: int) -> list[str]:
@@ -146,9 +127,8 @@ def _note_lines(note: int) -> list[str]:
     return path.read_text(encoding="utf-8").splitlines()
 
 
-@pytest.mark.parametrize("name", ERRATA_NAMES)
-def test_erratum_quotes_the_note_verbatim_at_its_lines(name):
-    err = _erratum(name)
+@pytest.mark.parametrize("err", ERRATA, ids=lambda err: err.name)
+def test_erratum_quotes_the_note_verbatim_at_its_lines(err):
     notes = {1: _note_lines(1), 2: _note_lines(2)}
     for quote in err.quotes:
         assert quote.found_in(notes[quote.note]), (err.name, quote.where(), quote.text)
@@ -166,9 +146,9 @@ def test_quote_is_not_found_elsewhere_or_paraphrased():
 def test_erratum_kind_and_quotes_are_checked():
     quote = (d.Quote(1, 1, "Last class"),)
     with pytest.raises(ValueError, match="kind"):
-        d.Erratum("bad", "Note 1", quote, "", d.all_identities()[0], kind="typo")
+        d.Erratum("bad", "Note 1", quote, "", IDENTITIES[0], kind="typo")
     with pytest.raises(ValueError, match="quotes"):
-        d.Erratum("bad", "Note 1", (), "", d.all_identities()[0])
+        d.Erratum("bad", "Note 1", (), "", IDENTITIES[0])
     with pytest.raises(ValueError, match="note"):
         d.Quote(3, 1, "x")
 
@@ -178,9 +158,8 @@ def test_registry_is_built_once():
     assert d.find_identity("n2_canonical_Pi_h_e") is first
     assert d.identities_by_name()["n2_canonical_Pi_h_e"] is first
     # callers get their own containers, so mutating one cannot corrupt the registry
-    identities = d.all_identities()
     d.all_identities().clear()
-    assert len(d.all_identities()) == len(identities) == len(NOTE_NAMES)
+    assert len(d.all_identities()) == len(IDENTITIES)
 
 
 def test_find_identity_knows_false_statements_and_rejects_unknown():
@@ -191,55 +170,22 @@ def test_find_identity_knows_false_statements_and_rejects_unknown():
 
 def test_statements_live_with_their_identities():
     # every long identity carries the note's form itself (no side table)
-    long = [i for i in d.all_identities() if len(i.latex()) > d.DISPLAY_LIMIT]
+    long = [i for i in IDENTITIES if len(i.latex()) > d.DISPLAY_LIMIT]
     assert all(i.statement for i in long), [i.name for i in long if not i.statement]
 
 
-#: The added chapters' identities (beyond_identities), in their order: a new one is listed here.
-BEYOND_NAMES = (
-    "b_cross_product_matrix", "b_rodrigues_from_geometry", "b_rodrigues_fixes_axis",
-    "b_rodrigues_is_proper", "b_rodrigues_z_axis", "b_column_1_vanishing_point",
-    "b_column_2_vanishing_point", "b_column_3_vanishing_point", "b_column_4_origin",
-    "b_row_3_is_depth", "b_rows_contain_centre", "b_principal_axis_direction",
-    "b_principal_axis_sign", "b_ray_projects_to_pixel", "b_field_of_view", "b_K_R_t",
-    "b_centre_from_t", "b_opengl_flip_is_rotation", "b_opengl_depth", "b_line_through_x",
-    "b_line_through_y", "b_parallel_lines_meet_at_infinity", "b_vanishing_point",
-    "b_line_images_approach_v", "b_vanishing_line", "b_affine_limit", "b_flip_is_involution",
-    "b_flip_makes_upper_triangular", "b_degenerate_null_space_is_line",
-    "b_degenerate_null_points_independent", "b_degenerate_images_on_line",
-    "b_degenerate_planes_to_points", "b_degenerate_minors_vanish", "b_affine_det_M_zero",
-    "b_affine_rank_3", "b_dlt_cross_is_linear", "b_dlt_rows_kronecker",
-    "b_dlt_third_row_dependent", "b_dlt_two_independent_rows", "b_epipolar_constraint",
-    "b_essential_constraint", "b_essential_gram", "b_essential_eigenvalues",
-    "b_pseudo_inverse_of_K_I_0", "b_fundamental_from_projections", "b_iac_centre_drops_out",
-    "b_iac_dual_invariant", "b_iac_angle", "b_iac_square_pixels", "b_zhang_plane_homography",
-    "b_zhang_orthogonal_columns", "b_zhang_equal_norms", "b_zhang_linear_in_B",
-    "b_distortion_linear", "b_opengl_ndc_depth", "b_opengl_near_far", "b_opengl_depth_slope",
-    "b_isometry_keeps_length", "b_similarity_scales_dot_products", "b_affine_scales_areas",
-    "b_affine_keeps_infinity", "b_cross_ratio_invariant", "b_adjugate_inverse",
-    "b_line_under_homography", "b_conic_under_homography", "b_back_projected_plane",
-    "b_rotation_homography_any_depth", "b_plane_induced_homography", "b_homography_dlt_rows",
-)
+BEYOND = list(d.beyond_identities().values())
 
 
-def test_the_names_are_every_identity():
-    # what the tests are parametrized by is what the registries build, so none goes untested
-    assert sorted(NOTE_NAMES) == sorted(ident.name for ident in d.all_identities())
-    assert ERRATA_NAMES == tuple(err.name for err in d.errata()), "name each after its erratum"
-    assert PRINTED == tuple(err.name for err in d.errata() if err.wrong is not None)
-    assert BEYOND_NAMES == tuple(d.beyond_identities()), "list a new identity in BEYOND_NAMES"
-
-
-@pytest.mark.parametrize("name", BEYOND_NAMES)
-def test_beyond_identity_holds(name):
-    ident = d.beyond_identities()[name]
+@pytest.mark.parametrize("ident", BEYOND, ids=lambda i: i.name)
+def test_beyond_identity_holds(ident):
     assert ident.holds(), ident.latex()
     assert ident.note.startswith("Beyond the notes")
     assert ident.kind in d.KINDS
 
 
 def test_identity_kinds():
-    assert {i.kind for i in d.all_identities()} <= set(d.KINDS)
+    assert {i.kind for i in IDENTITIES} <= set(d.KINDS)
     with pytest.raises(ValueError, match="kind"):
         d.Identity("bad", sp.Integer(1), sp.Integer(1), "Note 1", kind="guess")
 
@@ -272,7 +218,7 @@ ONE_SIDED = {
 
 
 def _identity(name):
-    rights = {err.right.name: err.right for err in d.errata()}
+    rights = {err.right.name: err.right for err in ERRATA}
     return {**d.identities_by_name(), **d.beyond_identities(), **rights}[name]
 
 
@@ -298,7 +244,7 @@ def test_reviewed_proofs_depend_on_what_they_are_about(name):
 
 
 def test_errata_are_fair_and_complete():
-    errata = {err.name: err for err in d.errata()}
+    errata = {err.name: err for err in ERRATA}
     # right under the note's own convention: remarks, with no false claim put in its mouth
     for name in ("n2_xi_equals_PX", "n1_extrinsic_words", "n1_extrinsic_order"):
         assert errata[name].kind == "remark" and errata[name].wrong is None, name
