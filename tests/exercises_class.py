@@ -11,8 +11,9 @@
   is in exactly one such submission (one that every visible test catches is never named by the
   hidden tests, so it has no place in a class that checks the naming). The mistakes of one
   submission touch no common part (no part *uses* the functions of two of them), so each
-  breaks and is named as if it were alone, and the class is a third of the notebooks that one
-  submission per mistake would be (grading it is most of several tests' time);
+  breaks and is named as if it were alone; the mistakes that can be named are grouped into
+  as few submissions as that allows (:func:`mistake_groups`; each submission is a notebook
+  that every grading test runs, and grading the class is most of several tests' time);
   :func:`holder` finds a mistake's submission,
 * ``partial-<name>``: a variant right on only some hidden cases (``PARTIAL_VARIANTS``), which
   must get partial credit,
@@ -271,12 +272,31 @@ def _write(course_dir: Path, student: str, assignment: str, nb) -> None:
             shutil.copyfile(extra, target / extra.name)
 
 
-def mistake_groups(assignment: str) -> list:
-    """Group the assignment's catalogued mistakes so that no two in a group touch a part.
+def _touched(assignment: str, mistake: str) -> set:
+    """The parts of ``assignment`` whose ``Part.uses`` name a function ``mistake`` replaces."""
+    cells = set(MISTAKE_VARIANTS[assignment][mistake])
+    return {pid for pid, part in parts_of(assignment).items() if cells & set(part.uses)}
 
-    A mistake touches the parts whose ``Part.uses`` name a function it replaces; groups are
-    filled greedily, the mistakes that touch most parts first, so the grouping is the same on
-    every run.
+
+def mistake_groups(assignment: str, mistakes=None) -> list:
+    """Group the assignment's catalogued mistakes so that no two in a group touch a part, in as
+    few groups as possible.
+
+    A mistake touches the parts whose ``Part.uses`` name a function it replaces. The groups are
+    a colouring of the graph of mistakes that touch a common part with the fewest colours: a
+    search over the mistakes in a fixed order (those that touch most parts first, then by name)
+    that puts each into the first group it fits or a new one, backtracking while fewer groups
+    are possible, and stopping at the lower bound (the most mistakes touching one part). Each
+    submission is a notebook that every grading test runs, so fewer groups is less of the
+    suite's time; the first colouring with the fewest groups is taken, so the grouping is the
+    same on every run.
+
+    Parameters
+    ----------
+    assignment : str
+        The assignment id.
+    mistakes : iterable of str, optional
+        The mistakes to group (default: every entry of ``MISTAKE_VARIANTS[assignment]``).
 
     Returns
     -------
@@ -284,17 +304,34 @@ def mistake_groups(assignment: str) -> list:
         Mistake names, each mistake in exactly one group.
     """
     parts = parts_of(assignment)
-    touched = {mistake: {pid for pid, part in parts.items() if set(cells) & set(part.uses)}
-               for mistake, cells in MISTAKE_VARIANTS.get(assignment, {}).items()}
-    groups: list = []
-    for mistake in sorted(touched, key=lambda m: (-len(touched[m]), m)):
+    names = list(MISTAKE_VARIANTS.get(assignment, {})) if mistakes is None else list(mistakes)
+    touched = {mistake: _touched(assignment, mistake) for mistake in names}
+    order = sorted(touched, key=lambda m: (-len(touched[m]), m))
+    floor = max([sum(pid in t for t in touched.values()) for pid in parts] + [1])
+    best: list = [None]
+
+    def place(i: int, groups: list) -> bool:  # True: the lower bound is reached, stop
+        if best[0] is not None and len(groups) >= len(best[0]):
+            return False
+        if i == len(order):
+            best[0] = [list(group) for group in groups]
+            return len(groups) <= floor
+        mistake = order[i]
         for group in groups:
             if not any(touched[mistake] & touched[other] for other in group):
                 group.append(mistake)
-                break
-        else:
-            groups.append([mistake])
-    return groups
+                done = place(i + 1, groups)
+                group.pop()
+                if done:
+                    return True
+        groups.append([mistake])
+        done = place(i + 1, groups)
+        groups.pop()
+        return done
+
+    if order:
+        place(0, [])
+    return best[0] or []
 
 
 def holder(expected: dict, mistake: str) -> str:
@@ -316,6 +353,22 @@ def _replacements(assignment: str, mistakes: list, solutions: dict) -> dict:
                 raise KeyError(f"{assignment}: no solution cell {function}_code")
             replace[f"{function}_code"] = code
     return replace
+
+
+def _kept_mistakes(student: str, assignment: str, group: list, points: dict, shown: dict,
+                   cache) -> dict:
+    """The mistakes of ``group`` that ``student``'s submission carries: mistake -> (its points
+    per part on the student's hidden cases, the parts it breaks, those of them whose visible
+    tests pass). A mistake is kept when the hidden tests name it on some part whose visible
+    tests let it through (else the visible tests catch it wherever it is named)."""
+    kept = {}
+    for mistake in group:
+        parts, named = _cached(cache, _mistake_points, student, assignment, mistake, points)
+        broken = [pid for pid in points if parts[pid] < points[pid]]
+        visible = [pid for pid in shown[mistake] if pid in broken]
+        if set(visible) & set(named):
+            kept[mistake] = (parts, broken, visible)
+    return kept
 
 
 def make_class(course_dir, assignment: str, cache=None) -> dict:
@@ -356,19 +409,26 @@ def make_class(course_dir, assignment: str, cache=None) -> dict:
     _write(course_dir, "blank", assignment, nbformat.from_dict(release))
     expected["blank"] = Expected(parts={pid: 0.0 for pid in points})
 
-    for k, group in enumerate(mistake_groups(assignment), start=1):
-        student = f"mistakes-{k}"
-        kept = {}
-        for mistake in group:
-            parts, named = _cached(cache, _mistake_points, student, assignment, mistake,
-                                   points)
-            broken = [pid for pid in points if parts[pid] < points[pid]]
-            nb = _fill(release, solutions, _replacements(assignment, [mistake], solutions))
-            visible = _cached(cache, _visible_tests_pass_in, _code_cells(nb), broken)
-            if set(visible) & set(named):  # else the visible tests catch it wherever named
-                kept[mistake] = (parts, broken, visible)
+    # A mistake can be named only where a visible test lets it through: the visible tests of
+    # each mistake alone (they do not depend on the student), once for every part.
+    shown = {}
+    for mistake in MISTAKE_VARIANTS.get(assignment, {}):
+        nb = _fill(release, solutions, _replacements(assignment, [mistake], solutions))
+        shown[mistake] = _cached(cache, _visible_tests_pass_in, _code_cells(nb), list(points))
+    pool = [m for m in MISTAKE_VARIANTS.get(assignment, {})
+            if set(shown[m]) & _touched(assignment, m)]
+    while True:
+        groups = [_kept_mistakes(f"mistakes-{k}", assignment, group, points, shown, cache)
+                  for k, group in enumerate(mistake_groups(assignment, pool), start=1)]
+        carried = [m for group in groups for m in group]
+        if set(carried) == set(pool) or len(mistake_groups(assignment, carried)) \
+                >= sum(1 for group in groups if group):
+            break
+        pool = carried  # some are not named where their visible tests pass: regroup the rest
+    for k, kept in enumerate(groups, start=1):  # the student whose seeds they were scored on
         if not kept:
             continue
+        student = f"mistakes-{k}"
         parts = dict(points)
         for own, broken, visible in kept.values():
             for pid in broken:  # a failing visible assert costs the part (stock nbgrader)
