@@ -146,9 +146,13 @@ def feedback(course: Course, assignment: str, progress: bool = True,
     output = []
     reader = threading.Thread(target=lambda: output.extend(proc.stdout), daemon=True)
     reader.start()
-    done = 0
-    while proc.poll() is None:
-        time.sleep(0.5)
+    done, finished = 0, False
+    while not finished:
+        try:  # returns as soon as nbgrader ends; meanwhile the bar counts the pages written
+            proc.wait(timeout=0.5)
+            finished = True
+        except subprocess.TimeoutExpired:
+            pass
         now = sum(1 for p in expected if p.exists() and p.stat().st_mtime >= started - 1)
         if now > done:
             bar.update(now - done)
