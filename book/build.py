@@ -74,7 +74,12 @@ def build(jobs: int) -> int:
     ``build_sphinx`` (jupyter-book 1.x, ``cli/main.py``), plus ``jobs``.
     """
     from jupyter_book.sphinx import build_sphinx
+    from jupyter_cache import get_cache
 
+    # The execution cache's database is made here, once: each Sphinx process would otherwise
+    # find it missing on a clean build and create its tables, and all but the first fail
+    # ("table nbproject already exists").
+    get_cache(CACHE).db  # noqa: B018 (the property creates the database)
     result = build_sphinx(
         ROOT,
         BUILD / "html",
@@ -101,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs must be at least 1, got {args.jobs}")
+    os.chdir(ROOT)  # _config.yml's paths (the execution cache's) are relative to the root
     if args.clean and BUILD.exists():
         shutil.rmtree(BUILD)
     if not args.no_execute_cache_check:

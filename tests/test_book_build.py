@@ -99,3 +99,21 @@ def test_the_proof_domain_merges_its_empty_data_and_refuses_data_it_does_not_kno
     assert domain.merge_domaindata({"a"}, {"version": 0}) is None
     with pytest.raises(NotImplementedError, match=r"keeps \['objects'\].*--jobs 1"):
         domain.merge_domaindata({"a"}, {"version": 0, "objects": {"x": ("a", "thm")}})
+
+
+def test_the_execution_cache_exists_before_the_parallel_build_starts(build, monkeypatch):
+    # On a clean build each Sphinx process would create the cache's tables; all but the
+    # first then fail, so build() makes the database before Sphinx forks its processes.
+    import jupyter_book.sphinx
+    from jupyter_cache.cache.db import DB_NAME
+
+    seen = {}
+
+    def build_sphinx(sourcedir, outputdir, **kwargs):
+        seen["db"] = (build.CACHE / DB_NAME).is_file()
+        seen["jobs"] = kwargs["jobs"]
+        return 0
+
+    monkeypatch.setattr(jupyter_book.sphinx, "build_sphinx", build_sphinx)
+    assert build.build(jobs=2) == 0
+    assert seen == {"db": True, "jobs": 2}
