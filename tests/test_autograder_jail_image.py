@@ -85,3 +85,26 @@ def test_the_runtime_image_holds_what_student_code_may_import_and_what_it_requir
     assert "pyzmq" in jail.runtime_distributions(["zmq"])
     with pytest.raises(jail.ImageError, match="'no_such_distribution_here' .* not installed"):
         jail.runtime_distributions(["no_such_distribution_here"])
+
+
+def test_the_runtime_entries_are_the_top_names_each_record_installs(tmp_path, monkeypatch):
+    from importlib import metadata
+
+    info = tmp_path / "pkg-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: pkg\nVersion: 1.0\n")
+    (info / "RECORD").write_text(
+        "pkg/__init__.py,sha256=x,1\n"
+        "pkg/../beside/x.py,,\n"  # ".." is not folded: the first part is pkg
+        "../../bin/pkg-tool,,\n"  # outside site-packages: left out
+        "/abs/elsewhere.py,,\n"  # absolute: left out
+        "./single.py,,\n"
+        '"with,comma/a.py",,\n'  # a quoted CSV field
+        "pkg-1.0.dist-info/RECORD,,\n")
+    dist = metadata.PathDistribution(info)
+    monkeypatch.setattr(jail, "runtime_distributions", lambda roots: {"pkg": dist})
+    entries = jail.runtime_entries(["pkg"])
+    assert entries == {"pkg", "single.py", "with,comma", "pkg-1.0.dist-info"}
+    # the same as the installed files' first path parts, the way dist.files gives them
+    from_files = {f.parts[0] for f in dist.files if f.parts and f.parts[0] not in ("..", "/")}
+    assert entries == from_files

@@ -30,7 +30,6 @@ import errno
 import hashlib
 import os
 import platform
-import posixpath
 import re
 import shutil
 import stat
@@ -172,9 +171,11 @@ def runtime_entries(roots) -> set:
         paths = ([row[0] for row in csv.reader(record.splitlines()) if row]
                  if record is not None else [str(path) for path in dist.files or []])
         for path in paths:
-            top = posixpath.normpath(path).split("/")[0]
-            if top not in ("", ".", ".."):  # absolute, empty, or outside site-packages
-                entries.add(top)
+            # the first part as PurePosixPath(path).parts[0] is: "." and empty parts dropped,
+            # ".." kept (normpath would fold "pkg/../other" into "other")
+            parts = [part for part in path.split("/") if part not in ("", ".")]
+            if parts and not path.startswith("/") and parts[0] != "..":
+                entries.add(parts[0])
     return entries
 
 
