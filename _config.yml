@@ -106,7 +106,7 @@ sphinx:
       - course_links
       - plotly_offline  # serves plotly.js from _static on the pages with an interactive figure
       - page_loading  # text first, then math: head scripts deferred, MathJax and icons late
-      - parallel_build  # declares two extensions parallel-safe, for book/build.py --jobs
+      - parallel_build  # for book/build.py --jobs: two extensions declared safe, prf's merge
     # MathJax 3 is served from _static/mathjax (copied there by sphinx-mathjax-offline, whose
     # setup() overwrites mathjax_path with mathjax/tex-chtml.js: page_loading sets it from
     # course_mathjax_path). The -full bundle has every TeX extension built in: ten chapters use
