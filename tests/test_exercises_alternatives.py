@@ -34,6 +34,7 @@ from coursecheck.parts import ASSIGNMENTS, PARTS, notebook_of, parts_of
 from coursecheck.parts import ps1_homogeneous as ps1
 from coursecheck.parts import ps2_transformations as ps2
 from coursecheck.parts import ps4_projection_matrix as ps4
+from coursecheck.properties import NearScene
 from scipy.spatial.transform import Rotation
 
 #: Seeds of the hidden case sets every alternative and every mistake is scored on.
@@ -738,24 +739,37 @@ def test_every_set_has_catalogued_mistakes(assignment):
     assert _mistakes_of(assignment), assignment
 
 
-#: The seeds split into chunks, one test each: ps7's denormalised_backwards alone is about half
-#: of the set's mistake scoring (its wrong K is rejected by two searches of up to 3000 steps per
-#: case), which took 450 s as one test.
+#: The seeds split into chunks, one test each (pytest-xdist spreads them over its workers).
 SEED_CHUNKS = [SEEDS[i:i + 5] for i in range(0, len(SEEDS), 5)]
 
 
-# One test per (set, mistake, chunk of seeds), so that pytest-xdist spreads them over its
-# workers; ids "ps7_calibration-first_singular_vector-seeds0-4". The sweep is the class tier:
-# it is most of the course's test time (make test runs it, make test-fast does not).
+def _searches_last(parts: list) -> list:
+    """``parts`` ((part id, answer) pairs) with the parts compared by a search last: a wrong K,
+    R or C (:class:`~coursecheck.properties.NearScene`) is rejected only after two searches of
+    up to 3000 steps per case, about 10 s a seed for ps7's denormalised_backwards, where the
+    same mistake's camera is rejected and named in a tenth of a second."""
+    return sorted(parts, key=lambda item: isinstance(PARTS[item[0]].compare, NearScene))
+
+
+# One test per (set, mistake, chunk of seeds); ids "ps7_calibration-first_singular_vector-
+# seeds0-4". The sweep is the class tier (make test runs it, make test-fast does not).
 @pytest.mark.tier("class")
 @pytest.mark.parametrize(("assignment", "mistake", "seeds"), [
     pytest.param(a, name, seeds, id=f"{a}-{name}-seeds{seeds[0]}-{seeds[-1]}")
     for a in ASSIGNMENTS for name in _mistakes_of(a) for seeds in SEED_CHUNKS])
 def test_every_mistake_loses_points_and_is_named_on_every_seed(assignment, mistake, seeds):
-    parts = [(pid, answer) for _, pid, answer in _mistake_answers(assignment, mistake)]
+    """On every seed, some part the mistake breaks loses points and names it. The parts are
+    scored in turn until one does (the claim is about one part; the others' scores are not
+    needed), all of them when none does, for the failure's message."""
+    parts = _searches_last([(pid, answer)
+                            for _, pid, answer in _mistake_answers(assignment, mistake)])
     assert parts, (assignment, mistake)
     for seed in seeds:
-        results = {pid: _score(pid, seed, answer) for pid, answer in parts}
+        results = {}
+        for pid, answer in parts:
+            results[pid] = result = _score(pid, seed, answer)
+            if result.fraction < 1.0 and mistake in result.mistakes:
+                break
         lost = [pid for pid, r in results.items() if r.fraction < 1.0]
         named = [pid for pid in lost if mistake in results[pid].mistakes]
         assert lost, (assignment, mistake, seed)
@@ -764,3 +778,11 @@ def test_every_mistake_loses_points_and_is_named_on_every_seed(assignment, mista
 
 def test_the_seed_chunks_are_the_seeds():
     assert [s for chunk in SEED_CHUNKS for s in chunk] == list(SEEDS)
+
+
+def test_the_searched_parts_are_scored_last():
+    parts = [(pid, None) for pid in parts_of("ps7_calibration")]
+    ordered = [pid for pid, _ in _searches_last(parts)]
+    searched = [pid for pid in ordered if isinstance(PARTS[pid].compare, NearScene)]
+    assert searched and ordered[-len(searched):] == searched
+    assert sorted(ordered) == sorted(pid for pid, _ in parts)
