@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,17 +98,19 @@ def accepts(compare, got, expected, case) -> bool:
     return bool(judge(got, expected, case))
 
 
-def _skew(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
 def _rotation(w):
-    """Rodrigues: the rotation by |w| about w."""
-    angle = float(np.linalg.norm(w))
+    """Rodrigues: the rotation by |w| about w (written out in scalars: a search calls it at
+    every step, where numpy's small-array calls cost five times as much)."""
+    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    angle = math.sqrt(x * x + y * y + z * z)
     if angle < 1e-300:
         return np.eye(3)
-    S = _skew(np.asarray(w) / angle)
-    return np.eye(3) + np.sin(angle) * S + (1.0 - np.cos(angle)) * S @ S
+    x, y, z = x / angle, y / angle, z / angle
+    s, c = math.sin(angle), 1.0 - math.cos(angle)
+    # I + sin(angle) S + (1 - cos(angle)) S^2, with S = [u]x and S^2 = u u^T - I
+    return np.array([[1.0 + c * (x * x - 1.0), c * x * y - s * z, c * x * z + s * y],
+                     [c * x * y + s * z, 1.0 + c * (y * y - 1.0), c * y * z - s * x],
+                     [c * x * z - s * y, c * y * z + s * x, 1.0 + c * (z * z - 1.0)]])
 
 
 def _decompose(P):
@@ -120,8 +123,15 @@ def _decompose(P):
 def _camera(theta, R0):
     fx, s, px, fy, py = theta[:5]
     K = np.array([[fx, s, px], [0.0, fy, py], [0.0, 0.0, 1.0]])
-    R = _rotation(theta[5:8]) @ R0
-    return K @ R @ np.hstack([np.eye(3), -theta[8:11, None]])
+    return _with_centre(K @ (_rotation(theta[5:8]) @ R0), theta[8:11])
+
+
+def _with_centre(M, C):
+    """[M | -M C]."""
+    P = np.empty((3, 4))
+    P[:, :3] = M
+    P[:, 3] = -(M @ C)
+    return P
 
 
 #: dR/dw_i at w = 0: the generators [e_i]x.
@@ -138,18 +148,19 @@ def _rotation_derivatives(w, R=None):
     w = 0 is [e_i]x. (Written out entry by entry: it runs in every step of a search.)
     """
     w = np.asarray(w, dtype=float)
-    angle2 = float(w @ w)
+    w0, w1, w2 = float(w[0]), float(w[1]), float(w[2])
+    angle2 = w0 * w0 + w1 * w1 + w2 * w2
     if angle2 < 1e-24:
         return _GENERATORS
     R = _rotation(w) if R is None else R
-    V = np.eye(3) - R
-    # c[:, i] = w x (column i of V)
-    c = np.array([w[1] * V[2] - w[2] * V[1], w[2] * V[0] - w[0] * V[2],
-                  w[0] * V[1] - w[1] * V[0]])
-    S = np.zeros((3, 3, 3))
-    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -c[2], c[1], -c[0]
-    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = c[2], -c[1], c[0]
-    S += w[:, None, None] * _skew(w)
+    V = (np.eye(3) - R).tolist()
+    c = [(w1 * V[2][i] - w2 * V[1][i], w2 * V[0][i] - w0 * V[2][i],
+          w0 * V[1][i] - w1 * V[0][i]) for i in range(3)]  # w x (column i of V)
+    # w_i [w]x + [c_i]x, for i = 0, 1, 2
+    S = np.array([[[0.0, -wi * w2 - c2, wi * w1 + c1],
+                   [wi * w2 + c2, 0.0, -wi * w0 - c0],
+                   [-wi * w1 - c1, wi * w0 + c0, 0.0]]
+                  for wi, (c0, c1, c2) in zip((w0, w1, w2), c, strict=True)])
     return S @ R / angle2
 
 
@@ -160,14 +171,17 @@ def _camera_and_derivatives(theta, R0):
     K = np.array([[fx, s, px], [0.0, fy, py], [0.0, 0.0, 1.0]])
     Rw = _rotation(theta[5:8])
     R = Rw @ R0
-    M = np.hstack([np.eye(3), -theta[8:11, None]])
-    RM = R @ M
+    C = theta[8:11]
+    RM = _with_centre(R, C)
     out = np.zeros((11, 3, 4))
     for k, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))):
         out[k, i] = RM[j]  # dK/dK_ij = e_i e_j^T: row i of P gains row j of R M
-    out[5:8] = K @ _rotation_derivatives(theta[5:8], Rw) @ R0 @ M
-    out[8:11, :, 3] = -(K @ R).T  # dP/dC_j: the last column gains -K R e_j
-    return K @ RM, out
+    dM = K @ (_rotation_derivatives(theta[5:8], Rw) @ R0)  # K dR/dw_i R0, for i = 0, 1, 2
+    out[5:8, :, :3] = dM
+    out[5:8, :, 3] = -(dM @ C)
+    KR = K @ R
+    out[8:11, :, 3] = -KR.T  # dP/dC_j: the last column gains -K R e_j
+    return _with_centre(KR, C), out
 
 
 def _residuals(P, Xh, pixels):
@@ -180,10 +194,11 @@ def _residual_jacobian(P, dP, Xh):
     whose P-derivatives are ``dP`` (k, 3, 4): exact, where finite differences took 12
     evaluations of the residuals per step of the search (most of a ps7 notebook's grading)."""
     x = Xh @ P.T  # (N, 3)
-    dx = np.einsum("kij,nj->nki", dP, Xh)  # (N, k, 3)
-    w = x[:, None, 2]
-    duv = (dx[:, :, :2] * w[..., None] - x[:, None, :2] * dx[:, :, 2:]) / (w ** 2)[..., None]
-    return duv.transpose(0, 2, 1).reshape(-1, dP.shape[0])
+    k = dP.shape[0]
+    dx = (Xh @ dP.reshape(3 * k, 4).T).reshape(len(Xh), k, 3)  # dx[n, k] = dP_k X_n
+    w = x[:, None, 2:3]
+    duv = (dx[:, :, :2] * w - x[:, None, :2] * dx[:, :, 2:]) / (w * w)
+    return duv.transpose(0, 2, 1).reshape(-1, k)
 
 
 def _least_squares(residuals, theta0, jacobian="2-point"):
