@@ -75,3 +75,55 @@ def test_a_sound_estimator_stays_within_half_the_margin():
 def test_the_plain_dlt_exceeds_the_margin_on_every_far_scene():
     least = min(_excess(dlt_projection_raw(X, x), X, x) for *_, X, x, far in SCENES if far)
     assert least > properties.EXCESS_SIGMAS2, least
+
+
+def _whole_search_verdict(fit, quantity, value) -> bool:
+    """NearScene's verdict with every search run to its end (the profile before it stopped at
+    the first camera within the bound): the smallest sum of squares from both starts."""
+    R = value if quantity == "R" else None
+    if quantity == "K":
+        fixed, held = slice(0, 5), value[[0, 0, 0, 1, 1], [0, 1, 2, 1, 2]]
+    else:
+        fixed, held = (slice(5, 8), 0.0) if quantity == "R" else (slice(8, 11), value)
+    R0 = fit.R if R is None else R
+    Xh = np.hstack([fit.X, np.ones((len(fit.X), 1))])
+    free = np.ones(11, dtype=bool)
+    free[fixed] = False
+    best = np.inf
+    for theta in (fit.theta, properties._linear_start(fit, quantity, value, R0)):
+        if theta is None:
+            continue
+        full = np.array(theta, dtype=float)
+        full[fixed] = held
+
+        def camera(x, full=full):
+            t = full.copy()
+            t[free] = x
+            return t
+
+        def residuals(x):
+            return properties._residuals(properties._camera(camera(x), R0), Xh, fit.pixels)
+
+        def jacobian(x):
+            P, dP = properties._camera_and_derivatives(camera(x), R0)
+            return properties._residual_jacobian(P, dP[free], Xh)
+
+        x = properties._least_squares(residuals, full[free], jacobian)
+        best = min(best, float(residuals(full[free]) @ residuals(full[free])),
+                   float(residuals(x) @ residuals(x)))
+    return best <= fit.bound
+
+
+def test_stopping_at_the_first_camera_within_the_bound_keeps_the_verdict():
+    verdicts = []
+    for K, R, C, X, x, _far in SCENES[:12]:
+        fit = properties.scene_fit(X, x, pc.dlt_projection(X, x))
+        case = {"args": [X.tolist(), x.tolist()]}
+        K_raw, R_raw, C_raw = pc.decompose_projection(dlt_projection_raw(X, x))
+        wide = np.diag([1.05, 0.95, 1.0]) @ K  # a focal length 5 % off each way
+        for quantity, value in (("K", K), ("K", K_raw), ("K", wide), ("R", R), ("R", R_raw),
+                                ("C", C), ("C", C_raw)):
+            got = properties.NearScene(quantity=quantity).accepts(value, None, case)
+            assert got == _whole_search_verdict(fit, quantity, np.asarray(value)), quantity
+            verdicts.append(got)
+    assert True in verdicts and False in verdicts  # both ways are checked

@@ -245,7 +245,12 @@ class SceneFit:
         """The smallest sum of squares of a camera whose parameters ``fixed`` are ``value``
         (with ``R`` given: whose rotation is ``R``), the other parameters free, searched from
         the maximum-likelihood camera's and from ``start`` (11 parameters); once a camera
-        within :attr:`bound` is found, its sum of squares."""
+        within :attr:`bound` is found, its sum of squares.
+
+        A search stops at the first camera it evaluates within the bound: that camera is
+        the witness the answer needs, and the search's own end could only be as good or
+        better (the trust region takes every step that lowers the sum of squares), so the
+        verdict is the one the whole search gives, reached sooner."""
         Xh = np.hstack([self.X, np.ones((len(self.X), 1))])
         R0 = self.R if R is None else R
         free = np.ones(11, dtype=bool)
@@ -260,7 +265,10 @@ class SceneFit:
             def residuals(x, full=full):
                 t = full.copy()
                 t[free] = x
-                return _residuals(_camera(t, R0), Xh, self.pixels)
+                r = _residuals(_camera(t, R0), Xh, self.pixels)
+                if r @ r <= self.bound:
+                    raise _WithinBound(float(r @ r))
+                return r
 
             def jacobian(x, full=full):
                 t = full.copy()
@@ -268,13 +276,21 @@ class SceneFit:
                 P, dP = _camera_and_derivatives(t, R0)
                 return _residual_jacobian(P, dP[free], Xh)
 
-            r = residuals(full[free])
-            if r @ r > self.bound:
+            try:
+                r = residuals(full[free])
                 r = residuals(_least_squares(residuals, full[free], jacobian))
-            best = min(best, float(r @ r))
-            if best <= self.bound:
-                break
+                best = min(best, float(r @ r))
+            except _WithinBound as found:
+                return found.ssr
         return best
+
+
+class _WithinBound(Exception):  # noqa: N818 - not an error: how a search reports its witness
+    """Raised out of :meth:`SceneFit.profile`'s search at a camera within the bound."""
+
+    def __init__(self, ssr: float):
+        super().__init__(ssr)
+        self.ssr = ssr
 
 
 def _linear_start(fit: SceneFit, quantity: str, value, R0) -> np.ndarray | None:
