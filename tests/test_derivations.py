@@ -162,6 +162,17 @@ def test_registry_is_built_once():
     assert len(d.all_identities()) == len(IDENTITIES)
 
 
+def test_a_name_used_twice_is_refused():
+    from projective_camera.derivations.registry import _by_name
+
+    def chapter():
+        return (d.Identity("twice", sp.Integer(1), sp.Integer(1), "Note 1"),)
+
+    assert list(_by_name((chapter,))) == ["twice"]
+    with pytest.raises(ValueError, match="two identities are called 'twice'"):
+        _by_name((chapter, chapter))
+
+
 def test_find_identity_knows_false_statements_and_rejects_unknown():
     assert not d.find_identity("n1_reflection_det_as_rotation").holds()
     with pytest.raises(KeyError):

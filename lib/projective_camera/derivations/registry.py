@@ -44,18 +44,27 @@ FALSE_STATEMENTS: tuple[Callable[[], Identity], ...] = (n1c.n1_reflection_det_as
 """Functions returning a false identity that an erratum shows; each is named after it."""
 
 
-@cache
-def _registry() -> dict[str, Identity]:
-    # Building every identity costs about half a second of sympy; the book asks for
-    # the registry in every chapter and errata() asks for single identities, so it
-    # is built once per process.  Identity is frozen, so sharing is safe.
+def _by_name(functions) -> dict[str, Identity]:
+    """Map each name to the identity that one of ``functions`` returns, in order.
+
+    A name used twice is an error: the second would silently replace the first, and a
+    chapter citing it would show the wrong identity.
+    """
     registry: dict[str, Identity] = {}
-    for fn in DERIVATIONS:
+    for fn in functions:
         for ident in fn():
             if ident.name in registry:
                 raise ValueError(f"two identities are called {ident.name!r}")
             registry[ident.name] = ident
     return registry
+
+
+@cache
+def _registry() -> dict[str, Identity]:
+    # Building every identity costs about half a second of sympy; the book asks for
+    # the registry in every chapter and errata() asks for single identities, so it
+    # is built once per process.  Identity is frozen, so sharing is safe.
+    return _by_name(DERIVATIONS)
 
 
 def all_identities() -> list[Identity]:
@@ -112,7 +121,7 @@ def find_identity(name: str) -> Identity:
 def _beyond() -> dict[str, Identity]:
     chapters = beyond.BEYOND + epipolar.EPIPOLAR + calibration_practice.CALIBRATION_PRACTICE
     chapters += hierarchy.HIERARCHY
-    registry = {ident.name: ident for fn in chapters for ident in fn()}
+    registry = _by_name(chapters)
     clash = registry.keys() & _registry().keys()
     if clash:
         raise ValueError(f"names used twice: {sorted(clash)}")
