@@ -110,5 +110,5 @@ def pytest_collection_modifyitems(config, items):
                                     f"{tier!r}")
         item.add_marker(getattr(pytest.mark, tier))
         # read by `pytest --dist loadgroup` (make test); ignored otherwise
-        if _shares_a_file_fixture(item):
-            item.add_marker(pytest.mark.xdist_group(path.stem))
+        if _shares_a_file_fixture(item) and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(path.stem))  # a group the file names wins

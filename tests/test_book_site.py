@@ -141,23 +141,70 @@ def _wait_for_mathjax(page):
     return has_math
 
 
-@pytest.mark.parametrize("rel", _pages() if (SITE / "index.html").is_file() else ["<missing>"])
-def test_page(browser, server, rel):
-    _site_or_fail()
+#: axe-core's browser build (the npm package pinned in ``tests/browser/package.json``, installed
+#: by ``make browser-deps``), run on every page by :func:`page_report` for
+#: ``test_book_accessibility.py``.
+AXE = Path(__file__).resolve().parent / "browser" / "node_modules" / "axe-core" / "axe.min.js"
+#: axe's default rules (WCAG 2.x A and AA, best practices) and its experimental ones
+RUN_AXE = """
+() => axe.run(document, {
+    resultTypes: ['violations'],
+    rules: Object.fromEntries(
+        axe.getRules(['experimental']).map(rule => [rule.ruleId, {enabled: true}])),
+})
+"""
+FIGURE_PAGE = "book/camera_anatomy.html"
+FIGURE = "camera-frustum-3d"
+
+
+def _axe_source() -> str:
+    if not AXE.is_file():
+        pytest.fail(f"{AXE} is missing: install the browser tests' npm packages with "
+                    "`make browser-deps` (npm ci --prefix tests/browser)", pytrace=False)
+    return AXE.read_text(encoding="utf-8")
+
+
+def _wait_for_figure(page):
+    page.wait_for_function(
+        "id => { const gd = document.getElementById(id);"
+        " return gd !== null && gd.querySelector('canvas') !== null; }",
+        arg=FIGURE, timeout=60000)
+
+
+_REPORTS: dict[str, dict] = {}
+
+
+def page_report(browser, server, rel: str) -> dict:
+    """What the page tests check of the page ``rel``, from one visit.
+
+    The visit waits for the redirect (``index.html``), MathJax's typesetting and, on
+    :data:`FIGURE_PAGE`, the interactive figure, then records what :func:`test_page` asserts
+    (formulas typeset, raw TeX left, images, internal links, requests and console) and, last,
+    axe-core's violations for ``test_book_accessibility.py``. Cached per process: both files'
+    tests of a page read one visit (they share an xdist group), where two visits cost a
+    page load and a typesetting each.
+
+    Returns
+    -------
+    report : dict
+        ``math``, ``typeset``, ``merror``, ``leftover`` (the visible text without code or
+        formulas), ``images``, ``links`` (internal URL -> HTTP status), ``outside``,
+        ``failed``, ``console`` (before axe ran), ``violations`` (axe's).
+    """
+    if rel in _REPORTS:
+        return _REPORTS[rel]
     visit = _Visit(browser, server)
     try:
         page = visit.open(rel)
         if rel == "index.html":  # Jupyter Book's redirect to the root page
             page.wait_for_url("**/book/intro.html", timeout=15000)
             page.wait_for_load_state("load")
-        n_math = _wait_for_mathjax(page)
-        if n_math:
-            typeset = page.evaluate("() => document.querySelectorAll('mjx-container').length")
-            assert typeset >= 1, f"{rel}: {n_math} math elements but nothing typeset"
-        errors = page.evaluate("() => document.querySelectorAll('mjx-merror').length")
-        assert errors == 0, f"{rel}: {errors} MathJax error nodes"
-        # raw TeX left as text in the visible content (code cells excluded)
-        leftover = page.evaluate(
+        report = {"math": _wait_for_mathjax(page)}
+        report["typeset"] = page.evaluate(
+            "() => document.querySelectorAll('mjx-container').length")
+        report["merror"] = page.evaluate(
+            "() => document.querySelectorAll('mjx-merror').length")
+        report["leftover"] = page.evaluate(
             """() => {
                 const root = document.querySelector('main') || document.body;
                 const clone = root.cloneNode(true);
@@ -166,39 +213,62 @@ def test_page(browser, server, rel):
                 return clone.textContent;
             }"""
         )
-        match = RAW_TEX.search(leftover)
-        assert match is None, (
-            f"{rel}: raw TeX left untypeset near "
-            f"{leftover[max(0, match.start() - 60) : match.end() + 60]!r}"
-        )
-        # images: loaded and described
-        images = page.evaluate(
+        report["images"] = page.evaluate(
             """() => Array.from(document.images).map(img => ({
                 src: img.currentSrc || img.src, ok: img.complete && img.naturalWidth > 0,
                 alt: (img.getAttribute('alt') || '').trim()}))"""
         )
-        for img in images:
-            assert img["ok"], f"{rel}: image did not load: {img['src']}"
-            assert img["alt"], f"{rel}: image without alt text: {img['src']}"
-        # internal links resolve (fetched from the local server, fragments dropped)
-        links = page.evaluate(
+        hrefs = page.evaluate(
             "() => Array.from(document.querySelectorAll('a[href]')).map(a => a.href)"
         )
-        for href in sorted(set(links)):
+        report["links"] = {}
+        for href in sorted(set(hrefs)):
             target = href.split("#", 1)[0]
             if not target.startswith(server):
                 continue  # external links are allowed as links; requests are checked below
             try:
                 with urllib.request.urlopen(target, timeout=10) as resp:
-                    assert resp.status == 200, f"{rel}: {href} -> {resp.status}"
+                    report["links"][href] = resp.status
             except urllib.error.HTTPError as exc:
-                pytest.fail(f"{rel}: broken internal link {href} ({exc.code})")
+                report["links"][href] = exc.code
+        if rel == FIGURE_PAGE:  # plotly adds its controls when it draws
+            _wait_for_figure(page)
         page.wait_for_timeout(200)
-        assert not visit.outside, f"{rel}: requests left the machine: {visit.outside}"
-        assert not visit.failed, f"{rel}: failed requests: {visit.failed}"
-        assert not visit.console, f"{rel}: console errors: {visit.console}"
+        report.update(outside=list(visit.outside), failed=list(visit.failed),
+                      console=list(visit.console))
+        page.add_script_tag(content=_axe_source())
+        report["violations"] = page.evaluate(RUN_AXE)["violations"]
     finally:
         visit.close()
+    _REPORTS[rel] = report
+    return report
+
+
+@pytest.mark.parametrize("rel", _pages() if (SITE / "index.html").is_file() else ["<missing>"])
+def test_page(browser, server, rel):
+    _site_or_fail()
+    report = page_report(browser, server, rel)
+    n_math = report["math"]
+    if n_math:
+        assert report["typeset"] >= 1, f"{rel}: {n_math} math elements but nothing typeset"
+    assert report["merror"] == 0, f"{rel}: {report['merror']} MathJax error nodes"
+    # raw TeX left as text in the visible content (code cells excluded)
+    leftover = report["leftover"]
+    match = RAW_TEX.search(leftover)
+    assert match is None, (
+        f"{rel}: raw TeX left untypeset near "
+        f"{leftover[max(0, match.start() - 60) : match.end() + 60]!r}"
+    )
+    # images: loaded and described
+    for img in report["images"]:
+        assert img["ok"], f"{rel}: image did not load: {img['src']}"
+        assert img["alt"], f"{rel}: image without alt text: {img['src']}"
+    # internal links resolve (fetched from the local server, fragments dropped)
+    broken = {href: status for href, status in report["links"].items() if status != 200}
+    assert not broken, f"{rel}: broken internal links {broken}"
+    assert not report["outside"], f"{rel}: requests left the machine: {report['outside']}"
+    assert not report["failed"], f"{rel}: failed requests: {report['failed']}"
+    assert not report["console"], f"{rel}: console errors: {report['console']}"
 
 
 def test_every_page_has_content():
