@@ -4,7 +4,10 @@ leaking in from the test process)."""
 
 from __future__ import annotations
 
+import fcntl
 import os
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -38,6 +41,47 @@ def class_cache(tmp_path_factory) -> Path:
     base = tmp_path_factory.getbasetemp()
     shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
     return shared / "exercises_class_cache"
+
+
+@pytest.fixture(scope="session")
+def tiny_released(tmp_path_factory) -> Path:
+    """The tiny course (``tests/tiny_course.py``) released with its default config: a template
+    for ``tiny_course.released_course``, which a test copies instead of releasing its own.
+
+    Built once per session and shared by its pytest-xdist workers (like :func:`class_cache`):
+    the first worker to take the lock makes and releases it, exactly as the tests did
+    (``make_course``, then ``autograder release`` in a subprocess with this venv's bin first on
+    PATH, since nbgrader runs alembic as a subprocess); the others wait on the lock and reuse
+    it. Tests must copy it, never write in it.
+    """
+    import tiny_course as T
+
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    template = shared / "tiny_released"
+    # Written last, outside the template (a copy would carry it): a worker that died while
+    # building leaves no marker, and the next one starts over.
+    done = shared / "tiny_released.done"
+    with open(shared / "tiny_released.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if not done.exists():
+                if template.exists():
+                    shutil.rmtree(template)
+                T.make_course(template)
+                env = {**os.environ,
+                       "PATH": f"{Path(sys.executable).parent}{os.pathsep}"
+                               f"{os.environ.get('PATH', '')}"}
+                proc = subprocess.run(
+                    [sys.executable, "-m", "autograder", "--course", str(template),
+                     "--no-progress", "release", T.ASSIGNMENT],
+                    capture_output=True, text=True, env=env, timeout=900)
+                # The tests asserted the release's exit status: it is asserted here, once.
+                assert proc.returncode == 0, f"release:\n{proc.stdout}\n{proc.stderr}"
+                done.write_text("released\n", encoding="utf-8")
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    return template
 
 
 #: The test tiers (``pytest -m lib`` ...), by what a test needs, so a change can be checked by the

@@ -198,10 +198,9 @@ def build_submissions(release_nb, folder):
 
 
 @pytest.fixture(scope="module")
-def graded(tmp_path_factory):
+def graded(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("course")
-    course = T.make_course(root / "course")
-    autograder(course, "release", T.ASSIGNMENT)
+    course = T.released_course(root / "course", tiny_released)
     handout = course / "handout" / f"{T.ASSIGNMENT}.zip"
     with zipfile.ZipFile(handout) as archive:
         assert sorted(archive.namelist()) == [f"{T.ASSIGNMENT}/data.txt",

@@ -71,9 +71,8 @@ def _rows(db, table, student):
         con.close()
 
 
-def test_values_pasted_from_attempt_k_earn_nothing_on_attempt_k_plus_1(tmp_path):
-    course = T.make_course(tmp_path / "course")
-    _cli(course, "release", T.ASSIGNMENT)
+def test_values_pasted_from_attempt_k_earn_nothing_on_attempt_k_plus_1(tmp_path, tiny_released):
+    course = T.released_course(tmp_path / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
     student = "paster"
     wrong = dict(T.CORRECT, from_homogeneous_answer=T.MISTAKE_DROP_W)

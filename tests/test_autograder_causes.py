@@ -74,10 +74,9 @@ def autograder(course, *args):
 
 
 @pytest.fixture(scope="module")
-def graded(tmp_path_factory):
+def graded(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("causes")
-    course = T.make_course(root / "course")
-    autograder(course, "release", T.ASSIGNMENT)
+    course = T.released_course(root / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
     for student, (a_cell, _, _) in CLASS.items():
         nb = T.student_notebook(release_nb, {A: a_cell, B: T.CORRECT[B]})

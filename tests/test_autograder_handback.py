@@ -42,10 +42,9 @@ def cli(course, *args, status=0):
 
 
 @pytest.fixture(scope="module")
-def graded(tmp_path_factory):
+def graded(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("handback")
-    course = T.make_course(root / "course")
-    cli(course, "release", T.ASSIGNMENT)
+    course = T.released_course(root / "course", tiny_released)
     with open(root / "roster.csv", "w", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
         writer.writerow(["id", "first name", "last name", "email", "canvas id", "moodle id"])

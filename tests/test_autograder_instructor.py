@@ -47,10 +47,9 @@ def cli(course, *args, status=0):
 
 
 @pytest.fixture(scope="module")
-def week(tmp_path_factory):
+def week(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("week")
-    course = T.make_course(root / "course")
-    cli(course, "release", T.ASSIGNMENT)
+    course = T.released_course(root / "course", tiny_released)
     (root / "roster.csv").write_text(ROSTER, encoding="utf-8")
     cli(course, "roster", "import", str(root / "roster.csv"))
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)

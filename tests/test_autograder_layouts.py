@@ -40,10 +40,9 @@ def cli(course, *args):
 
 
 @pytest.fixture(scope="module")
-def released(tmp_path_factory):
+def released(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("layouts")
-    course = T.make_course(root / "course")
-    assert cli(course, "release", T.ASSIGNMENT).returncode == 0
+    course = T.released_course(root / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / NB, 4)
     good = nbformat.writes(T.student_notebook(release_nb, T.CORRECT)).encode()
     return root, course, good

@@ -186,10 +186,9 @@ MIME = (
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def run(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("intake")
-    course = T.make_course(root / "course")
-    assert cli(course, "release", T.ASSIGNMENT).returncode == 0
+    course = T.released_course(root / "course", tiny_released)
     (root / "roster.csv").write_text(ROSTER, encoding="utf-8")
     assert import_roster(Course(course), root / "roster.csv") == 4
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / NB, 4)

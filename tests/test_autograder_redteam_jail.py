@@ -40,13 +40,11 @@ def _without_cgroups(argv):
 
 
 @pytest.fixture(scope="module")
-def one_submission(tmp_path_factory):
+def one_submission(tmp_path_factory, tiny_released):
     """A released course with one collected, correct submission."""
     tmp = tmp_path_factory.mktemp("cgroups")
     env = {**os.environ, "PATH": PATH}
-    course = T.make_course(tmp / "course")
-    subprocess.run(_cli(course, "release", T.ASSIGNMENT), check=True, env=env,
-                   capture_output=True)
+    course = T.released_course(tmp / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
     T.write_submission(tmp / "inbox", "alice", T.student_notebook(release_nb, T.CORRECT))
     subprocess.run(_cli(course, "collect", T.ASSIGNMENT, str(tmp / "inbox")), check=True,

@@ -48,9 +48,8 @@ def written_state(course):
                 grade.score, waiting(gb, T.ASSIGNMENT).get("writer", []))
 
 
-def test_regrade_keeps_manual_work_until_the_written_text_changes(tmp_path):
-    course = T.make_course(tmp_path / "course")
-    cli(course, "release", T.ASSIGNMENT)
+def test_regrade_keeps_manual_work_until_the_written_text_changes(tmp_path, tiny_released):
+    course = T.released_course(tmp_path / "course", tiny_released)
     submit(course, tmp_path / "first", FIRST)
     cli(course, "grade", T.ASSIGNMENT)
     assert written_state(course)[2:] == (True, 0.0, ["written_answer"])

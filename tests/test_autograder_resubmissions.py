@@ -54,10 +54,9 @@ def cli(course, *args):
 
 
 @pytest.fixture(scope="module")
-def released(tmp_path_factory):
+def released(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("resubmissions")
-    course = T.make_course(root / "course")
-    assert cli(course, "release", A).returncode == 0
+    course = T.released_course(root / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / A / NB, 4)
     good = nbformat.writes(T.student_notebook(release_nb, T.CORRECT)).encode()
     blank = nbformat.writes(T.student_notebook(release_nb)).encode()

@@ -44,11 +44,9 @@ def _jail_processes(pid):
     return left
 
 
-def test_sigkill_then_rerun(tmp_path):
+def test_sigkill_then_rerun(tmp_path, tiny_released):
     env = {**os.environ, "PATH": PATH}
-    course = T.make_course(tmp_path / "course")
-    subprocess.run(_cli(course, "release", T.ASSIGNMENT), check=True, env=env,
-                   capture_output=True)
+    course = T.released_course(tmp_path / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
     answers = {"correct": T.CORRECT, "blank": {},
                "mistake": dict(T.CORRECT, from_homogeneous_answer=T.MISTAKE_DROP_W)}

@@ -106,11 +106,9 @@ def _interrupt(course, env, signum):
     return took
 
 
-def test_sigint_and_sigterm_stop_grade_and_the_next_run_resumes(tmp_path):
+def test_sigint_and_sigterm_stop_grade_and_the_next_run_resumes(tmp_path, tiny_released):
     env = {**os.environ, "PATH": PATH}
-    course = T.make_course(tmp_path / "course")
-    subprocess.run(_cli(course, "release", T.ASSIGNMENT), check=True, env=env,
-                   capture_output=True)
+    course = T.released_course(tmp_path / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
     answers = dict(T.CORRECT, from_homogeneous_answer=SLOW_B)
     for student in STUDENTS:

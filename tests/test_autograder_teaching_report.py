@@ -71,11 +71,9 @@ def _class(rng):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def report(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("teaching")
-    course_dir = T.make_course(root / "course")
-    released = cli(course_dir, "release", A)
-    assert released.returncode == 0, released.stderr
+    course_dir = T.released_course(root / "course", tiny_released)
     course = Course(course_dir)
     plan = _class(np.random.default_rng(23))
     writer = GradebookWriter(course)
@@ -242,13 +240,12 @@ REAL_CAUSES = {"syntax-error": "syntax error", "timeout": "time limit",
 
 
 @pytest.fixture(scope="module")
-def real(tmp_path_factory):
+def real(tmp_path_factory, tiny_released):
     import nbformat
     from test_autograder_causes import CELL_TIMEOUT, CLASS, MEMORY_MIB
 
     root = tmp_path_factory.mktemp("teaching-real")
-    course = T.make_course(root / "course")
-    assert cli(course, "release", A).returncode == 0
+    course = T.released_course(root / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / A / f"{T.NOTEBOOK}.ipynb", 4)
     for student, (a_cell, _, _) in CLASS.items():
         nb = T.student_notebook(release_nb, {"to_homogeneous_answer": a_cell,

@@ -164,10 +164,9 @@ def cli(course, *args, check=True):
 
 
 @pytest.fixture(scope="module")
-def released(tmp_path_factory):
+def released(tmp_path_factory, tiny_released):
     root = tmp_path_factory.mktemp("trusted")
-    course = T.make_course(root / "course")
-    cli(course, "release", T.ASSIGNMENT)
+    course = T.released_course(root / "course", tiny_released)
     release_nb = nbformat.read(course / "release" / T.ASSIGNMENT / f"{T.NOTEBOOK}.ipynb", 4)
     return root, course, release_nb
 

@@ -8,6 +8,7 @@ are real coursecheck parts (``ps1_to_homogeneous``, 2 points; ``ps1_from_homogen
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import nbformat
@@ -87,6 +88,34 @@ def make_course(root) -> Path:
         "c.Autograder.checker = 'coursecheck.grading:CHECKER'\n", encoding="utf-8")
     nbformat.write(source_notebook(), root / "source" / ASSIGNMENT / f"{NOTEBOOK}.ipynb")
     (root / "source" / ASSIGNMENT / "data.txt").write_text("1 2 3\n", encoding="utf-8")
+    return root
+
+
+def released_course(root, template) -> Path:
+    """Copy a released tiny course to ``root``; return its directory.
+
+    A test that would make the course and release it unchanged gets the same folder this way
+    without running nbgrader's generate_assignment again (about 5 s of CPU): the release writes
+    no absolute path of the course anywhere (not in ``release/``, the handout zip or the
+    gradebook), so a copy is a course released at ``root``.
+
+    Parameters
+    ----------
+    root : path-like
+        The course folder to create (it must not exist).
+    template : path-like
+        A course made by :func:`make_course` and released by ``autograder release
+        ps1_homogeneous`` (the ``tiny_released`` fixture of ``tests/conftest.py``).
+
+    Returns
+    -------
+    Path
+        ``root``.
+
+    """
+    root = Path(root)
+    # copytree's copy2 keeps the files' times, so source/ stays no newer than release/.
+    shutil.copytree(template, root, symlinks=True)
     return root
 
 
