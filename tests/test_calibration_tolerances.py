@@ -86,31 +86,14 @@ def _whole_search_verdict(fit, quantity, value) -> bool:
     else:
         fixed, held = (slice(5, 8), 0.0) if quantity == "R" else (slice(8, 11), value)
     R0 = fit.R if R is None else R
-    Xh = np.hstack([fit.X, np.ones((len(fit.X), 1))])
-    free = np.ones(11, dtype=bool)
-    free[fixed] = False
     best = np.inf
     for theta in (fit.theta, properties._linear_start(fit, quantity, value, R0)):
         if theta is None:
             continue
-        full = np.array(theta, dtype=float)
-        full[fixed] = held
-
-        def camera(x, full=full):
-            t = full.copy()
-            t[free] = x
-            return t
-
-        def residuals(x):
-            return properties._residuals(properties._camera(camera(x), R0), Xh, fit.pixels)
-
-        def jacobian(x):
-            P, dP = properties._camera_and_derivatives(camera(x), R0)
-            return properties._residual_jacobian(P, dP[free], Xh)
-
-        x = properties._least_squares(residuals, full[free], jacobian)
-        best = min(best, float(residuals(full[free]) @ residuals(full[free])),
-                   float(residuals(x) @ residuals(x)))
+        x0, residuals, jacobian = fit.search_problem(fixed, held, R0, theta)
+        for x in (x0, properties._least_squares(residuals, x0, jacobian)):
+            r = residuals(x)
+            best = min(best, float(r @ r))
     return best <= fit.bound
 
 

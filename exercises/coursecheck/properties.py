@@ -251,38 +251,57 @@ class SceneFit:
         the witness the answer needs, and the search's own end could only be as good or
         better (the trust region takes every step that lowers the sum of squares), so the
         verdict is the one the whole search gives, reached sooner."""
-        Xh = np.hstack([self.X, np.ones((len(self.X), 1))])
         R0 = self.R if R is None else R
-        free = np.ones(11, dtype=bool)
-        free[fixed] = False
-        best = np.inf
+        bound, best = self.bound, np.inf
         for theta in (self.theta, start):
             if theta is None or not np.all(np.isfinite(theta)):
                 continue
-            full = np.array(theta, dtype=float)
-            full[fixed] = value
+            x0, plain, jacobian = self.search_problem(fixed, value, R0, theta)
 
-            def residuals(x, full=full):
-                t = full.copy()
-                t[free] = x
-                r = _residuals(_camera(t, R0), Xh, self.pixels)
-                if r @ r <= self.bound:
+            def residuals(x, plain=plain):
+                r = plain(x)
+                if r @ r <= bound:
                     raise _WithinBound(float(r @ r))
                 return r
 
-            def jacobian(x, full=full):
-                t = full.copy()
-                t[free] = x
-                P, dP = _camera_and_derivatives(t, R0)
-                return _residual_jacobian(P, dP[free], Xh)
-
             try:
-                r = residuals(full[free])
-                r = residuals(_least_squares(residuals, full[free], jacobian))
+                r = residuals(x0)
+                r = residuals(_least_squares(residuals, x0, jacobian))
                 best = min(best, float(r @ r))
             except _WithinBound as found:
                 return found.ssr
         return best
+
+    def search_problem(self, fixed: slice, value, R0, theta):
+        """One search of :meth:`profile`: the parameters ``fixed`` held at ``value``, the
+        rotation ``R(w) R0``, the others free and started from ``theta`` (11 parameters).
+
+        Returns
+        -------
+        x0 : ndarray
+            The free parameters' start.
+        residuals, jacobian : callable
+            The reprojection errors of the free parameters, and their exact Jacobian.
+        """
+        Xh = np.hstack([self.X, np.ones((len(self.X), 1))])
+        free = np.ones(11, dtype=bool)
+        free[fixed] = False
+        full = np.array(theta, dtype=float)
+        full[fixed] = value
+
+        def parameters(x):
+            t = full.copy()
+            t[free] = x
+            return t
+
+        def residuals(x):
+            return _residuals(_camera(parameters(x), R0), Xh, self.pixels)
+
+        def jacobian(x):
+            P, dP = _camera_and_derivatives(parameters(x), R0)
+            return _residual_jacobian(P, dP[free], Xh)
+
+        return full[free], residuals, jacobian
 
 
 class _WithinBound(Exception):  # noqa: N818 - not an error: how a search reports its witness
