@@ -10,10 +10,17 @@ from __future__ import annotations
 
 import json
 
-from test_book_site import SITE, _site_or_fail, _Visit, browser, server  # noqa: F401
+from test_book_site import (  # noqa: F401 - browser and server are fixtures
+    FIGURE,
+    FIGURE_PAGE,
+    SITE,
+    _site_or_fail,
+    _Visit,
+    browser,
+    server,
+)
 
-PAGE = "book/camera_anatomy.html"
-FIGURE = "camera-frustum-3d"
+PAGE = FIGURE_PAGE
 SCRIPT = "_static/plotly/plotly.min.js"
 
 

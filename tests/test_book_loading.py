@@ -23,10 +23,19 @@ from __future__ import annotations
 import re
 
 import pytest
-from test_book_site import SITE, _pages, _site_or_fail, _Visit, browser, server  # noqa: F401
+from test_book_site import (  # noqa: F401 - browser and server are fixtures
+    FIGURE,
+    FIGURE_PAGE,
+    SITE,
+    _pages,
+    _site_or_fail,
+    _Visit,
+    _wait_for_figure,
+    browser,
+    server,
+)
 
-PAGE = "book/camera_anatomy.html"
-FIGURE = "camera-frustum-3d"
+PAGE = FIGURE_PAGE
 #: Pages with math for the browser checks: the biggest (errata), one with \boldsymbol
 #: (MathJax fetches an extension then), and the figure's page.
 MATH_PAGES = ["book/errata.html", "book/intro.html", PAGE]
@@ -162,9 +171,7 @@ def test_plotly_comes_after_the_text_and_the_math(browser, server):  # noqa: F81
     try:
         visit.context.add_init_script(LAST_MATH)
         page = visit.open(PAGE)
-        page.wait_for_function(
-            "id => document.getElementById(id).querySelector('canvas') !== null",
-            arg=FIGURE, timeout=60000)
+        _wait_for_figure(page)
         timing = page.evaluate(
             """() => {
                 const nav = performance.getEntriesByType('navigation')[0];
